@@ -1,0 +1,13 @@
+// Subcommands of the `sparksim` binary. Each Register* adds one subcommand (with its
+// options) to the app and installs its callback; the callback returns the exit code
+// through `exit_code` (0 ok, 1 a check or expectation failed; bad input throws InputError,
+// which main turns into exit code 2).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace sparksim {
+
+void RegisterAssetCommands(CLI::App& app, int& exit_code);
+
+}  // namespace sparksim

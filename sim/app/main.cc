@@ -1,0 +1,33 @@
+// sparksim: the SPARK simulation harness command line. See `sparksim --help` and the CLI
+// contract in DESIGN.md: exit 0 on success, 1 when a check or expectation fails, 2 on bad
+// input (with file, line and key).
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "commands.h"
+#include "sparksim/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"sparksim: synthetic data and simulation harness for SPARK 3D pose estimation"};
+  app.require_subcommand(1);
+  int exit_code = 0;
+  sparksim::RegisterAssetCommands(app, exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  } catch (const sparksim::InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "internal error: " << e.what() << "\n";
+    return 3;
+  }
+  return exit_code;
+}

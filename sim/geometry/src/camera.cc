@@ -1,0 +1,243 @@
+#include "sparksim/geometry/camera.h"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace sparksim {
+namespace {
+
+// Radial factor g(r^2) and its derivative dg/d(r^2).
+struct Radial {
+  double g;
+  double dg_dr2;
+};
+
+Radial RadialFactor(const std::array<double, 8>& k, double r2) {
+  const double r4 = r2 * r2;
+  const double r6 = r4 * r2;
+  const double num = 1.0 + k[0] * r2 + k[1] * r4 + k[4] * r6;
+  const double den = 1.0 + k[5] * r2 + k[6] * r4 + k[7] * r6;
+  const double dnum = k[0] + 2.0 * k[1] * r2 + 3.0 * k[4] * r4;
+  const double dden = k[5] + 2.0 * k[6] * r2 + 3.0 * k[7] * r4;
+  const double inv_den = 1.0 / den;
+  return {num * inv_den, (dnum * den - num * dden) * inv_den * inv_den};
+}
+
+}  // namespace
+
+void CameraIntrinsics::Check() const {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("camera: " + what); };
+  if (width <= 0 || height <= 0) fail("width and height must be positive");
+  if (!(fx > 0.0) || !(fy > 0.0) || !std::isfinite(fx) || !std::isfinite(fy)) {
+    fail("fx and fy must be positive and finite");
+  }
+  if (!std::isfinite(cx) || !std::isfinite(cy)) fail("cx and cy must be finite");
+  if (!(dist.empty() || dist.size() == 4 || dist.size() == 5 || dist.size() == 8)) {
+    fail("distortion needs 0, 4, 5 or 8 coefficients (k1 k2 p1 p2 [k3 [k4 k5 k6]]), got " +
+         std::to_string(dist.size()));
+  }
+  for (double d : dist) {
+    if (!std::isfinite(d)) fail("distortion coefficients must be finite");
+  }
+}
+
+Eigen::Matrix3d CameraIntrinsics::K() const {
+  Eigen::Matrix3d k;
+  k << fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0;
+  return k;
+}
+
+std::array<double, 8> CameraIntrinsics::Dist8() const {
+  std::array<double, 8> k{};
+  for (std::size_t i = 0; i < dist.size() && i < k.size(); ++i) k[i] = dist[i];
+  return k;
+}
+
+Camera::Camera(const CameraIntrinsics& intrinsics) : intrinsics_(intrinsics) {
+  intrinsics_.Check();
+  k_ = intrinsics_.Dist8();
+  valid_radius_ = ComputeValidRadius();
+}
+
+Eigen::Vector2d Camera::Distort(const Eigen::Vector2d& xy) const {
+  const double x = xy.x();
+  const double y = xy.y();
+  const double r2 = x * x + y * y;
+  const double g = RadialFactor(k_, r2).g;
+  const double a1 = 2.0 * x * y;
+  const double a2 = r2 + 2.0 * x * x;
+  const double a3 = r2 + 2.0 * y * y;
+  return {x * g + k_[2] * a1 + k_[3] * a2, y * g + k_[2] * a3 + k_[3] * a1};
+}
+
+Eigen::Matrix2d Camera::DistortJacobian(const Eigen::Vector2d& xy) const {
+  const double x = xy.x();
+  const double y = xy.y();
+  const Radial radial = RadialFactor(k_, x * x + y * y);
+  const double g = radial.g;
+  const double dg = radial.dg_dr2;
+  const double p1 = k_[2];
+  const double p2 = k_[3];
+  Eigen::Matrix2d j;
+  j(0, 0) = g + 2.0 * x * x * dg + 2.0 * p1 * y + 6.0 * p2 * x;
+  j(0, 1) = 2.0 * x * y * dg + 2.0 * p1 * x + 2.0 * p2 * y;
+  j(1, 0) = 2.0 * x * y * dg + 2.0 * p1 * x + 2.0 * p2 * y;
+  j(1, 1) = g + 2.0 * y * y * dg + 6.0 * p1 * y + 2.0 * p2 * x;
+  return j;
+}
+
+Projection Camera::Project(const Eigen::Vector3d& point_in_cam) const {
+  const double z = point_in_cam.z();
+  const double inv_z = z != 0.0 ? 1.0 / z : 1.0;  // as cv::projectPoints
+  const Eigen::Vector2d xy(point_in_cam.x() * inv_z, point_in_cam.y() * inv_z);
+  const Eigen::Vector2d d = Distort(xy);
+  Projection p;
+  p.uv = {intrinsics_.fx * d.x() + intrinsics_.cx, intrinsics_.fy * d.y() + intrinsics_.cy};
+  p.in_front = z > 0.0;
+  p.in_model = xy.norm() < valid_radius_;
+  return p;
+}
+
+UndistortResult Camera::Undistort(double u, double v) const {
+  const Eigen::Vector2d m((u - intrinsics_.cx) / intrinsics_.fx,
+                          (v - intrinsics_.cy) / intrinsics_.fy);
+  // Residual in pixels, so the tolerance means the same for any focal length.
+  const Eigen::Vector2d to_px(intrinsics_.fx, intrinsics_.fy);
+  auto residual = [&](const Eigen::Vector2d& xy) {
+    return (Distort(xy) - m).cwiseProduct(to_px).norm();
+  };
+  UndistortResult result;
+  Eigen::Vector2d xy = m;
+  double res = residual(xy);
+  int it = 0;
+  for (; it < kMaxUndistortIterations && res > kUndistortTolerancePx; ++it) {
+    const Eigen::Matrix2d j = DistortJacobian(xy);
+    const double det = j.determinant();
+    if (!(std::abs(det) > 1e-12)) break;
+    const Eigen::Vector2d step = j.inverse() * (m - Distort(xy));
+    // Backtracking: accept the first step length that lowers the residual.
+    double alpha = 1.0;
+    bool improved = false;
+    for (int halvings = 0; halvings < 30; ++halvings, alpha *= 0.5) {
+      const Eigen::Vector2d candidate = xy + alpha * step;
+      const double candidate_res = residual(candidate);
+      if (candidate_res < res) {
+        xy = candidate;
+        res = candidate_res;
+        improved = true;
+        break;
+      }
+    }
+    if (!improved) break;
+  }
+  result.xy = xy;
+  result.iterations = it;
+  result.residual_px = res;
+  result.valid = res <= kUndistortTolerancePx && xy.norm() < valid_radius_;
+  return result;
+}
+
+std::optional<Eigen::Vector3d> Camera::PixelRay(double u, double v) const {
+  const UndistortResult r = Undistort(u, v);
+  if (!r.valid) return std::nullopt;
+  return Eigen::Vector3d(r.xy.x(), r.xy.y(), 1.0);
+}
+
+bool Camera::InImage(const Eigen::Vector2d& uv) const {
+  return uv.x() >= -0.5 && uv.x() < intrinsics_.width - 0.5 && uv.y() >= -0.5 &&
+         uv.y() < intrinsics_.height - 0.5;
+}
+
+double Camera::ComputeValidRadius() const {
+  // Along each ray from the centre, the model is valid while |D| increases radially and the
+  // Jacobian keeps a positive determinant. Scan far beyond the image (ten times the
+  // normalised radius of its farthest corner), then bisect the first failure.
+  const CameraIntrinsics& in = intrinsics_;
+  double corner = 0.0;
+  for (double u : {-0.5, in.width - 0.5}) {
+    for (double v : {-0.5, in.height - 0.5}) {
+      corner = std::max(corner, std::hypot((u - in.cx) / in.fx, (v - in.cy) / in.fy));
+    }
+  }
+  const double r_scan = 10.0 * corner;
+  constexpr int kDirections = 256;
+  constexpr int kSteps = 4000;
+  auto ok = [&](double r, double angle) {
+    const Eigen::Vector2d dir(std::cos(angle), std::sin(angle));
+    const Eigen::Vector2d xy = r * dir;
+    const Eigen::Matrix2d j = DistortJacobian(xy);
+    const Eigen::Vector2d d = Distort(xy);
+    // d|D|/dr = (D / |D|) . (J dir); at r = 0, D = 0 and the radial growth is J dir . dir.
+    const double radial_growth = r > 0.0 ? d.dot(j * dir) : dir.dot(j * dir);
+    return j.determinant() > 0.0 && radial_growth > 0.0 && std::isfinite(d.x()) &&
+           std::isfinite(d.y());
+  };
+  double radius = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < kDirections; ++a) {
+    const double angle = 2.0 * std::numbers::pi * a / kDirections;
+    if (!ok(0.0, angle)) return 0.0;
+    double good = 0.0;
+    for (int s = 1; s <= kSteps; ++s) {
+      const double r = r_scan * s / kSteps;
+      if (r >= radius) break;
+      if (!ok(r, angle)) {
+        double bad = r;
+        for (int b = 0; b < 60; ++b) {
+          const double mid = 0.5 * (good + bad);
+          (ok(mid, angle) ? good : bad) = mid;
+        }
+        radius = std::min(radius, good);
+        break;
+      }
+      good = r;
+    }
+  }
+  return radius;
+}
+
+RayTable::RayTable(const Camera& camera) : width_(camera.width()), height_(camera.height()) {
+  const int nu = width_ + 1;
+  const int nv = height_ + 1;
+  xy_.resize(static_cast<std::size_t>(nu) * nv);
+  valid_.resize(xy_.size());
+  for (int j = 0; j < nv; ++j) {
+    // Warm start would be faster, but each node is solved independently so the table does
+    // not depend on the order it is filled in.
+    for (int i = 0; i < nu; ++i) {
+      const UndistortResult r = camera.Undistort(i - 0.5, j - 0.5);
+      const std::size_t idx = static_cast<std::size_t>(j) * nu + i;
+      xy_[idx] = r.xy.cast<float>();
+      valid_[idx] = r.valid ? 1 : 0;
+    }
+  }
+}
+
+std::optional<Eigen::Vector3f> RayTable::Ray(double u, double v) const {
+  const double fu = u + 0.5;
+  const double fv = v + 0.5;
+  if (!(fu >= 0.0 && fv >= 0.0 && fu <= width_ && fv <= height_)) return std::nullopt;
+  const int i = std::min(static_cast<int>(fu), width_ - 1);
+  const int j = std::min(static_cast<int>(fv), height_ - 1);
+  const double a = fu - i;
+  const double b = fv - j;
+  const int nu = width_ + 1;
+  const std::size_t i00 = static_cast<std::size_t>(j) * nu + i;
+  const std::size_t i10 = i00 + 1;
+  const std::size_t i01 = i00 + nu;
+  const std::size_t i11 = i01 + 1;
+  if (!(valid_[i00] && valid_[i10] && valid_[i01] && valid_[i11])) return std::nullopt;
+  auto at = [&](std::size_t idx) { return xy_[idx].cast<double>(); };
+  const Eigen::Vector2d xy =
+      (1.0 - b) * ((1.0 - a) * at(i00) + a * at(i10)) + b * ((1.0 - a) * at(i01) + a * at(i11));
+  return Eigen::Vector3f(static_cast<float>(xy.x()), static_cast<float>(xy.y()), 1.0f);
+}
+
+double RayTable::valid_fraction() const {
+  std::size_t n = 0;
+  for (unsigned char v : valid_) n += v;
+  return valid_.empty() ? 0.0 : static_cast<double>(n) / valid_.size();
+}
+
+}  // namespace sparksim

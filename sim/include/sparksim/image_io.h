@@ -1,0 +1,51 @@
+// Image files, all through OpenImageIO: RGB (PNG or JPEG), depth (float EXR), instance ids
+// (16-bit PNG). The format follows the extension; files are written atomically, and carry a
+// description (JSON text: camera, seed, ...) in their metadata ("ImageDescription").
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace sparksim {
+
+template <typename T>
+struct Image {
+  int width = 0;
+  int height = 0;
+  int channels = 1;
+  std::vector<T> data;  // row-major, interleaved channels
+
+  Image() = default;
+  Image(int w, int h, int c, T fill = T{})
+      : width(w), height(h), channels(c), data(static_cast<std::size_t>(w) * h * c, fill) {}
+  T& at(int x, int y, int c = 0) {
+    return data[(static_cast<std::size_t>(y) * width + x) * channels + c];
+  }
+  const T& at(int x, int y, int c = 0) const {
+    return data[(static_cast<std::size_t>(y) * width + x) * channels + c];
+  }
+};
+
+struct ImageWriteOptions {
+  int jpeg_quality = 95;    // 1..100, JPEG only
+  std::string description;  // stored as ImageDescription (e.g. JSON of camera and seed)
+
+  void Check() const;
+};
+
+void WriteImage(const std::string& path, const Image<std::uint8_t>& image,
+                const ImageWriteOptions& options = {});
+void WriteImage(const std::string& path, const Image<std::uint16_t>& image,
+                const ImageWriteOptions& options = {});
+void WriteImage(const std::string& path, const Image<float>& image,
+                const ImageWriteOptions& options = {});
+
+// Reading (tests, tools, the detector on rendered frames). Throws InputError naming the file.
+Image<std::uint8_t> ReadImageU8(const std::string& path);
+Image<std::uint16_t> ReadImageU16(const std::string& path);
+Image<float> ReadImageF32(const std::string& path);
+// The ImageDescription stored in a file ("" when absent).
+std::string ReadImageDescription(const std::string& path);
+
+}  // namespace sparksim

@@ -1,0 +1,395 @@
+#include "sparksim/renderer.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "sparksim/random.h"
+
+namespace sparksim {
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+constexpr int kTile = 16;  // pixels per tile side; a tile is 16 packets of 4x4 pixels
+
+int SquareRoot(int n) {
+  const int r = static_cast<int>(std::lround(std::sqrt(static_cast<double>(n))));
+  return r * r == n ? r : -1;
+}
+
+// ACES filmic curve (Narkowicz 2015 fit), display-linear output in [0, 1].
+float ToneMap(float x) {
+  x = std::max(x, 0.0f);
+  const float y = (x * (2.51f * x + 0.03f)) / (x * (2.43f * x + 0.59f) + 0.14f);
+  return std::clamp(y, 0.0f, 1.0f);
+}
+
+float SrgbEncode(float c) {
+  return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+}
+
+float Luma(const Eigen::Vector3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); }
+
+// One traced sample, in display-linear units after tone mapping.
+struct Sample {
+  Eigen::Vector3f color = Eigen::Vector3f::Zero();
+  float depth = kInf;     // along the optical axis
+  int car = kNoHit;       // -1 static scene, kNoHit nothing hit
+  std::uint32_t key = 0;  // surface identity for edge detection (object and material)
+  bool valid = false;     // the pixel position has a ray
+};
+
+struct RayCounters {
+  std::atomic<std::uint64_t> primary_rays{0};
+  std::atomic<std::uint64_t> shadow_rays{0};
+};
+
+// Traces packets of camera rays and shades them. Stateless apart from the shared counters.
+class Tracer {
+ public:
+  Tracer(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
+         const ShadingTables& shading, const Lighting& lighting, const RenderOptions& options,
+         RayCounters& counters)
+      : world_(world),
+        rays_(rays),
+        rotation_(world_from_cam.linear().cast<float>()),
+        origin_(world_from_cam.translation().cast<float>()),
+        shading_(shading),
+        lighting_(lighting),
+        options_(options),
+        counters_(counters) {
+    cos_sun_radius_ = std::cos(lighting_.sun_angular_radius);
+  }
+
+  // Traces up to 16 image positions.
+  void Trace(const float* u, const float* v, int n, Sample* out) const {
+    RayPacket16 packet;
+    int active = 0;
+    for (int i = 0; i < 16; ++i) {
+      packet.valid[i] = 0;
+      packet.ox[i] = origin_.x();
+      packet.oy[i] = origin_.y();
+      packet.oz[i] = origin_.z();
+      packet.dx[i] = packet.dy[i] = 0.0f;
+      packet.dz[i] = 1.0f;
+      packet.tnear[i] = 0.0f;
+      packet.tfar[i] = kInf;
+      out[i] = Sample{};
+      if (i >= n) continue;
+      const std::optional<Eigen::Vector3f> ray_cam = rays_.Ray(u[i], v[i]);
+      if (!ray_cam) continue;
+      const Eigen::Vector3f d = rotation_ * *ray_cam;
+      packet.dx[i] = d.x();
+      packet.dy[i] = d.y();
+      packet.dz[i] = d.z();
+      packet.valid[i] = -1;
+      out[i].valid = true;
+      ++active;
+    }
+    if (active == 0) return;
+    HitPacket16 hits;
+    world_.Intersect16(packet, hits);
+
+    RayPacket16 shadow;
+    Eigen::Vector3f normal[16];
+    const ShadingMaterial* material[16] = {};
+    int num_shadow = 0;
+    const Eigen::Vector3f& l = lighting_.sun_direction;
+    for (int i = 0; i < 16; ++i) {
+      shadow.valid[i] = 0;
+      shadow.ox[i] = shadow.oy[i] = shadow.oz[i] = 0.0f;
+      shadow.dx[i] = l.x();
+      shadow.dy[i] = l.y();
+      shadow.dz[i] = l.z();
+      shadow.tnear[i] = 0.0f;
+      shadow.tfar[i] = kInf;
+      if (!packet.valid[i] || hits.car[i] == kNoHit) continue;
+      const Eigen::Vector3f d(packet.dx[i], packet.dy[i], packet.dz[i]);
+      Eigen::Vector3f n(hits.nx[i], hits.ny[i], hits.nz[i]);
+      if (n.dot(d) > 0.0f) n = -n;  // shade the side the ray sees
+      normal[i] = n;
+      int material_index = 0;
+      if (hits.car[i] >= 0) {
+        const auto& table = hits.car[i] < static_cast<int>(shading_.car_materials.size())
+                                ? shading_.car_materials[hits.car[i]]
+                                : shading_.car_materials[0];
+        material_index = shading_.car_triangle_material[hits.primitive[i]];
+        material[i] = &table[material_index];
+      } else {
+        material_index = shading_.static_triangle_material[hits.primitive[i]];
+        material[i] = &shading_.static_materials[material_index];
+      }
+      out[i].car = hits.car[i];
+      out[i].depth = hits.t[i];
+      out[i].key = (static_cast<std::uint32_t>(hits.car[i] + 2) << 16) |
+                   static_cast<std::uint32_t>(material_index);
+      if (options_.shadows && n.dot(l) > 0.0f) {
+        const float t = hits.t[i];
+        const float dist = t * d.norm();
+        const Eigen::Vector3f p = origin_ + t * d + n * (2e-3f + 2e-5f * dist);
+        shadow.ox[i] = p.x();
+        shadow.oy[i] = p.y();
+        shadow.oz[i] = p.z();
+        shadow.valid[i] = -1;
+        ++num_shadow;
+      }
+    }
+    bool occluded[16] = {};
+    if (num_shadow > 0) world_.Occluded16(shadow, occluded);
+    counters_.primary_rays.fetch_add(active, std::memory_order_relaxed);
+    counters_.shadow_rays.fetch_add(num_shadow, std::memory_order_relaxed);
+
+    for (int i = 0; i < 16; ++i) {
+      if (!packet.valid[i]) continue;
+      const Eigen::Vector3f d =
+          Eigen::Vector3f(packet.dx[i], packet.dy[i], packet.dz[i]).normalized();
+      Eigen::Vector3f radiance;
+      if (hits.car[i] == kNoHit) {
+        radiance = lighting_.draw_sky ? Sky(d) : Eigen::Vector3f::Zero();
+      } else {
+        radiance = Shade(d, normal[i], *material[i], options_.shadows ? !occluded[i] : true);
+        const float dist =
+            hits.t[i] * Eigen::Vector3f(packet.dx[i], packet.dy[i], packet.dz[i]).norm();
+        const float transmittance = std::exp(-lighting_.haze_per_m * dist);
+        radiance = radiance * transmittance + HazeColor(d) * (1.0f - transmittance);
+      }
+      radiance *= options_.exposure;
+      out[i].color =
+          Eigen::Vector3f(ToneMap(radiance.x()), ToneMap(radiance.y()), ToneMap(radiance.z()));
+    }
+  }
+
+ private:
+  Eigen::Vector3f SkyGradient(const Eigen::Vector3f& d) const {
+    const float up = std::max(d.z(), 0.0f);
+    const float w = std::sqrt(up);
+    return lighting_.sky_horizon * (1.0f - w) + lighting_.sky_zenith * w;
+  }
+
+  Eigen::Vector3f Sky(const Eigen::Vector3f& d) const {
+    if (d.z() < 0.0f) return lighting_.ground_below_horizon;
+    const float cos_sun = d.dot(lighting_.sun_direction);
+    Eigen::Vector3f c = SkyGradient(d);
+    // Glow around the sun, then the disc itself.
+    c += lighting_.sun_radiance * (0.08f * std::pow(std::max(cos_sun, 0.0f), 32.0f));
+    if (cos_sun > cos_sun_radius_) c += lighting_.sun_radiance * 20.0f;
+    return c;
+  }
+
+  Eigen::Vector3f HazeColor(const Eigen::Vector3f& d) const {
+    const Eigen::Vector3f flat = Eigen::Vector3f(d.x(), d.y(), 0.0f).normalized();
+    return SkyGradient(flat);
+  }
+
+  Eigen::Vector3f Shade(const Eigen::Vector3f& d, const Eigen::Vector3f& n,
+                        const ShadingMaterial& m, bool lit) const {
+    const Eigen::Vector3f& l = lighting_.sun_direction;
+    // Sky-dome ambient: sky above, ground bounce below.
+    const float up = 0.5f + 0.5f * n.z();
+    const Eigen::Vector3f ambient =
+        lighting_.ambient *
+        (SkyGradient(Eigen::Vector3f::UnitZ()) * 0.5f * up + lighting_.sky_horizon * 0.5f * up +
+         lighting_.ground_below_horizon * (1.0f - up));
+    Eigen::Vector3f c = m.albedo.cwiseProduct(ambient);
+    const float n_dot_l = n.dot(l);
+    if (lit && n_dot_l > 0.0f) {
+      c += m.albedo.cwiseProduct(lighting_.sun_radiance) * n_dot_l;
+      if (m.specular > 0.0f) {
+        const Eigen::Vector3f h = (l - d).normalized();
+        const float spec = std::pow(std::max(n.dot(h), 0.0f), m.shininess);
+        // Normalised so a sharper lobe is brighter, not darker.
+        c += lighting_.sun_radiance * (m.specular * spec * (m.shininess + 8.0f) / 25.0f) * n_dot_l;
+      }
+    }
+    return c;
+  }
+
+  const World& world_;
+  const RayTable& rays_;
+  Eigen::Matrix3f rotation_;
+  Eigen::Vector3f origin_;
+  const ShadingTables& shading_;
+  const Lighting& lighting_;
+  const RenderOptions& options_;
+  RayCounters& counters_;
+  float cos_sun_radius_ = 1.0f;
+};
+
+// Stratified jittered positions of `n` = m * m samples inside pixel (x, y).
+void StratifiedPositions(int x, int y, int n, std::uint64_t seed, std::uint64_t pixel, float* u,
+                         float* v) {
+  const int m = SquareRoot(n);
+  CounterRng rng(seed, pixel, "render.aa");
+  for (int j = 0; j < m; ++j) {
+    for (int i = 0; i < m; ++i) {
+      const int k = j * m + i;
+      u[k] = static_cast<float>(x - 0.5 + (i + rng.Uniform()) / m);
+      v[k] = static_cast<float>(y - 0.5 + (j + rng.Uniform()) / m);
+    }
+  }
+}
+
+// Averages `n` samples of one pixel, traced 16 at a time.
+Eigen::Vector3f SuperSample(const Tracer& tracer, int x, int y, int n, std::uint64_t seed,
+                            std::uint64_t pixel) {
+  std::vector<float> u(n), v(n);
+  StratifiedPositions(x, y, n, seed, pixel, u.data(), v.data());
+  Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+  int valid = 0;
+  Sample samples[16];
+  for (int start = 0; start < n; start += 16) {
+    const int count = std::min(16, n - start);
+    tracer.Trace(&u[start], &v[start], count, samples);
+    for (int i = 0; i < count; ++i) {
+      if (!samples[i].valid) continue;
+      sum += samples[i].color;
+      ++valid;
+    }
+  }
+  return valid > 0 ? Eigen::Vector3f(sum / static_cast<float>(valid)) : Eigen::Vector3f::Zero();
+}
+
+std::uint8_t ToByte(float display_linear) {
+  const float c = SrgbEncode(std::clamp(display_linear, 0.0f, 1.0f));
+  return static_cast<std::uint8_t>(std::lround(c * 255.0f));
+}
+
+}  // namespace
+
+ShadingMaterial ShadingMaterial::FromMetallicRoughness(const Eigen::Vector3f& base_color,
+                                                       float metallic, float roughness) {
+  ShadingMaterial m;
+  const float r = std::clamp(roughness, 0.02f, 1.0f);
+  m.albedo = base_color * (1.0f - 0.5f * metallic);
+  m.specular = (0.04f + 0.5f * metallic) * (1.0f - r) * 4.0f;
+  m.shininess = std::clamp(2.0f / (r * r * r * r) - 2.0f, 2.0f, 2000.0f);
+  return m;
+}
+
+void Lighting::Check() const {
+  if (!(std::abs(sun_direction.norm() - 1.0f) < 1e-3f)) {
+    throw std::invalid_argument("Lighting: sun_direction must be a unit vector");
+  }
+  if (!(haze_per_m >= 0.0f) || !(ambient >= 0.0f) || !(sun_angular_radius > 0.0f)) {
+    throw std::invalid_argument("Lighting: haze, ambient and sun radius must be non-negative");
+  }
+}
+
+void RenderOptions::Check() const {
+  if (spp < 1 || SquareRoot(spp) < 0)
+    throw std::invalid_argument("RenderOptions: spp must be a square");
+  if (edge_spp < 1 || SquareRoot(edge_spp) < 0) {
+    throw std::invalid_argument("RenderOptions: edge_spp must be a square");
+  }
+  if (!(exposure > 0.0f)) throw std::invalid_argument("RenderOptions: exposure must be positive");
+  if (!(edge_luminance >= 0.0f) || !(edge_depth >= 0.0f)) {
+    throw std::invalid_argument("RenderOptions: edge thresholds must be non-negative");
+  }
+}
+
+RenderResult Render(const World& world, const RayTable& rays,
+                    const Eigen::Isometry3d& world_from_cam, const ShadingTables& shading,
+                    const Lighting& lighting, const RenderOptions& options) {
+  options.Check();
+  lighting.Check();
+  if (shading.car_materials.empty() && world.num_cars() > 0) {
+    throw std::invalid_argument("Render: no car materials");
+  }
+  const int w = rays.width();
+  const int h = rays.height();
+  RayCounters counters;
+  const Tracer tracer(world, rays, world_from_cam, shading, lighting, options, counters);
+
+  // Pass 1: the centre of every pixel, 4x4 pixels per packet, 16x16-pixel tiles.
+  std::vector<Sample> centre(static_cast<std::size_t>(w) * h);
+  const int tiles_x = (w + kTile - 1) / kTile;
+  const int tiles_y = (h + kTile - 1) / kTile;
+  tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y), [&](const auto& range) {
+    for (int tile = range.begin(); tile != range.end(); ++tile) {
+      const int x0 = (tile % tiles_x) * kTile;
+      const int y0 = (tile / tiles_x) * kTile;
+      for (int by = y0; by < std::min(y0 + kTile, h); by += 4) {
+        for (int bx = x0; bx < std::min(x0 + kTile, w); bx += 4) {
+          float u[16], v[16];
+          int px[16], py[16];
+          int n = 0;
+          for (int j = 0; j < 4; ++j) {
+            for (int i = 0; i < 4; ++i) {
+              if (bx + i >= w || by + j >= h) continue;
+              px[n] = bx + i;
+              py[n] = by + j;
+              u[n] = static_cast<float>(bx + i);
+              v[n] = static_cast<float>(by + j);
+              ++n;
+            }
+          }
+          Sample samples[16];
+          tracer.Trace(u, v, n, samples);
+          for (int k = 0; k < n; ++k) {
+            centre[static_cast<std::size_t>(py[k]) * w + px[k]] = samples[k];
+          }
+        }
+      }
+    }
+  });
+
+  // Pass 2: edges, then the final samples of every pixel.
+  RenderResult result;
+  result.rgb = Image<std::uint8_t>(w, h, 3);
+  result.depth = Image<float>(w, h, 1, kInf);
+  result.ids = Image<std::uint16_t>(w, h, 1, 0);
+  std::atomic<std::uint64_t> edge_pixels{0};
+  std::atomic<std::uint64_t> invalid_pixels{0};
+  auto is_edge = [&](int x, int y) {
+    const Sample& c = centre[static_cast<std::size_t>(y) * w + x];
+    const float luma = Luma(c.color);
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int nx = x + dx;
+        const int ny = y + dy;
+        if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+        const Sample& s = centre[static_cast<std::size_t>(ny) * w + nx];
+        if (s.key != c.key || s.valid != c.valid) return true;
+        if (std::abs(Luma(s.color) - luma) > options.edge_luminance) return true;
+        if (std::isfinite(c.depth) &&
+            std::abs(s.depth - c.depth) > options.edge_depth * std::min(s.depth, c.depth)) {
+          return true;
+        }
+      }
+    }
+    return false;
+  };
+  tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const auto& range) {
+    for (int y = range.begin(); y != range.end(); ++y) {
+      for (int x = 0; x < w; ++x) {
+        const std::size_t pixel = static_cast<std::size_t>(y) * w + x;
+        const Sample& c = centre[pixel];
+        if (!c.valid) invalid_pixels.fetch_add(1, std::memory_order_relaxed);
+        result.depth.at(x, y) = c.depth;
+        result.ids.at(x, y) = c.car >= 0 ? static_cast<std::uint16_t>(c.car + 1) : 0;
+        int n = options.spp;
+        if (!options.adaptive) {
+          n = options.edge_spp;
+        } else if (is_edge(x, y)) {
+          n = options.edge_spp;
+          edge_pixels.fetch_add(1, std::memory_order_relaxed);
+        }
+        const Eigen::Vector3f color =
+            n == 1 ? c.color : SuperSample(tracer, x, y, n, options.seed, pixel);
+        for (int k = 0; k < 3; ++k) result.rgb.at(x, y, k) = ToByte(color[k]);
+      }
+    }
+  });
+  result.stats.primary_rays = counters.primary_rays.load();
+  result.stats.shadow_rays = counters.shadow_rays.load();
+  result.stats.edge_pixels = edge_pixels.load();
+  result.stats.invalid_pixels = invalid_pixels.load();
+  return result;
+}
+
+}  // namespace sparksim

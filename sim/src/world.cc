@@ -1,0 +1,280 @@
+// All Embree calls of the project. RAII handles own the device, scenes and geometries.
+#include "sparksim/world.h"
+
+#include <embree3/rtcore.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace sparksim {
+namespace {
+
+// Embree reports errors through a C callback, which must not throw: the message is kept
+// and CheckDevice() rethrows it once the call has returned.
+void RecordDeviceError(void* user, RTCError /*code*/, const char* message) {
+  *static_cast<std::string*>(user) = message ? message : "unknown error";
+}
+
+struct DeviceDeleter {
+  void operator()(RTCDevice d) const { rtcReleaseDevice(d); }
+};
+struct SceneDeleter {
+  void operator()(RTCScene s) const { rtcReleaseScene(s); }
+};
+struct GeometryDeleter {
+  void operator()(RTCGeometry g) const { rtcReleaseGeometry(g); }
+};
+using DeviceHandle = std::unique_ptr<RTCDeviceTy, DeviceDeleter>;
+using SceneHandle = std::unique_ptr<RTCSceneTy, SceneDeleter>;
+using GeometryHandle = std::unique_ptr<RTCGeometryTy, GeometryDeleter>;
+
+void CheckDevice(RTCDevice device, const char* what, std::string* last_error = nullptr) {
+  const RTCError err = rtcGetDeviceError(device);
+  if (err != RTC_ERROR_NONE) {
+    throw std::runtime_error(std::string("Embree error ") + std::to_string(static_cast<int>(err)) +
+                             " while " + what +
+                             (last_error && !last_error->empty() ? ": " + *last_error : ""));
+  }
+}
+
+// A triangle-mesh scene with one geometry, committed.
+SceneHandle BuildMeshScene(RTCDevice device, const TriangleMesh& mesh) {
+  SceneHandle scene(rtcNewScene(device));
+  rtcSetSceneFlags(scene.get(), RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(scene.get(), RTC_BUILD_QUALITY_HIGH);
+  if (!mesh.triangles.empty()) {
+    GeometryHandle geom(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE));
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom.get(), RTC_BUFFER_TYPE_VERTEX, 0,
+                                                          RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                          mesh.vertices.size()));
+    for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+      v[3 * i + 0] = mesh.vertices[i].x();
+      v[3 * i + 1] = mesh.vertices[i].y();
+      v[3 * i + 2] = mesh.vertices[i].z();
+    }
+    auto* idx = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(geom.get(), RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                3 * sizeof(unsigned), mesh.triangles.size()));
+    for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
+      for (int k = 0; k < 3; ++k) idx[3 * i + k] = static_cast<unsigned>(mesh.triangles[i][k]);
+    }
+    rtcSetGeometryBuildQuality(geom.get(), RTC_BUILD_QUALITY_HIGH);
+    rtcCommitGeometry(geom.get());
+    rtcAttachGeometryByID(scene.get(), geom.get(), 0);
+  }
+  rtcCommitScene(scene.get());
+  CheckDevice(device, "building a mesh scene");
+  return scene;
+}
+
+void SetInstanceTransform(RTCGeometry inst, const Eigen::Isometry3d& world_from_object) {
+  float xfm[12];  // 3x4 column-major
+  const Eigen::Matrix<double, 3, 4> m = world_from_object.matrix().topRows<3>();
+  for (int c = 0; c < 4; ++c) {
+    for (int r = 0; r < 3; ++r) xfm[3 * c + r] = static_cast<float>(m(r, c));
+  }
+  rtcSetGeometryTransform(inst, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, xfm);
+  rtcCommitGeometry(inst);
+}
+
+}  // namespace
+
+void WorldOptions::Check() const {
+  if (build_threads < 0) throw std::invalid_argument("WorldOptions: build_threads must be >= 0");
+}
+
+struct World::Impl {
+  DeviceHandle device;
+  SceneHandle static_scene;
+  SceneHandle car_scene;
+  SceneHandle top;
+  std::vector<GeometryHandle> car_instances;  // geometry ID i + 1 is car i
+  std::vector<Eigen::Matrix3f> car_rotation;  // world_from_car rotations, for normals
+  std::size_t geometry_bytes = 0;
+  std::string last_error;  // written by RecordDeviceError
+};
+
+// Geometry IDs in the top-level scene: 0 is the static scene's instance, 1 + i is car i.
+constexpr unsigned kStaticInstanceId = 0;
+
+World::World(const TriangleMesh& static_mesh, const TriangleMesh& car_mesh,
+             const WorldOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  options.Check();
+  const std::string config =
+      options.build_threads > 0 ? "threads=" + std::to_string(options.build_threads) : "";
+  impl_->device.reset(rtcNewDevice(config.c_str()));
+  if (!impl_->device) throw std::runtime_error("Embree: cannot create a device");
+  rtcSetDeviceErrorFunction(impl_->device.get(), RecordDeviceError, &impl_->last_error);
+  RTCDevice device = impl_->device.get();
+  impl_->static_scene = BuildMeshScene(device, static_mesh);
+  impl_->car_scene = BuildMeshScene(device, car_mesh);
+  impl_->geometry_bytes =
+      (static_mesh.vertices.size() + car_mesh.vertices.size()) * 3 * sizeof(float) +
+      (static_mesh.triangles.size() + car_mesh.triangles.size()) * 3 * sizeof(unsigned);
+  SetCars({});
+}
+
+World::~World() = default;
+
+void World::SetCars(std::span<const Eigen::Isometry3d> world_from_car) {
+  RTCDevice device = impl_->device.get();
+  world_from_car_.assign(world_from_car.begin(), world_from_car.end());
+  // A fresh top-level scene: N + 1 instances, so the rebuild is trivial.
+  impl_->top.reset(rtcNewScene(device));
+  rtcSetSceneFlags(impl_->top.get(), RTC_SCENE_FLAG_ROBUST);
+  GeometryHandle static_instance(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE));
+  rtcSetGeometryInstancedScene(static_instance.get(), impl_->static_scene.get());
+  SetInstanceTransform(static_instance.get(), Eigen::Isometry3d::Identity());
+  rtcAttachGeometryByID(impl_->top.get(), static_instance.get(), kStaticInstanceId);
+  impl_->car_instances.clear();
+  impl_->car_rotation.clear();
+  for (std::size_t i = 0; i < world_from_car_.size(); ++i) {
+    GeometryHandle inst(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE));
+    rtcSetGeometryInstancedScene(inst.get(), impl_->car_scene.get());
+    SetInstanceTransform(inst.get(), world_from_car_[i]);
+    rtcAttachGeometryByID(impl_->top.get(), inst.get(), static_cast<unsigned>(i + 1));
+    impl_->car_rotation.push_back(world_from_car_[i].linear().cast<float>());
+    impl_->car_instances.push_back(std::move(inst));
+  }
+  rtcCommitScene(impl_->top.get());
+  CheckDevice(device, "placing the cars", &impl_->last_error);
+}
+
+namespace {
+
+// Car index from the instance ID Embree reports (-1: static scene).
+int CarFromInstance(unsigned inst_id) {
+  return inst_id == kStaticInstanceId ? -1 : static_cast<int>(inst_id) - 1;
+}
+
+}  // namespace
+
+std::optional<RayHit> World::Intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
+                                       float tnear, float tfar) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh;
+  rh.ray.org_x = origin.x();
+  rh.ray.org_y = origin.y();
+  rh.ray.org_z = origin.z();
+  rh.ray.dir_x = dir.x();
+  rh.ray.dir_y = dir.y();
+  rh.ray.dir_z = dir.z();
+  rh.ray.tnear = tnear;
+  rh.ray.tfar = tfar;
+  rh.ray.time = 0.0f;
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->top.get(), &context, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+  RayHit hit;
+  hit.t = rh.ray.tfar;
+  hit.car = CarFromInstance(rh.hit.instID[0]);
+  hit.primitive = rh.hit.primID;
+  hit.u = rh.hit.u;
+  hit.v = rh.hit.v;
+  // Embree reports the normal in the instanced object's space.
+  Eigen::Vector3f n(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+  if (hit.car >= 0) n = impl_->car_rotation[hit.car] * n;
+  hit.normal = n.normalized();
+  return hit;
+}
+
+bool World::Occluded(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
+                     float tfar) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRay ray;
+  ray.org_x = origin.x();
+  ray.org_y = origin.y();
+  ray.org_z = origin.z();
+  ray.dir_x = dir.x();
+  ray.dir_y = dir.y();
+  ray.dir_z = dir.z();
+  ray.tnear = tnear;
+  ray.tfar = tfar;
+  ray.time = 0.0f;
+  ray.mask = 0xFFFFFFFFu;
+  ray.id = 0;
+  ray.flags = 0;
+  rtcOccluded1(impl_->top.get(), &context, &ray);
+  return ray.tfar == -std::numeric_limits<float>::infinity();
+}
+
+void World::Intersect16(const RayPacket16& rays, HitPacket16& hits) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  alignas(64) RTCRayHit16 rh;
+  std::memcpy(rh.ray.org_x, rays.ox, sizeof(rays.ox));
+  std::memcpy(rh.ray.org_y, rays.oy, sizeof(rays.oy));
+  std::memcpy(rh.ray.org_z, rays.oz, sizeof(rays.oz));
+  std::memcpy(rh.ray.dir_x, rays.dx, sizeof(rays.dx));
+  std::memcpy(rh.ray.dir_y, rays.dy, sizeof(rays.dy));
+  std::memcpy(rh.ray.dir_z, rays.dz, sizeof(rays.dz));
+  std::memcpy(rh.ray.tnear, rays.tnear, sizeof(rays.tnear));
+  std::memcpy(rh.ray.tfar, rays.tfar, sizeof(rays.tfar));
+  for (int i = 0; i < 16; ++i) {
+    rh.ray.time[i] = 0.0f;
+    rh.ray.mask[i] = 0xFFFFFFFFu;
+    rh.ray.id[i] = static_cast<unsigned>(i);
+    rh.ray.flags[i] = 0;
+    rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+  }
+  rtcIntersect16(rays.valid, impl_->top.get(), &context, &rh);
+  for (int i = 0; i < 16; ++i) {
+    if (!rays.valid[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) {
+      hits.t[i] = std::numeric_limits<float>::infinity();
+      hits.car[i] = kNoHit;
+      hits.primitive[i] = 0;
+      hits.nx[i] = hits.ny[i] = hits.nz[i] = 0.0f;
+      continue;
+    }
+    const int car = CarFromInstance(rh.hit.instID[0][i]);
+    Eigen::Vector3f n(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]);
+    if (car >= 0) n = impl_->car_rotation[car] * n;
+    n.normalize();
+    hits.t[i] = rh.ray.tfar[i];
+    hits.car[i] = car;
+    hits.primitive[i] = rh.hit.primID[i];
+    hits.nx[i] = n.x();
+    hits.ny[i] = n.y();
+    hits.nz[i] = n.z();
+  }
+}
+
+void World::Occluded16(const RayPacket16& rays, bool occluded[16]) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  alignas(64) RTCRay16 ray;
+  std::memcpy(ray.org_x, rays.ox, sizeof(rays.ox));
+  std::memcpy(ray.org_y, rays.oy, sizeof(rays.oy));
+  std::memcpy(ray.org_z, rays.oz, sizeof(rays.oz));
+  std::memcpy(ray.dir_x, rays.dx, sizeof(rays.dx));
+  std::memcpy(ray.dir_y, rays.dy, sizeof(rays.dy));
+  std::memcpy(ray.dir_z, rays.dz, sizeof(rays.dz));
+  std::memcpy(ray.tnear, rays.tnear, sizeof(rays.tnear));
+  std::memcpy(ray.tfar, rays.tfar, sizeof(rays.tfar));
+  for (int i = 0; i < 16; ++i) {
+    ray.time[i] = 0.0f;
+    ray.mask[i] = 0xFFFFFFFFu;
+    ray.id[i] = static_cast<unsigned>(i);
+    ray.flags[i] = 0;
+  }
+  rtcOccluded16(rays.valid, impl_->top.get(), &context, &ray);
+  for (int i = 0; i < 16; ++i) {
+    occluded[i] = rays.valid[i] && ray.tfar[i] == -std::numeric_limits<float>::infinity();
+  }
+}
+
+std::size_t World::geometry_bytes() const { return impl_->geometry_bytes; }
+
+}  // namespace sparksim

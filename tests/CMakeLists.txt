@@ -1,0 +1,47 @@
+# Unit tests (GoogleTest) and end-to-end tests of the sparksim binary (CTest).
+include(GoogleTest)
+
+add_executable(sparksim_tests
+  camera_test.cc
+  yaml_reader_test.cc
+  asset_test.cc
+  eav24_generator_test.cc
+  renderer_test.cc
+  world_test.cc
+)
+target_link_libraries(sparksim_tests PRIVATE sparksim_sim sparksim_assets GTest::gtest_main GTest::gmock
+                                             assimp::assimp)
+target_compile_definitions(sparksim_tests PRIVATE
+  SPARKSIM_SOURCE_DIR="${SPARKSIM_SOURCE_DIR}"
+  SPARKSIM_BINARY="$<TARGET_FILE:sparksim>")
+gtest_discover_tests(sparksim_tests DISCOVERY_TIMEOUT 60)
+
+# End-to-end tests of the command-line contract (exit codes and messages).
+set(SPARKSIM_EXE $<TARGET_FILE:sparksim>)
+set(EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/cli_expect.sh)
+set(CLI_OUT ${CMAKE_BINARY_DIR}/cli_test_out)
+file(MAKE_DIRECTORY ${CLI_OUT})
+
+# The committed car is what the generator builds today.
+add_test(NAME asset_glb_up_to_date
+  COMMAND sh -c "\"$1\" asset build --out \"$2\" && cmp \"$2\" \"$3\" || \
+{ echo 'assets/eav24/eav24.glb is stale: run sparksim asset build --out assets/eav24/eav24.glb'; exit 1; }"
+          sh ${SPARKSIM_EXE} ${CLI_OUT}/eav24.glb ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb)
+add_test(NAME cli_asset_info
+  COMMAND ${EXPECT} 0 "\"name\": \"wheel_front_left\"" ${SPARKSIM_EXE} asset info
+          ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb)
+add_test(NAME cli_asset_info_missing_file
+  COMMAND ${EXPECT} 2 "/nonexistent/car.glb" ${SPARKSIM_EXE} asset info /nonexistent/car.glb)
+add_test(NAME cli_asset_info_bad_scale
+  COMMAND ${EXPECT} 2 "scale" ${SPARKSIM_EXE} asset info --scale -1
+          ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb)
+add_test(NAME cli_asset_project
+  COMMAND ${EXPECT} 0 "\"in_image\": true" ${SPARKSIM_EXE} asset project
+          ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb
+          --camera ${SPARKSIM_SOURCE_DIR}/assets/cameras/eav24_front_left.yaml --distance-m 20)
+add_test(NAME cli_asset_project_bad_camera_key
+  COMMAND ${EXPECT} 2 "bad_camera.yaml:2: key 'focal_px'" ${SPARKSIM_EXE} asset project
+          ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb
+          --camera ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/bad_camera.yaml)
+add_test(NAME cli_unknown_subcommand COMMAND ${EXPECT} 2 "" ${SPARKSIM_EXE} frobnicate)
+add_test(NAME cli_help COMMAND ${EXPECT} 0 "asset" ${SPARKSIM_EXE} --help)

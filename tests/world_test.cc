@@ -1,0 +1,114 @@
+// The Embree world: closest hits, instancing, normals and occlusion on hand-built scenes.
+#include "sparksim/world.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "test_meshes.h"
+
+namespace sparksim {
+namespace {
+
+using testing::AddBox;
+using testing::AddGroundSquare;
+
+TEST(WorldTest, HitsTheGroundAtTheClosedFormDistance) {
+  TriangleMesh ground;
+  AddGroundSquare(ground, 1000.0f);
+  World world(ground, TriangleMesh{});
+  const Eigen::Vector3f dir = Eigen::Vector3f(1.0f, 0.2f, -0.1f);
+  const std::optional<RayHit> hit = world.Intersect({0, 0, 2}, dir, 0.0f, 1e9f);
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_NEAR(hit->t, 20.0f, 1e-4f);  // z: 2 - 0.1 t = 0
+  EXPECT_EQ(hit->car, -1);
+  EXPECT_NEAR(hit->normal.z(), 1.0f, 1e-6f);  // wound counter-clockwise from above
+  EXPECT_FALSE(world.Intersect({0, 0, 2}, dir, 0.0f, 19.9f).has_value());
+  EXPECT_TRUE(world.Occluded({0, 0, 2}, dir, 0.0f, 20.1f));
+  EXPECT_FALSE(world.Occluded({0, 0, 2}, dir, 0.0f, 19.9f));
+}
+
+TEST(WorldTest, CarsAreInstancesOfOneMesh) {
+  TriangleMesh car;
+  AddBox(car, {-1, -0.5f, 0}, {1, 0.5f, 1});
+  World world(TriangleMesh{}, car);
+  // Car 0 at x = 10, car 1 at x = 20 turned by 90 degrees (its length now along y).
+  Eigen::Isometry3d a = Eigen::Isometry3d::Identity();
+  a.translation() = Eigen::Vector3d(10, 0, 0);
+  Eigen::Isometry3d b = Eigen::Isometry3d::Identity();
+  b.translation() = Eigen::Vector3d(20, 0, 0);
+  b.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const std::vector<Eigen::Isometry3d> cars = {a, b};
+  world.SetCars(cars);
+  EXPECT_EQ(world.num_cars(), 2);
+  const std::optional<RayHit> first = world.Intersect({0, 0, 0.5f}, {1, 0, 0}, 0.0f, 1e9f);
+  ASSERT_TRUE(first.has_value());
+  EXPECT_EQ(first->car, 0);
+  EXPECT_NEAR(first->t, 9.0f, 1e-5f);
+  EXPECT_NEAR(first->normal.x(), -1.0f, 1e-6f);
+  // Past car 0 (start behind it): car 1 is 1 m long along x after the rotation.
+  const std::optional<RayHit> second = world.Intersect({15, 0, 0.5f}, {1, 0, 0}, 0.0f, 1e9f);
+  ASSERT_TRUE(second.has_value());
+  EXPECT_EQ(second->car, 1);
+  EXPECT_NEAR(second->t, 4.5f, 1e-5f);
+  // From the side, car 1 shows its rotated end face: normal in the world frame is -y.
+  const std::optional<RayHit> side = world.Intersect({20, -10, 0.5f}, {0, 1, 0}, 0.0f, 1e9f);
+  ASSERT_TRUE(side.has_value());
+  EXPECT_EQ(side->car, 1);
+  EXPECT_NEAR(side->t, 9.0f, 1e-5f);
+  EXPECT_NEAR(side->normal.y(), -1.0f, 1e-5f);
+  // Moving the cars changes only the instances.
+  world.SetCars(std::vector<Eigen::Isometry3d>{b});
+  const std::optional<RayHit> moved = world.Intersect({0, 0, 0.5f}, {1, 0, 0}, 0.0f, 1e9f);
+  ASSERT_TRUE(moved.has_value());
+  EXPECT_EQ(moved->car, 0);
+  EXPECT_NEAR(moved->t, 19.5f, 1e-5f);
+}
+
+TEST(WorldTest, PacketsAgreeWithSingleRays) {
+  TriangleMesh ground;
+  AddGroundSquare(ground, 500.0f);
+  TriangleMesh car;
+  AddBox(car, {-2.6f, -0.95f, 0}, {2.6f, 0.95f, 0.96f});
+  World world(ground, car);
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = Eigen::Vector3d(30, 1, 0);
+  world.SetCars(std::vector<Eigen::Isometry3d>{pose});
+  RayPacket16 rays;
+  for (int i = 0; i < 16; ++i) {
+    rays.ox[i] = 0;
+    rays.oy[i] = 0;
+    rays.oz[i] = 0.66f;
+    rays.dx[i] = 1;
+    rays.dy[i] = -0.1f + 0.02f * i;
+    rays.dz[i] = -0.02f + 0.002f * i;
+    rays.tnear[i] = 0;
+    rays.tfar[i] = 1e9f;
+    rays.valid[i] = i == 5 ? 0 : -1;
+  }
+  HitPacket16 hits;
+  world.Intersect16(rays, hits);
+  bool occluded[16];
+  world.Occluded16(rays, occluded);
+  int car_hits = 0;
+  for (int i = 0; i < 16; ++i) {
+    const std::optional<RayHit> single = world.Intersect(
+        {rays.ox[i], rays.oy[i], rays.oz[i]}, {rays.dx[i], rays.dy[i], rays.dz[i]}, 0, 1e9f);
+    if (i == 5) {
+      EXPECT_EQ(hits.car[i], kNoHit);
+      EXPECT_FALSE(occluded[i]);
+      continue;
+    }
+    ASSERT_EQ(single.has_value(), hits.car[i] != kNoHit) << i;
+    EXPECT_EQ(occluded[i], single.has_value()) << i;
+    if (!single) continue;
+    EXPECT_EQ(single->car, hits.car[i]);
+    EXPECT_FLOAT_EQ(single->t, hits.t[i]);
+    EXPECT_EQ(single->primitive, hits.primitive[i]);
+    car_hits += single->car == 0;
+  }
+  EXPECT_GE(car_hits, 3);
+}
+
+}  // namespace
+}  // namespace sparksim
