@@ -3,9 +3,11 @@
 add_library(sparksim_geometry
   geometry/src/camera.cc
   geometry/src/keypoints.cc
+  geometry/src/labels.cc
 )
 target_include_directories(sparksim_geometry PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/geometry/include)
-target_link_libraries(sparksim_geometry PUBLIC Eigen3::Eigen opencv_core opencv_calib3d)
+target_link_libraries(sparksim_geometry PUBLIC Eigen3::Eigen opencv_core opencv_calib3d
+                                         nlohmann_json::nlohmann_json)
 
 # sparksim_sim: inputs, assets, world, rendering and labels.
 add_library(sparksim_sim
@@ -13,10 +15,16 @@ add_library(sparksim_sim
   src/asset_gltf.cc
   src/asset_assimp.cc
   src/camera_io.cc
+  src/convex_hull.cc
   src/error.cc
   src/file_util.cc
   src/image_io.cc
+  src/labeler.cc
+  src/overlay.cc
   src/renderer.cc
+  src/stage.cc
+  src/track.cc
+  src/track_geometry.cc
   src/world.cc
   src/yaml_reader.cc
 )
@@ -26,12 +34,13 @@ target_include_directories(sparksim_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_compile_definitions(sparksim_sim PRIVATE TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE
                                                 TINYGLTF_NO_EXTERNAL_IMAGE)
 target_link_libraries(sparksim_sim
-  PUBLIC sparksim_geometry yaml-cpp nlohmann_json::nlohmann_json TBB::tbb
+  PUBLIC sparksim_geometry yaml-cpp nlohmann_json::nlohmann_json TBB::tbb opencv_imgproc
   PRIVATE assimp::assimp embree OpenImageIO::OpenImageIO)
 
 # The command-line tool.
 add_executable(sparksim
   app/main.cc
   app/cmd_asset.cc
+  app/cmd_render.cc
 )
-target_link_libraries(sparksim PRIVATE sparksim_sim sparksim_assets CLI11::CLI11)
+target_link_libraries(sparksim PRIVATE sparksim_sim sparksim_assets CLI11::CLI11 TBB::tbb)

@@ -6,7 +6,9 @@ add_executable(sparksim_tests
   yaml_reader_test.cc
   asset_test.cc
   eav24_generator_test.cc
+  labeler_test.cc
   renderer_test.cc
+  track_test.cc
   world_test.cc
 )
 target_link_libraries(sparksim_tests PRIVATE sparksim_sim sparksim_assets GTest::gtest_main GTest::gmock

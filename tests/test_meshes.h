@@ -75,3 +75,27 @@ inline void AddSphere(TriangleMesh& mesh, const Eigen::Vector3f& centre, float r
 }
 
 }  // namespace sparksim::testing
+
+namespace sparksim::testing {
+
+// A box-shaped "car" (length along x, width along y, height along z, origin at the bottom
+// centre) whose 9 keypoints lie on its faces: wheels at the centres of the side faces' four
+// quarters, the top camera at the centre of the top face, the wings at the four top corners
+// (front left/right at +x, rear at -x).
+inline CarAsset BoxCar(float length, float width, float height) {
+  CarAsset car;
+  car.name = "box";
+  AddBox(car.mesh, {-length / 2, -width / 2, 0.0f}, {length / 2, width / 2, height});
+  car.materials = {Material{}};
+  car.parts = {MeshPart{"body", 0, 0, static_cast<std::uint32_t>(car.mesh.triangles.size())}};
+  const double l = length / 2, w = width / 2, h = height;
+  car.keypoints = {Eigen::Vector3d(l / 2, w, h / 4),  Eigen::Vector3d(l / 2, -w, h / 4),
+                   Eigen::Vector3d(-l / 2, w, h / 4), Eigen::Vector3d(-l / 2, -w, h / 4),
+                   Eigen::Vector3d(0, 0, h),          Eigen::Vector3d(l, w, h),
+                   Eigen::Vector3d(l, -w, h),         Eigen::Vector3d(-l, w, h),
+                   Eigen::Vector3d(-l, -w, h)};
+  car.dims = {length, width, height};
+  return car;
+}
+
+}  // namespace sparksim::testing

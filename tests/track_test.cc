@@ -4,8 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
-#include <fstream>
+#include <functional>
 #include <map>
 #include <numbers>
 #include <optional>
@@ -629,6 +630,38 @@ TEST(TrackGeometryTest, RoadSurfacePointsLieOnRoadTriangles) {
       // Seen from above, counter-clockwise: the normal points up.
       EXPECT_GT(caster.Normal(hit->triangle).z(), 0.9) << name;
     }
+  }
+}
+
+TEST(TrackGeometryTest, ArcsAreTessellatedWithinTheChordTolerance) {
+  // A left-hand hairpin without kerbs (which would force 1 m steps); the outside (right) has
+  // 8 m of run-off and a wall.
+  const Scene scene = LoadSceneFromString(
+      "track: {width: 12}\nright:\n  runoff: [{surface: grass, width: 8}]\n"
+      "  barrier: {type: wall}\nsegments:\n  - {type: arc, radius: 25, angle_deg: 180}\n",
+      "hairpin.yaml");
+  const TrackGeometryOptions options;
+  const StaticGeometry geometry = BuildTrackGeometry(scene, options);
+  const RayCaster caster(geometry);
+  const double hw = scene.track.half_width();
+  const double wall = hw + scene.roadside[0].right.BarrierOffset();
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> s_dist(0.0, scene.track.length());
+  for (int i = 0; i < 200; ++i) {
+    const double s = s_dist(random);
+    // Chords cut inside the outer edge: a point just inside the true edge is still road.
+    const Eigen::Vector3d edge = scene.track.WorldPoint(s, -(hw - options.max_chord_error_m));
+    const std::optional<Hit> down =
+        caster.Cast(edge + Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ(), 10.0);
+    ASSERT_TRUE(down);
+    EXPECT_TRUE(StartsWith(caster.MaterialName(down->triangle), "edge_line")) << s;
+    // The wall face is within the tolerance of its true distance.
+    const Eigen::Isometry3d pose = scene.track.WorldFromTrack(s);
+    const std::optional<Hit> out =
+        caster.Cast(pose.translation() + 0.5 * pose.linear().col(2), -pose.linear().col(1), 100.0);
+    ASSERT_TRUE(out);
+    EXPECT_LE(out->t, wall + 1e-6) << s;
+    EXPECT_GE(out->t, wall - options.max_chord_error_m) << s;
   }
 }
 

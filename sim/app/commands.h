@@ -9,5 +9,6 @@
 namespace sparksim {
 
 void RegisterAssetCommands(CLI::App& app, int& exit_code);
+void RegisterRenderCommand(CLI::App& app, int& exit_code);
 
 }  // namespace sparksim

@@ -261,14 +261,19 @@ std::uint8_t ToByte(float display_linear) {
 
 }  // namespace
 
-ShadingMaterial ShadingMaterial::FromMetallicRoughness(const Eigen::Vector3f& base_color,
-                                                       float metallic, float roughness) {
+ShadingMaterial ShadingMaterial::FromPbr(const Eigen::Vector3f& base_color, float f0,
+                                         float roughness, float metallic) {
   ShadingMaterial m;
   const float r = std::clamp(roughness, 0.02f, 1.0f);
   m.albedo = base_color * (1.0f - 0.5f * metallic);
-  m.specular = (0.04f + 0.5f * metallic) * (1.0f - r) * 4.0f;
+  m.specular = (f0 + (0.5f - f0) * metallic) * (1.0f - r) * 4.0f;
   m.shininess = std::clamp(2.0f / (r * r * r * r) - 2.0f, 2.0f, 2000.0f);
   return m;
+}
+
+ShadingMaterial ShadingMaterial::FromMetallicRoughness(const Eigen::Vector3f& base_color,
+                                                       float metallic, float roughness) {
+  return FromPbr(base_color, 0.04f, roughness, metallic);
 }
 
 void Lighting::Check() const {

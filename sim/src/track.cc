@@ -36,8 +36,8 @@ double TrackSegment::Curvature() const {
   return angle > 0.0 ? 1.0 / radius : -1.0 / radius;
 }
 
-Track::Track(const TrackStart& start, std::vector<TrackSegment> segments, double width,
-             bool closed, double transition_m)
+Track::Track(const TrackStart& start, std::vector<TrackSegment> segments, double width, bool closed,
+             double transition_m)
     : start_(start),
       segments_(std::move(segments)),
       width_(width),
@@ -94,11 +94,10 @@ Track::Track(const TrackStart& start, std::vector<TrackSegment> segments, double
     const Eigen::Vector3d gap = ClosureGap();
     const double heading_gap = ClosureHeadingGap();
     if (gap.norm() > kClosureTolerance || std::abs(heading_gap) > kClosureHeadingTolerance) {
-      throw std::invalid_argument(
-          "the closed track does not close: its end is " + Num(gap.norm()) +
-          " m from its start (dx " + Num(gap.x()) + ", dy " + Num(gap.y()) + ", dz " +
-          Num(gap.z()) + ") and its heading is off by " + Num(heading_gap / kDeg) +
-          " deg (tolerance 0.01 m and 0.01 deg)");
+      throw std::invalid_argument("the closed track does not close: its end is " + Num(gap.norm()) +
+                                  " m from its start (dx " + Num(gap.x()) + ", dy " + Num(gap.y()) +
+                                  ", dz " + Num(gap.z()) + ") and its heading is off by " +
+                                  Num(heading_gap / kDeg) + " deg (tolerance 0.01 m and 0.01 deg)");
     }
   }
 }
@@ -134,8 +133,7 @@ Track::Profile Track::BuildProfile(const std::vector<double>& values) const {
   }
   p.integral.assign(p.s.size(), 0.0);
   for (std::size_t k = 1; k < p.s.size(); ++k) {
-    p.integral[k] =
-        p.integral[k - 1] + (p.s[k] - p.s[k - 1]) * 0.5 * (p.value[k - 1] + p.value[k]);
+    p.integral[k] = p.integral[k - 1] + (p.s[k] - p.s[k - 1]) * 0.5 * (p.value[k - 1] + p.value[k]);
   }
   return p;
 }
@@ -168,8 +166,8 @@ double Track::WrapS(double s) const {
     return r;
   }
   if (!(s >= 0.0 && s <= length_)) {
-    throw std::out_of_range("s = " + Num(s) + " m lies outside the open track [0, " +
-                            Num(length_) + "] m");
+    throw std::out_of_range("s = " + Num(s) + " m lies outside the open track [0, " + Num(length_) +
+                            "] m");
   }
   return s;
 }
@@ -280,8 +278,8 @@ TrackCoordinates Track::ProjectToTrack(const Eigen::Vector3d& point_in_world) co
     const double eps = 1e-4;
     const double s_lo = clamp_s(out.s - eps), s_hi = clamp_s(out.s + eps);
     Eigen::Matrix3d jacobian;
-    jacobian.col(0) = (WorldPoint(s_hi, out.d, out.h) - WorldPoint(s_lo, out.d, out.h)) /
-                      (s_hi - s_lo);
+    jacobian.col(0) =
+        (WorldPoint(s_hi, out.d, out.h) - WorldPoint(s_lo, out.d, out.h)) / (s_hi - s_lo);
     const Eigen::Matrix3d axes = WorldFromTrack(out.s, out.d).linear();
     jacobian.col(1) = axes.col(1);
     jacobian.col(2) = axes.col(2);
@@ -315,9 +313,8 @@ double Barrier::Depth() const {
     case BarrierType::kTecpro:
       return thickness;
     case BarrierType::kArmco:
-      return 0.3;
     case BarrierType::kFence:
-      return 0.2;
+      return kBarrierVergeWidth;
   }
   return 0.0;
 }
@@ -359,8 +356,8 @@ Eigen::Vector3f ParseColor(const std::string& value) {
   Eigen::Vector3f linear;
   for (int c = 0; c < 3; ++c) {
     const double srgb = std::stoi(hex.substr(1 + 2 * c, 2), nullptr, 16) / 255.0;
-    linear[c] = static_cast<float>(srgb <= 0.04045 ? srgb / 12.92
-                                                   : std::pow((srgb + 0.055) / 1.055, 2.4));
+    linear[c] =
+        static_cast<float>(srgb <= 0.04045 ? srgb / 12.92 : std::pow((srgb + 0.055) / 1.055, 2.4));
   }
   return linear;
 }
@@ -499,8 +496,8 @@ Barrier ParseBarrier(const YamlMap& map) {
     b.post_spacing = ReadPositive(map, "post_spacing", 3.0);
     b.color = ReadColor(map, "color", "dark_grey");
   } else {
-    map.Fail("type", "unknown barrier type '" + type +
-                         "': expected none, wall, tecpro, armco or fence");
+    map.Fail("type",
+             "unknown barrier type '" + type + "': expected none, wall, tecpro, armco or fence");
   }
   return b;
 }
@@ -510,7 +507,9 @@ SideBlocks ParseSideBlocks(const std::optional<YamlMap>& map) {
   if (!map) return blocks;
   // A block given without a value (`kerb:`, `barrier:`, `runoff: []`) means none.
   const std::vector<std::string> keys = map->Keys();
-  auto given = [&](const char* key) { return std::find(keys.begin(), keys.end(), key) != keys.end(); };
+  auto given = [&](const char* key) {
+    return std::find(keys.begin(), keys.end(), key) != keys.end();
+  };
   if (given("kerb")) {
     const std::optional<YamlMap> kerb = map->OptionalMap("kerb");
     blocks.kerb = kerb ? ParseKerb(*kerb) : Kerb{};
@@ -546,9 +545,10 @@ int ReadSide(const YamlMap& map, const std::string& key) {
   map.Fail(key, "expected left or right, got '" + side + "'");
 }
 
-double ReadTrackS(const YamlMap& map, const std::string& key, double default_value,
+// A position along the track, in [0, length].
+double ReadTrackS(const YamlMap& map, const std::string& key, std::optional<double> default_value,
                   const Track& track) {
-  const double s = map.Get<double>(key, default_value);
+  const double s = default_value ? map.Get<double>(key, *default_value) : map.Require<double>(key);
   map.Check(s >= 0.0 && s <= track.length(), key,
             "must lie on the track, in [0, " + Num(track.length()) + "] m, got " + Num(s));
   return s;
@@ -559,8 +559,7 @@ void ParseProps(const YamlMap& root, const Track& track, Props& props) {
     const std::string type = map.Require<std::string>("type");
     if (type == "grandstand") {
       Grandstand g;
-      g.s = map.Require<double>("s");
-      ReadTrackS(map, "s", g.s, track);
+      g.s = ReadTrackS(map, "s", std::nullopt, track);
       g.side = ReadSide(map, "side");
       g.distance = ReadNonNegative(map, "distance", g.distance);
       g.length = ReadPositive(map, "length", g.length);
@@ -573,8 +572,7 @@ void ParseProps(const YamlMap& root, const Track& track, Props& props) {
       props.grandstands.push_back(g);
     } else if (type == "gantry") {
       Gantry g;
-      g.s = map.Require<double>("s");
-      ReadTrackS(map, "s", g.s, track);
+      g.s = ReadTrackS(map, "s", std::nullopt, track);
       g.height = ReadPositive(map, "height", g.height);
       g.post_distance = ReadNonNegative(map, "post_distance", g.post_distance);
       g.color = ReadColor(map, "color", "light_grey");
@@ -593,8 +591,9 @@ void ParseProps(const YamlMap& root, const Track& track, Props& props) {
       p.height = ReadPositive(map, "height", p.height);
       props.light_poles.push_back(p);
     } else {
-      map.Fail("type", "unknown prop type '" + type + "': expected grandstand, gantry or "
-                       "light_poles");
+      map.Fail("type", "unknown prop type '" + type +
+                           "': expected grandstand, gantry or "
+                           "light_poles");
     }
   }
 }
@@ -629,8 +628,8 @@ void ParseEnvironment(const YamlMap& root, Scene& scene) {
   check(sky, scene.sky.intensity >= 0.0f, "intensity", "must not be negative");
   scene.sky.haze_density = static_cast<float>(number(sky, "haze_density", 0.0004));
   check(sky, scene.sky.haze_density >= 0.0f, "haze_density", "must not be negative");
-  scene.sky.haze_color = (sky && sky->Has("haze_color")) ? color(sky, "haze_color", "white")
-                                                          : scene.sky.horizon_color;
+  scene.sky.haze_color =
+      (sky && sky->Has("haze_color")) ? color(sky, "haze_color", "white") : scene.sky.horizon_color;
 
   scene.sun.elevation = number(sun, "elevation_deg", 45.0) * kDeg;
   check(sun, std::abs(scene.sun.elevation) <= 0.5 * kPi, "elevation_deg",
@@ -725,8 +724,8 @@ Scene ParseScene(YamlFile& file) {
       const double extent = half_width + inside.Extent();
       map.Check(extent < seg.radius, "radius",
                 "arc radius " + Num(seg.radius) + " m: the roadside on the inside (" +
-                    std::string(seg.angle > 0.0 ? "left" : "right") + ") reaches " +
-                    Num(extent) + " m from the centreline and would fold over itself");
+                    std::string(seg.angle > 0.0 ? "left" : "right") + ") reaches " + Num(extent) +
+                    " m from the centreline and would fold over itself");
     }
     segments.push_back(seg);
     scene.roadside.push_back(roadside);

@@ -15,18 +15,18 @@ namespace sparksim {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-constexpr double kBelowGround = 0.02;   // m: walls, embankments and curtains end this far down
-constexpr double kMinArea = 1e-8;       // m^2: smaller triangles are dropped
-constexpr double kSampleMerge = 1e-3;   // m: samples closer than this along s are merged
-constexpr double kTecproGap = 0.02;     // m between blocks, rows and the wall
-constexpr double kTecproSink = 0.03;    // m into the run-off
-constexpr double kRailHeight = 0.31;    // m, one Armco W-beam
-constexpr double kRailPitch = 0.35;     // m between the tops of neighbouring rails
+constexpr double kBelowGround = 0.02;    // m: walls, embankments and curtains end this far down
+constexpr double kMinArea = 1e-8;        // m^2: smaller triangles are dropped
+constexpr double kSampleMerge = 1e-3;    // m: samples closer than this along s are merged
+constexpr double kTecproGap = 0.02;      // m between blocks, rows and the wall
+constexpr double kTecproSink = 0.03;     // m into the run-off
+constexpr double kRailHeight = 0.31;     // m, one Armco W-beam
+constexpr double kRailPitch = 0.35;      // m between the tops of neighbouring rails
 constexpr double kRailThickness = 0.04;  // m
-constexpr double kCable = 0.025;        // m, debris fence cable cross-section
-constexpr double kCablePitch = 0.35;    // m between fence cables
-constexpr double kPostSize = 0.1;       // m, fence and Armco posts
-constexpr double kPostSink = 0.02;      // m, posts reach this far into what they stand on
+constexpr double kCable = 0.025;         // m, debris fence cable cross-section
+constexpr double kCablePitch = 0.35;     // m between fence cables
+constexpr double kPostSize = 0.1;        // m, fence and Armco posts
+constexpr double kPostSink = 0.02;       // m, posts reach this far into what they stand on
 
 // sRGB hex of a linear colour, for material names.
 std::string HexOf(const Eigen::Vector3f& linear) {
@@ -48,15 +48,24 @@ struct RoleFinish {
 };
 RoleFinish FinishOf(const std::string& role) {
   static const std::map<std::string, RoleFinish> kFinish = {
-      {"asphalt", {0.85f, 0.35f}},        {"edge_line", {0.6f, 0.5f}},
-      {"kerb", {0.55f, 0.5f}},            {"runoff_grass", {0.95f, 0.2f}},
-      {"runoff_asphalt", {0.85f, 0.35f}}, {"runoff_painted_asphalt", {0.7f, 0.45f}},
-      {"runoff_gravel", {1.0f, 0.2f}},    {"ground", {0.95f, 0.2f}},
-      {"wall", {0.85f, 0.3f}},            {"tecpro", {0.45f, 0.5f}},
-      {"armco", {0.35f, 1.0f}},           {"fence", {0.5f, 0.6f}},
-      {"grandstand", {0.6f, 0.4f}},       {"roof", {0.5f, 0.5f}},
-      {"structure", {0.6f, 0.5f}},        {"gantry", {0.5f, 0.5f}},
-      {"pole", {0.4f, 0.8f}},             {"lamp", {0.3f, 0.5f}}};
+      {"asphalt", {0.85f, 0.35f}},
+      {"edge_line", {0.6f, 0.5f}},
+      {"kerb", {0.55f, 0.5f}},
+      {"runoff_grass", {0.95f, 0.2f}},
+      {"runoff_asphalt", {0.85f, 0.35f}},
+      {"runoff_painted_asphalt", {0.7f, 0.45f}},
+      {"runoff_gravel", {1.0f, 0.2f}},
+      {"ground", {0.95f, 0.2f}},
+      {"wall", {0.85f, 0.3f}},
+      {"tecpro", {0.45f, 0.5f}},
+      {"armco", {0.35f, 1.0f}},
+      {"fence", {0.5f, 0.6f}},
+      {"grandstand", {0.6f, 0.4f}},
+      {"roof", {0.5f, 0.5f}},
+      {"structure", {0.6f, 0.5f}},
+      {"gantry", {0.5f, 0.5f}},
+      {"pole", {0.4f, 0.8f}},
+      {"lamp", {0.3f, 0.5f}}};
   const auto it = kFinish.find(role);
   return it == kFinish.end() ? RoleFinish{0.8f, 0.5f} : it->second;
 }
@@ -236,8 +245,8 @@ SideProfile BuildSideProfile(const SideLayout& layout, const TrackGeometryOption
     }
     case BarrierType::kArmco:
     case BarrierType::kFence:
-      add({u + options.verge_width_m, 0.0}, materials.ground);
-      add({u + options.verge_width_m, 0.0, PointKind::kEmbankment}, materials.ground);
+      add({u + kBarrierVergeWidth, 0.0}, materials.ground);
+      add({u + kBarrierVergeWidth, 0.0, PointKind::kEmbankment}, materials.ground);
       break;
     case BarrierType::kNone:
       add({u, 0.0, PointKind::kEmbankment}, materials.ground);
@@ -292,12 +301,12 @@ class ProfileEvaluator {
     const Eigen::Vector3d c = pose.translation();
     const Eigen::Vector3d y = pose.linear().col(1);
     const double hw = track_.half_width();
-    std::vector<double> ds = {-1.0 * (hw + 0.0)};
+    std::vector<double> ds = {-hw};
     if (line_width > 0.0) {
-      ds.push_back(-1.0 * (hw - line_width));
-      ds.push_back(1.0 * (hw - line_width));
+      ds.push_back(-(hw - line_width));
+      ds.push_back(hw - line_width);
     }
-    ds.push_back(1.0 * (hw + 0.0));
+    ds.push_back(hw);
     std::vector<Eigen::Vector3d> out;
     for (double d : ds) out.push_back(c + d * y);
     return out;
@@ -336,7 +345,7 @@ std::vector<double> SegmentSamples(const Scene& scene, int index, bool stripes,
   if (seg.type == SegmentType::kArc) {
     const double extent = track.half_width() +
                           std::max(roadside.left.Extent(), roadside.right.Extent()) +
-                          options.verge_width_m + 10.0;  // embankments and fences
+                          10.0;  // embankments
     const double outer = seg.radius + extent;
     const double dtheta = 2.0 * std::acos(1.0 - options.max_chord_error_m / outer);
     step = std::min(step, dtheta * seg.radius);
@@ -350,8 +359,7 @@ std::vector<double> SegmentSamples(const Scene& scene, int index, bool stripes,
     const TrackSegment& sa = track.segments()[a];
     const TrackSegment& sb = track.segments()[b];
     if (sa.bank == sb.bank && sa.grade == sb.grade) return;
-    const double w =
-        std::min({0.5 * track.transition_m(), 0.5 * sa.length, 0.5 * sb.length});
+    const double w = std::min({0.5 * track.transition_m(), 0.5 * sa.length, 0.5 * sb.length});
     const double lo = std::max(s0, join - w), hi = std::min(s1, join + w);
     for (double s = lo; s < hi; s += options.transition_step_m) samples.push_back(s);
     if (hi > lo) samples.push_back(hi);
@@ -521,15 +529,16 @@ double LowestSurfaceZ(const Scene& scene, const TrackGeometryOptions& options) {
   for (int i = 0; i < static_cast<int>(track.segments().size()); ++i) {
     const Roadside& r = scene.roadside[i];
     auto reach = [&](const SideLayout& side) {
-      return side.BarrierOffset() + (side.barrier.type == BarrierType::kArmco ||
-                                             side.barrier.type == BarrierType::kFence
-                                         ? options.verge_width_m
-                                         : 0.0);
+      return side.BarrierOffset() +
+             (side.barrier.type == BarrierType::kArmco || side.barrier.type == BarrierType::kFence
+                  ? kBarrierVergeWidth
+                  : 0.0);
     };
     const double d_left = track.half_width() + reach(r.left);
     const double d_right = -(track.half_width() + reach(r.right));
     for (double s : SegmentSamples(scene, i, false, options)) {
-      lowest = std::min({lowest, track.WorldPoint(s, d_left).z(), track.WorldPoint(s, d_right).z()});
+      lowest =
+          std::min({lowest, track.WorldPoint(s, d_left).z(), track.WorldPoint(s, d_right).z()});
     }
   }
   return lowest;
@@ -613,7 +622,7 @@ class BarrierBuilder {
         Armco(run);
         break;
       case BarrierType::kFence:
-        Fence(run, run.offset + 0.5 * options_.verge_width_m, 0.0, b.height,
+        Fence(run, run.offset + 0.5 * kBarrierVergeWidth, 0.0, b.height,
               mesh_.Material("fence", b.color), b.post_spacing);
         break;
       case BarrierType::kNone:
@@ -645,8 +654,8 @@ class BarrierBuilder {
     const double da = run.side * (hw + u0), db = run.side * (hw + u1);
     const double dlo = std::min(da, db), dhi = std::max(da, db);
     // Clockwise in the (d, h) plane.
-    const std::array<Eigen::Vector2d, 4> corners = {Eigen::Vector2d(dlo, h0), {dlo, h1},
-                                                    {dhi, h1}, {dhi, h0}};
+    const std::array<Eigen::Vector2d, 4> corners = {
+        Eigen::Vector2d(dlo, h0), {dlo, h1}, {dhi, h1}, {dhi, h0}};
     std::vector<std::array<int, 4>> rows;
     for (double s : samples_) {
       const Eigen::Isometry3d pose = track.WorldFromTrack(s);
@@ -664,9 +673,8 @@ class BarrierBuilder {
       }
     }
     if (run.ring) return;
-    for (const auto& [row, s, direction] :
-         {std::tuple{rows.front(), samples_.front(), -1.0},
-          std::tuple{rows.back(), samples_.back(), 1.0}}) {
+    for (const auto& [row, s, direction] : {std::tuple{rows.front(), samples_.front(), -1.0},
+                                            std::tuple{rows.back(), samples_.back(), 1.0}}) {
       const Eigen::Vector3d facing = direction * track.WorldFromTrack(s).linear().col(0);
       mesh_.AddQuadFacing(mesh_.Vertex(row[0]), mesh_.Vertex(row[1]), mesh_.Vertex(row[2]),
                           mesh_.Vertex(row[3]), facing, material);
@@ -708,7 +716,8 @@ class BarrierBuilder {
   void Blocks(const BarrierRun& run) {
     const Barrier& b = run.barrier;
     std::vector<int> materials;
-    for (const Eigen::Vector3f& c : b.block_colors) materials.push_back(mesh_.Material("tecpro", c));
+    for (const Eigen::Vector3f& c : b.block_colors)
+      materials.push_back(mesh_.Material("tecpro", c));
     const double pitch = kTecproBlockLength + kTecproGap;
     const double length = run.s1 - run.s0;
     const int count = static_cast<int>(std::floor((length + kTecproGap) / pitch));
@@ -735,8 +744,8 @@ class BarrierBuilder {
     }
     const double post0 = face + kRailThickness + 0.01;
     for (double s : Stations(run, b.post_spacing)) {
-      TrackBox(s, 0.5 * kPostSize, D(run, post0), D(run, post0 + 0.15), -kPostSink,
-               b.height - 0.05, steel);
+      TrackBox(s, 0.5 * kPostSize, D(run, post0), D(run, post0 + 0.15), -kPostSink, b.height - 0.05,
+               steel);
     }
   }
 
@@ -790,7 +799,9 @@ class PropBuilder {
     const int roof = mesh_.Material("roof", ParseColor("white"));
     const double first = (c.z() - bottom_) + 1.2;  // first row above the track and its wall
     const double half = 0.5 * g.length;
-    auto at = [&](double x, double a, double z) { return Eigen::Vector3d(front + x * t + a * out + z * up); };
+    auto at = [&](double x, double a, double z) {
+      return Eigen::Vector3d(front + x * t + a * out + z * up);
+    };
     const double depth = g.rows * g.row_depth;
     auto row_top = [&](int k) { return first + k * g.row_rise; };  // top of row k
     // Stepped profile in (a, z): riser then tread per row, the back, the bottom.
@@ -838,8 +849,7 @@ class PropBuilder {
       mesh_.AddBox(base, t, n, up, {-0.25, side * reach - 0.25, bottom_},
                    {0.25, side * reach + 0.25, beam1 - 0.1}, material);
     }
-    mesh_.AddBox(base, t, n, up, {-0.5, -reach - 0.4, beam0}, {0.5, reach + 0.4, beam1},
-                 material);
+    mesh_.AddBox(base, t, n, up, {-0.5, -reach - 0.4, beam0}, {0.5, reach + 0.4, beam1}, material);
   }
 
   void LightPoles(const sparksim::LightPoles& p) {
@@ -847,15 +857,16 @@ class PropBuilder {
     const int lamp = mesh_.Material("lamp", ParseColor("light_grey"));
     const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
     for (double s = p.from_s; s <= p.to_s + 1e-9; s += p.spacing) {
+      // Once round a closed track is enough: s = length is s = 0 again.
+      if (scene_.track.closed() && s >= p.from_s + scene_.track.length() - 1e-6) break;
       Eigen::Vector3d t, n;
       Axes(s, t, n);
       const Eigen::Vector3d c = scene_.track.Centreline(s);
       const double top = c.z() + p.height;
       for (int side : {1, -1}) {
         if ((side > 0 && !p.left) || (side < 0 && !p.right)) continue;
-        const Eigen::Vector3d base =
-            Eigen::Vector3d(c.x(), c.y(), 0.0) +
-            side * (scene_.track.half_width() + p.distance) * n;
+        const Eigen::Vector3d base = Eigen::Vector3d(c.x(), c.y(), 0.0) +
+                                     side * (scene_.track.half_width() + p.distance) * n;
         mesh_.AddPrism(base.head<2>(), 0.14, bottom_, top, options_.pole_sides, pole);
         const Eigen::Vector3d in = -side * n;  // towards the track
         mesh_.AddBox(base, t, in, up, {-0.05, 0.0, top - 0.15}, {0.05, 2.0, top - 0.05}, pole);
@@ -878,7 +889,6 @@ void TrackGeometryOptions::Check() const {
   if (!(max_step_m > 0.0)) throw std::invalid_argument("max_step_m must be > 0");
   if (!(transition_step_m > 0.0)) throw std::invalid_argument("transition_step_m must be > 0");
   if (!(embankment_run > 0.0)) throw std::invalid_argument("embankment_run must be > 0");
-  if (!(verge_width_m > 0.3)) throw std::invalid_argument("verge_width_m must be > 0.3");
   if (pole_sides < 3) throw std::invalid_argument("pole_sides must be at least 3");
 }
 

@@ -275,6 +275,31 @@ void World::Occluded16(const RayPacket16& rays, bool occluded[16]) const {
   }
 }
 
+bool World::HitsCarAlone(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
+                         float tnear, float tfar) const {
+  // The ray in the car's frame, traced against the car's own scene.
+  const Eigen::Isometry3d& world_from = world_from_car_.at(car);
+  const Eigen::Vector3f o = (world_from.inverse() * origin.cast<double>()).cast<float>();
+  const Eigen::Vector3f d = (world_from.linear().transpose() * dir.cast<double>()).cast<float>();
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRay ray;
+  ray.org_x = o.x();
+  ray.org_y = o.y();
+  ray.org_z = o.z();
+  ray.dir_x = d.x();
+  ray.dir_y = d.y();
+  ray.dir_z = d.z();
+  ray.tnear = tnear;
+  ray.tfar = tfar;
+  ray.time = 0.0f;
+  ray.mask = 0xFFFFFFFFu;
+  ray.id = 0;
+  ray.flags = 0;
+  rtcOccluded1(impl_->car_scene.get(), &context, &ray);
+  return ray.tfar == -std::numeric_limits<float>::infinity();
+}
+
 std::size_t World::geometry_bytes() const { return impl_->geometry_bytes; }
 
 }  // namespace sparksim

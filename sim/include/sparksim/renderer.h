@@ -30,7 +30,11 @@ struct ShadingMaterial {
   float specular = 0.0f;                                       // weight of the Blinn-Phong lobe
   float shininess = 16.0f;                                     // Blinn-Phong exponent
 
-  // From glTF metallic-roughness parameters.
+  // From physically based parameters: reflectance at normal incidence `f0` (0.04 for most
+  // dielectrics), roughness 0 (mirror) .. 1, metallic 0 .. 1.
+  static ShadingMaterial FromPbr(const Eigen::Vector3f& base_color, float f0, float roughness,
+                                 float metallic = 0.0f);
+  // From glTF metallic-roughness parameters (dielectric f0 = 0.04).
   static ShadingMaterial FromMetallicRoughness(const Eigen::Vector3f& base_color, float metallic,
                                                float roughness);
 };
@@ -66,7 +70,7 @@ struct RenderOptions {
   float edge_luminance = 0.03f;  // luminance step (display units) that marks an edge
   float edge_depth = 0.02f;      // relative depth step that marks an edge
   bool shadows = true;
-  float exposure = 1.0f;   // multiplies radiance before tone mapping
+  float exposure = 0.6f;   // multiplies radiance before tone mapping (mid-grey asphalt in sun)
   std::uint64_t seed = 0;  // jitter seed
 
   void Check() const;

@@ -79,16 +79,18 @@
 //       surface:     required         grass | asphalt | painted_asphalt | gravel
 //       width:       m, required      across, > 0
 //       color:       colour           default per surface: grass, asphalt, teal, gravel
-//     barrier:       mapping          at the outer edge of the run-off
+//     barrier:       mapping          at the outer edge of the run-off; armco and fence
+//                                     stand on a 1 m verge of ground behind it
 //       type:        required         none | wall | tecpro | armco | fence
 //       height:      m                wall, tecpro: concrete wall height (default 1.0);
 //                                     armco: top of the top rail (default 0.35 + 0.35 rails);
 //                                     fence: debris fence height (default 3.0)
 //       thickness:   m                wall, tecpro: wall thickness      default 0.4
-//       fence_height: m               wall, tecpro: debris fence on top of the wall, 0 for
-//                                     none                               default 0
+//       fence_height: m               wall, tecpro: debris fence on top of the wall (posts
+//                                     every 3 m), 0 for none             default 0
 //       rows:        int              tecpro: rows of blocks in front of the wall (1 to 4;
-//                                     they stand on the run-off, which must be deep enough)
+//                                     they stand on the run-off, which must be at least
+//                                     rows * 0.62 + 0.02 m deep)
 //                                                                        default 1
 //       colors:      [colour, ...]    tecpro: block colours, alternating default [red, blue]
 //       rails:       int              armco: number of W-beam rails, 1 to 3 default 2
@@ -118,14 +120,14 @@
 //       side:        required         left | right
 //       distance:    m                track edge to the front of the stand (>= 0) default 10
 //       length:      m                along the track (> 0)              default 60
-//       rows:        int              1 to 60                            default 12
+//       rows:        int              1 to 60; the first 1.2 m above the track default 12
 //       row_depth:   m                (> 0)                              default 0.8
 //       row_rise:    m                (> 0)                              default 0.4
-//       roof:        bool                                                default true
+//       roof:        bool             3 m above the top row              default true
 //       color:       colour           seats                              default blue
 //     gantry:        two posts and a beam across the track at s
 //       s:           m, required      in [0, length]
-//       height:      m                clearance of the beam above the centreline (> 0)
+//       height:      m                clearance of the 1.5 m beam above the centreline (> 0)
 //                                                                        default 6.0
 //       post_distance: m              track edge to each post (>= 0)     default 4.0
 //       color:       colour                                              default light_grey
@@ -134,7 +136,7 @@
 //       from_s, to_s: m               range, 0 <= from_s <= to_s <= length default 0, length
 //       spacing:     m                (> 0)                              default 50
 //       distance:    m                track edge to the pole (>= 0)      default 6
-//       height:      m                (> 0)                              default 12
+//       height:      m                top above the centreline (> 0)     default 12
 //
 // Checks beyond the ranges above: a closed track must close; an arc's inside roadside must
 // stay within its radius (it would fold over itself); props must lie on the track. Roadsides
@@ -154,6 +156,8 @@ namespace sparksim {
 inline constexpr double kTecproBlockLength = 1.5;  // m, along the barrier
 inline constexpr double kTecproBlockDepth = 0.6;   // m, across the barrier
 inline constexpr double kTecproBlockHeight = 1.0;  // m
+// Armco and debris fences stand on a verge of ground this wide behind the run-off.
+inline constexpr double kBarrierVergeWidth = 1.0;  // m
 
 // ---------------------------------------------------------------------------------------------
 // Centreline and track coordinates.
@@ -195,7 +199,7 @@ class Track {
   static constexpr double kClosureTolerance = 0.01;             // m
   static constexpr double kClosureHeadingTolerance = 1.745e-4;  // rad (0.01 deg)
 
-  Track() = default;
+  Track() = default;  // empty; only for assignment
   // Computes the segments' start poses and the bank and grade profiles. Arc lengths are set
   // from radius and angle. Throws std::invalid_argument on inconsistent input: no segments, a
   // non-positive width, transition or length, an arc radius at or below width / 2, or a
@@ -221,7 +225,7 @@ class Track {
   int SegmentAt(double s) const;
 
   // Along the centreline at s.
-  double Heading(double s) const;    // rad, plan view, unwrapped (adds up the turns)
+  double Heading(double s) const;    // rad, plan view: start heading plus the turns up to s
   double Curvature(double s) const;  // 1/m, positive turning left
   double Bank(double s) const;       // rad, blended
   double Grade(double s) const;      // rise per metre, blended
@@ -274,33 +278,33 @@ enum class RunoffSurface { kGrass, kAsphalt, kPaintedAsphalt, kGravel };
 enum class BarrierType { kNone, kWall, kTecpro, kArmco, kFence };
 
 struct Kerb {
-  double width = 0.0;                                 // m, 0: no kerb
-  double height = 0.05;                               // m, top above the road
-  double stripe_length = 1.0;                         // m, along s
-  Eigen::Vector3f color_a = Eigen::Vector3f::Zero();  // linear RGB, stripes starting at s = 0
-  Eigen::Vector3f color_b = Eigen::Vector3f::Zero();  // linear RGB, the alternate stripes
+  double width = 0.0;                                  // m, 0: no kerb
+  double height = 0.05;                                // m, top above the road
+  double stripe_length = 1.0;                          // m, along s
+  Eigen::Vector3f color_a{0.5776f, 0.0080f, 0.0130f};  // linear RGB (red), stripes from s = 0
+  Eigen::Vector3f color_b{0.8714f, 0.8714f, 0.8714f};  // linear RGB (white), the others
 
   bool operator==(const Kerb&) const = default;
 };
 
 struct RunoffBand {
   RunoffSurface surface = RunoffSurface::kGrass;
-  double width = 0.0;                               // m, across
-  Eigen::Vector3f color = Eigen::Vector3f::Zero();  // linear RGB
+  double width = 0.0;                                // m, across
+  Eigen::Vector3f color{0.0782f, 0.1946f, 0.0252f};  // linear RGB (grass)
 
   bool operator==(const RunoffBand&) const = default;
 };
 
 struct Barrier {
   BarrierType type = BarrierType::kNone;
-  double height = 0.0;                              // m: wall / tecpro wall, armco top rail, fence
-  double thickness = 0.4;                           // m, wall and tecpro
-  double fence_height = 0.0;                        // m, debris fence on top of the wall, 0: none
-  int rows = 1;                                     // tecpro rows of blocks
-  int rails = 2;                                    // armco rails
-  double post_spacing = 2.0;                        // m, armco and fence
-  Eigen::Vector3f color = Eigen::Vector3f::Zero();  // linear RGB
-  std::vector<Eigen::Vector3f> block_colors;        // tecpro, linear RGB, alternating
+  double height = 0.0;                               // m: wall / tecpro wall, armco top rail, fence
+  double thickness = 0.4;                            // m, wall and tecpro
+  double fence_height = 0.0;                         // m, debris fence on top of the wall, 0: none
+  int rows = 1;                                      // tecpro rows of blocks
+  int rails = 2;                                     // armco rails
+  double post_spacing = 2.0;                         // m, armco and fence
+  Eigen::Vector3f color{0.4851f, 0.4621f, 0.4072f};  // linear RGB (concrete)
+  std::vector<Eigen::Vector3f> block_colors;         // tecpro, linear RGB, alternating
 
   // Distance from the run-off's outer edge to the back of the barrier, m.
   double Depth() const;
@@ -335,28 +339,28 @@ struct Roadside {
 // Environment and props.
 
 struct Sun {
-  double elevation = 0.25 * std::numbers::pi;       // rad above the horizon
-  double azimuth = 0.75 * std::numbers::pi;         // rad, from +x towards +y
-  Eigen::Vector3f color = Eigen::Vector3f::Ones();  // linear RGB
-  float intensity = 3.0f;                           // irradiance scale
-  double angular_diameter = 0.00925;                // rad (0.53 deg)
+  double elevation = 0.25 * std::numbers::pi;     // rad above the horizon
+  double azimuth = 0.75 * std::numbers::pi;       // rad, from +x towards +y
+  Eigen::Vector3f color{1.0f, 0.8963f, 0.7454f};  // linear RGB ("#fff3e0")
+  float intensity = 3.0f;                         // irradiance scale
+  double angular_diameter = 0.00925;              // rad (0.53 deg)
 
   // Unit vector from the scene towards the sun, world frame.
   Eigen::Vector3d DirectionToSun() const;
 };
 
 struct Sky {
-  Eigen::Vector3f zenith_color = Eigen::Vector3f::Ones();   // linear RGB
-  Eigen::Vector3f horizon_color = Eigen::Vector3f::Ones();  // linear RGB
-  float intensity = 1.0f;                                   // radiance scale
-  float haze_density = 0.0004f;                             // extinction, 1/m
-  Eigen::Vector3f haze_color = Eigen::Vector3f::Ones();     // linear RGB
+  Eigen::Vector3f zenith_color{0.0467f, 0.1590f, 0.4678f};   // linear RGB ("#3d6fb6")
+  Eigen::Vector3f horizon_color{0.5029f, 0.6514f, 0.7913f};  // linear RGB ("#bcd3e6")
+  float intensity = 1.0f;                                    // radiance scale
+  float haze_density = 0.0004f;                              // extinction, 1/m
+  Eigen::Vector3f haze_color{0.5029f, 0.6514f, 0.7913f};     // linear RGB
 };
 
 struct Ground {
-  Eigen::Vector3f color = Eigen::Vector3f::Ones();  // linear RGB
-  double margin = 600.0;                            // m beyond the track's bounding box
-  double clearance = 0.05;                          // m below the lowest road/run-off point
+  Eigen::Vector3f color{0.3515f, 0.3231f, 0.1221f};  // linear RGB (dry_grass)
+  double margin = 600.0;                             // m beyond the track's bounding box
+  double clearance = 0.05;                           // m below the lowest road/run-off point
 };
 
 struct Grandstand {
@@ -364,18 +368,18 @@ struct Grandstand {
   int side = -1;           // +1 left, -1 right
   double distance = 10.0;  // m, track edge to the front
   double length = 60.0;    // m, along the track
-  int rows = 12;
+  int rows = 12;           // rows of seats, the first 1.2 m above the track
   double row_depth = 0.8;  // m
   double row_rise = 0.4;   // m
-  bool roof = true;
-  Eigen::Vector3f color = Eigen::Vector3f::Zero();  // seats, linear RGB
+  bool roof = true;        // a roof 3 m above the top row
+  Eigen::Vector3f color{0.0137f, 0.0782f, 0.4564f};  // seats, linear RGB (blue)
 };
 
 struct Gantry {
-  double s = 0.0;                                   // m
-  double height = 6.0;                              // m, beam clearance above the centreline
-  double post_distance = 4.0;                       // m, track edge to each post
-  Eigen::Vector3f color = Eigen::Vector3f::Zero();  // linear RGB
+  double s = 0.0;                                    // m
+  double height = 6.0;                               // m, beam clearance above the centreline
+  double post_distance = 4.0;                        // m, track edge to each post
+  Eigen::Vector3f color{0.4793f, 0.4793f, 0.4793f};  // linear RGB (light_grey)
 };
 
 struct LightPoles {
@@ -385,9 +389,10 @@ struct LightPoles {
   double to_s = 0.0;      // m
   double spacing = 50.0;  // m
   double distance = 6.0;  // m, track edge to the pole
-  double height = 12.0;   // m
+  double height = 12.0;   // m, top above the centreline
 };
 
+// Background clutter, by kind, in file order.
 struct Props {
   std::vector<Grandstand> grandstands;
   std::vector<Gantry> gantries;
@@ -399,10 +404,10 @@ struct Scene {
   std::string name;
   std::string path;  // the file it was loaded from ("" when built in code)
   Track track;
-  std::vector<Roadside> roadside;                             // one per track segment
-  Eigen::Vector3f asphalt_color = Eigen::Vector3f::Zero();    // linear RGB
-  double edge_line_width = 0.2;                               // m
-  Eigen::Vector3f edge_line_color = Eigen::Vector3f::Ones();  // linear RGB
+  std::vector<Roadside> roadside;                              // one per track segment
+  Eigen::Vector3f asphalt_color{0.0802f, 0.0802f, 0.0844f};    // linear RGB
+  double edge_line_width = 0.2;                                // m, 0: none
+  Eigen::Vector3f edge_line_color{0.8714f, 0.8714f, 0.8714f};  // linear RGB
   Ground ground;
   Sky sky;
   Sun sun;

@@ -67,8 +67,6 @@ struct TrackGeometryOptions {
   double transition_step_m = 1.0;
   // Embankments fall 1 m per `embankment_run` m outward.
   double embankment_run = 2.0;
-  // Ground-coloured strip behind the run-off that carries Armco and fence posts, m.
-  double verge_width_m = 1.0;
   // Sides of the polygonal light poles.
   int pole_sides = 8;
   // Build the props (grandstands, gantries, light poles).

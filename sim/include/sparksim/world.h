@@ -83,6 +83,11 @@ class World {
   // occluded[i] is true where lane i hits anything in [tnear, tfar] (inactive lanes: false).
   void Occluded16(const RayPacket16& rays, bool occluded[16]) const;
 
+  // Whether the ray hits car `car` alone, as if nothing else were in the world (amodal
+  // masks).
+  bool HitsCarAlone(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
+                    float tfar) const;
+
   // Bytes held by the meshes' vertex and index buffers (BVH memory is Embree's own).
   std::size_t geometry_bytes() const;
 

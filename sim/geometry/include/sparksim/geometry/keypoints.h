@@ -29,6 +29,21 @@ inline constexpr std::array<std::string_view, kNumKeypoints> kKeypointNames = {
 // Index of each keypoint's mirror image under a left-right flip (Ultralytics `flip_idx`).
 inline constexpr std::array<int, kNumKeypoints> kKeypointFlipIndex = {1, 0, 3, 2, 4, 6, 5, 8, 7};
 
+// Skeleton drawn in overlays and written to COCO: axles, sides, wings, and the top camera to
+// the rear wing.
+inline constexpr std::array<std::array<int, 2>, 12> kKeypointSkeleton = {{{0, 1},
+                                                                          {2, 3},
+                                                                          {0, 2},
+                                                                          {1, 3},
+                                                                          {5, 6},
+                                                                          {7, 8},
+                                                                          {0, 5},
+                                                                          {1, 6},
+                                                                          {2, 7},
+                                                                          {3, 8},
+                                                                          {4, 7},
+                                                                          {4, 8}}};
+
 // Index of `name` in kKeypointNames, or nullopt.
 std::optional<int> KeypointIndex(std::string_view name);
 

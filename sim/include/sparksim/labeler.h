@@ -1,0 +1,74 @@
+// Exact labels for every car of a frame, from the geometry and the camera model (never from
+// the image): keypoints with visibility and occluder, amodal and visible 2D boxes, truncation,
+// occlusion, 3D pose, distance and relative heading.
+//
+// Visibility (DESIGN.md, docs/labels.md). A keypoint is 0 when it is behind the camera, beyond
+// the lens model's valid region, or projects outside the image. Otherwise a ray is cast from
+// the camera centre towards it, against everything in the world (the car itself, the other
+// cars, the track): the keypoint is 2 (visible) when nothing is hit before
+//   distance - tolerance,  tolerance = surface_tolerance_m + surface_tolerance_per_m * distance,
+// i.e. the ray reaches the keypoint's own surface neighbourhood, and 1 (occluded) otherwise,
+// with the first thing hit as its occluder (`self`, `car:<id>` or `track`). Keypoints sit on
+// the surface, so the tolerance is part of the definition: it keeps the keypoint's own surface
+// from hiding it, and is far below a pixel at every range (9 mm at 20 m, 29 mm at 120 m, while a
+// pixel spans 15 and 88 mm there).
+//
+// Amodal box: the car's projected silhouette, with distortion, clipped to the image. For a
+// pinhole camera its extremes are attained at vertices of the mesh's convex hull, which is
+// computed once per asset; with distortion, hull edges bend in the image, so they are sampled
+// finely enough (steps of at most 5% of their depth) that the bend between samples is far below
+// a pixel. The silhouette is clipped at a near plane for cars beside the camera.
+// Truncation is the fraction of the (convex) silhouette's area outside the image.
+#pragma once
+
+#include <vector>
+
+#include "sparksim/asset.h"
+#include "sparksim/convex_hull.h"
+#include "sparksim/geometry/camera.h"
+#include "sparksim/geometry/labels.h"
+#include "sparksim/image_io.h"
+#include "sparksim/world.h"
+
+namespace sparksim {
+
+struct LabelOptions {
+  double surface_tolerance_m = 0.005;     // absolute part of the visibility tolerance, m
+  double surface_tolerance_per_m = 2e-4;  // part proportional to the keypoint's distance
+  double near_plane_m = 0.05;             // silhouette points closer than this are clipped
+  double edge_step_per_depth = 0.05;      // hull-edge sampling step / depth (with distortion)
+
+  void Check() const;
+};
+
+class Labeler {
+ public:
+  explicit Labeler(const CarAsset& car, const LabelOptions& options = {});
+
+  // Labels the cars of `world` (ids 1..N in World::SetCars order).
+  FrameLabels Label(const World& world, const Camera& camera,
+                    const Eigen::Isometry3d& world_from_cam) const;
+
+  // With a rendered instance-id image: visible boxes, and occlusion from pixels (visible id
+  // pixels / amodal pixels, the latter traced against each car alone).
+  void AddImageMeasurements(const World& world, const RayTable& rays,
+                            const Eigen::Isometry3d& world_from_cam,
+                            const Image<std::uint16_t>& ids, FrameLabels& labels) const;
+
+  // The visibility tolerance at `distance_m`.
+  double SurfaceTolerance(double distance_m) const;
+  const ConvexHull& hull() const { return hull_; }
+
+ private:
+  CarLabel LabelCar(const World& world, const Camera& camera,
+                    const Eigen::Isometry3d& cam_from_world,
+                    const Eigen::Isometry3d& world_from_cam, int index) const;
+
+  CarAsset car_;  // keypoints, dims
+  LabelOptions options_;
+  std::vector<Eigen::Vector3d> hull_points_;    // hull vertices, car frame
+  std::vector<std::array<int, 2>> hull_edges_;  // into hull_points_
+  ConvexHull hull_;
+};
+
+}  // namespace sparksim

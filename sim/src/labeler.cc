@@ -1,0 +1,261 @@
+#include "sparksim/labeler.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+namespace sparksim {
+namespace {
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+// Projects a camera-frame point for the silhouette. Points beyond the lens model's valid
+// radius are moved onto its boundary along their own direction (the distortion is monotonic up
+// to there), so a folding polynomial can never bring them back into the image.
+Eigen::Vector2d ProjectForSilhouette(const Camera& camera, const Eigen::Vector3d& p) {
+  const Projection proj = camera.Project(p);
+  if (proj.in_model) return proj.uv;
+  const Eigen::Vector2d xy(p.x() / p.z(), p.y() / p.z());
+  const double r = camera.valid_radius() * (1.0 - 1e-9);
+  const Eigen::Vector2d d = camera.Distort(xy.normalized() * r);
+  const CameraIntrinsics& in = camera.intrinsics();
+  // Far beyond the image along the same azimuth.
+  const Eigen::Vector2d edge(in.fx * d.x() + in.cx, in.fy * d.y() + in.cy);
+  const Eigen::Vector2d centre(in.cx, in.cy);
+  return centre + (edge - centre) * 10.0;
+}
+
+double PolygonArea(const std::vector<cv::Point2f>& poly) {
+  return poly.size() < 3 ? 0.0 : std::abs(cv::contourArea(poly));
+}
+
+}  // namespace
+
+void LabelOptions::Check() const {
+  if (!(surface_tolerance_m >= 0.0) || !(surface_tolerance_per_m >= 0.0)) {
+    throw std::invalid_argument("LabelOptions: tolerances must be non-negative");
+  }
+  if (!(near_plane_m > 0.0)) throw std::invalid_argument("LabelOptions: near_plane_m must be > 0");
+  if (!(edge_step_per_depth > 0.0)) {
+    throw std::invalid_argument("LabelOptions: edge_step_per_depth must be > 0");
+  }
+}
+
+Labeler::Labeler(const CarAsset& car, const LabelOptions& options) : car_(car), options_(options) {
+  options_.Check();
+  std::vector<Eigen::Vector3d> vertices;
+  vertices.reserve(car.mesh.vertices.size());
+  for (const Eigen::Vector3f& v : car.mesh.vertices) vertices.push_back(v.cast<double>());
+  hull_ = ComputeConvexHull(vertices);
+  std::vector<int> remap(vertices.size(), -1);
+  for (int v : hull_.vertices) {
+    remap[v] = static_cast<int>(hull_points_.size());
+    hull_points_.push_back(vertices[v]);
+  }
+  for (const auto& e : hull_.edges) hull_edges_.push_back({remap[e[0]], remap[e[1]]});
+  car_.mesh = TriangleMesh{};  // only the keypoints and dims are needed from here on
+}
+
+double Labeler::SurfaceTolerance(double distance_m) const {
+  return options_.surface_tolerance_m + options_.surface_tolerance_per_m * distance_m;
+}
+
+FrameLabels Labeler::Label(const World& world, const Camera& camera,
+                           const Eigen::Isometry3d& world_from_cam) const {
+  FrameLabels labels;
+  labels.camera = camera.intrinsics();
+  labels.world_from_cam = world_from_cam;
+  const Eigen::Isometry3d cam_from_world = world_from_cam.inverse();
+  for (int i = 0; i < world.num_cars(); ++i) {
+    labels.cars.push_back(LabelCar(world, camera, cam_from_world, world_from_cam, i));
+  }
+  return labels;
+}
+
+CarLabel Labeler::LabelCar(const World& world, const Camera& camera,
+                           const Eigen::Isometry3d& cam_from_world,
+                           const Eigen::Isometry3d& world_from_cam, int index) const {
+  CarLabel label;
+  label.id = index + 1;
+  label.world_from_car = world.world_from_car(index);
+  label.cam_from_car = cam_from_world * label.world_from_car;
+  label.length = car_.dims.length;
+  label.width = car_.dims.width;
+  label.height = car_.dims.height;
+
+  // Keypoints: projection, then one occlusion ray each.
+  const Eigen::Vector3d eye = world_from_cam.translation();
+  const Eigen::Vector3f eye_f = eye.cast<float>();
+  int hidden_by_others = 0;
+  for (int k = 0; k < kNumKeypoints; ++k) {
+    KeypointLabel& kp = label.keypoints[k];
+    const Eigen::Vector3d p_cam = label.cam_from_car * car_.keypoints[k];
+    const Projection proj = camera.Project(p_cam);
+    kp.uv = proj.uv;
+    kp.depth_m = p_cam.z();
+    if (!proj.in_front || !proj.in_model || !camera.InImage(proj.uv)) continue;
+    ++label.num_in_image;
+    const Eigen::Vector3d p_world = label.world_from_car * car_.keypoints[k];
+    const Eigen::Vector3d to_kp = p_world - eye;
+    const double dist = to_kp.norm();
+    const double reach = dist - SurfaceTolerance(dist);
+    const std::optional<RayHit> hit =
+        reach > 0.0
+            ? world.Intersect(eye_f, (to_kp / dist).cast<float>(), 0.0f, static_cast<float>(reach))
+            : std::nullopt;
+    if (!hit) {
+      kp.vis = kVisible;
+      ++label.num_visible;
+      continue;
+    }
+    kp.vis = kOccluded;
+    if (hit->car == index) {
+      kp.occluder = Occluder::kSelf;
+    } else if (hit->car >= 0) {
+      kp.occluder = Occluder::kCar;
+      kp.occluder_id = hit->car + 1;
+      ++hidden_by_others;
+    } else {
+      kp.occluder = Occluder::kTrack;
+      ++hidden_by_others;
+    }
+  }
+
+  // Geometry of the box.
+  const Eigen::Vector3d centre_world =
+      label.world_from_car * Eigen::Vector3d(0, 0, label.height / 2);
+  const Eigen::Vector3d to_centre = centre_world - eye;
+  label.distance_m = to_centre.norm();
+  Eigen::Vector3d forward = world_from_cam.linear() * Eigen::Vector3d::UnitZ();
+  forward.z() = 0.0;
+  if (forward.norm() < 1e-9) forward = world_from_cam.linear() * -Eigen::Vector3d::UnitY();
+  forward.z() = 0.0;
+  forward.normalize();
+  const Eigen::Vector3d left = Eigen::Vector3d::UnitZ().cross(forward);
+  const Eigen::Vector3d car_forward = label.world_from_car.linear() * Eigen::Vector3d::UnitX();
+  double heading = std::atan2(car_forward.dot(left), car_forward.dot(forward));
+  if (heading < 0.0) heading += kTwoPi;
+  label.heading = heading >= kTwoPi ? 0.0 : heading;
+  label.azimuth = std::atan2(to_centre.dot(left), to_centre.dot(forward));
+
+  // Silhouette candidates in the camera frame, clipped at the near plane.
+  const double near = options_.near_plane_m;
+  std::vector<Eigen::Vector3d> cam(hull_points_.size());
+  double min_z = std::numeric_limits<double>::infinity();
+  double max_z = -min_z;
+  for (std::size_t i = 0; i < hull_points_.size(); ++i) {
+    cam[i] = label.cam_from_car * hull_points_[i];
+    min_z = std::min(min_z, cam[i].z());
+    max_z = std::max(max_z, cam[i].z());
+  }
+  if (max_z < near) {  // entirely behind the camera
+    label.truncation = 1.0;
+    return label;
+  }
+  std::vector<Eigen::Vector2d> image_points;
+  image_points.reserve(cam.size() * 2);
+  for (const Eigen::Vector3d& p : cam) {
+    if (p.z() >= near) image_points.push_back(ProjectForSilhouette(camera, p));
+  }
+  const bool distorted =
+      std::any_of(camera.intrinsics().dist.begin(), camera.intrinsics().dist.end(),
+                  [](double d) { return d != 0.0; });
+  for (const auto& e : hull_edges_) {
+    Eigen::Vector3d a = cam[e[0]];
+    Eigen::Vector3d b = cam[e[1]];
+    if (a.z() < near && b.z() < near) continue;
+    if (a.z() < near || b.z() < near) {  // clip at the near plane
+      const Eigen::Vector3d cut = a + (b - a) * ((near - a.z()) / (b.z() - a.z()));
+      image_points.push_back(ProjectForSilhouette(camera, cut));
+      (a.z() < near ? a : b) = cut;
+    }
+    if (!distorted) continue;
+    const double step = options_.edge_step_per_depth * std::min(a.z(), b.z());
+    const int pieces = static_cast<int>(std::ceil((b - a).norm() / step));
+    for (int s = 1; s < pieces; ++s) {
+      image_points.push_back(ProjectForSilhouette(camera, a + (b - a) * (double(s) / pieces)));
+    }
+  }
+
+  Eigen::AlignedBox2d box;
+  for (const Eigen::Vector2d& p : image_points) box.extend(p);
+  const CameraIntrinsics& in = camera.intrinsics();
+  const Eigen::AlignedBox2d image(Eigen::Vector2d(-0.5, -0.5),
+                                  Eigen::Vector2d(in.width - 0.5, in.height - 0.5));
+  const Eigen::AlignedBox2d clipped = box.intersection(image);
+  label.in_view = !clipped.isEmpty() && clipped.volume() > 0.0;
+  if (label.in_view) {
+    label.box2d = {clipped.min().x(), clipped.min().y(), clipped.max().x(), clipped.max().y()};
+  }
+  if (!label.in_view) {
+    label.truncation = 1.0;
+  } else if (image.contains(box)) {
+    label.truncation = 0.0;
+  } else {
+    std::vector<cv::Point2f> pts;
+    pts.reserve(image_points.size());
+    for (const Eigen::Vector2d& p : image_points) {
+      pts.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+    }
+    std::vector<cv::Point2f> hull;
+    cv::convexHull(pts, hull);
+    const std::vector<cv::Point2f> rect = {{-0.5f, -0.5f},
+                                           {in.width - 0.5f, -0.5f},
+                                           {in.width - 0.5f, in.height - 0.5f},
+                                           {-0.5f, in.height - 0.5f}};
+    std::vector<cv::Point2f> inside;
+    const float inside_area = cv::intersectConvexConvex(hull, rect, inside, true);
+    const double total = PolygonArea(hull);
+    label.truncation = total > 0.0 ? std::clamp(1.0 - inside_area / total, 0.0, 1.0) : 1.0;
+  }
+
+  // Occlusion estimate without an image: keypoints hidden by other cars or the track among
+  // those in the image.
+  label.occlusion = label.num_in_image > 0 ? double(hidden_by_others) / label.num_in_image : 0.0;
+  label.occlusion_from_pixels = false;
+  label.kitti_occluded = KittiOccludedLevel(label.occlusion);
+  return label;
+}
+
+void Labeler::AddImageMeasurements(const World& world, const RayTable& rays,
+                                   const Eigen::Isometry3d& world_from_cam,
+                                   const Image<std::uint16_t>& ids, FrameLabels& labels) const {
+  const Eigen::Matrix3f rotation = world_from_cam.linear().cast<float>();
+  const Eigen::Vector3f eye = world_from_cam.translation().cast<float>();
+  for (CarLabel& car : labels.cars) {
+    if (!car.in_view) continue;
+    const int x0 = std::max(0, static_cast<int>(std::floor(car.box2d[0])));
+    const int y0 = std::max(0, static_cast<int>(std::floor(car.box2d[1])));
+    const int x1 = std::min(ids.width - 1, static_cast<int>(std::ceil(car.box2d[2])));
+    const int y1 = std::min(ids.height - 1, static_cast<int>(std::ceil(car.box2d[3])));
+    std::size_t visible = 0, amodal = 0;
+    Eigen::AlignedBox2d box;
+    for (int y = y0; y <= y1; ++y) {
+      for (int x = x0; x <= x1; ++x) {
+        if (ids.at(x, y) == car.id) {
+          ++visible;
+          box.extend(Eigen::Vector2d(x, y));
+        }
+        const std::optional<Eigen::Vector3f> ray = rays.Ray(x, y);
+        if (ray && world.HitsCarAlone(car.id - 1, eye, rotation * *ray, 0.0f,
+                                      std::numeric_limits<float>::infinity())) {
+          ++amodal;
+        }
+      }
+    }
+    if (visible > 0) {
+      car.box2d_visible = std::array<double, 4>{box.min().x() - 0.5, box.min().y() - 0.5,
+                                                box.max().x() + 0.5, box.max().y() + 0.5};
+    }
+    if (amodal > 0) {
+      car.occlusion = std::clamp(1.0 - double(visible) / double(amodal), 0.0, 1.0);
+      car.occlusion_from_pixels = true;
+      car.kitti_occluded = KittiOccludedLevel(car.occlusion);
+    }
+  }
+}
+
+}  // namespace sparksim
