@@ -18,10 +18,12 @@ add_library(sparksim_sim
   src/convex_hull.cc
   src/error.cc
   src/file_util.cc
+  src/gltf_util.cc
   src/image_io.cc
   src/labeler.cc
   src/overlay.cc
   src/renderer.cc
+  src/scene_export.cc
   src/stage.cc
   src/track.cc
   src/track_geometry.cc
@@ -41,6 +43,9 @@ target_link_libraries(sparksim_sim
 add_executable(sparksim
   app/main.cc
   app/cmd_asset.cc
+  app/cmd_bench.cc
   app/cmd_render.cc
+  app/cmd_export_scene.cc
+  app/frame_args.cc
 )
-target_link_libraries(sparksim PRIVATE sparksim_sim sparksim_assets CLI11::CLI11 TBB::tbb)
+target_link_libraries(sparksim PRIVATE sparksim_sim sparksim_assets CLI11::CLI11 TBB::tbb benchmark::benchmark)

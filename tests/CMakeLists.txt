@@ -7,13 +7,16 @@ add_executable(sparksim_tests
   asset_test.cc
   eav24_generator_test.cc
   labeler_test.cc
+  render_label_consistency_test.cc
   renderer_test.cc
+  scene_export_test.cc
   track_test.cc
   world_test.cc
 )
 target_link_libraries(sparksim_tests PRIVATE sparksim_sim sparksim_assets GTest::gtest_main GTest::gmock
                                              assimp::assimp)
 target_compile_definitions(sparksim_tests PRIVATE
+  TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE
   SPARKSIM_SOURCE_DIR="${SPARKSIM_SOURCE_DIR}"
   SPARKSIM_BINARY="$<TARGET_FILE:sparksim>")
 gtest_discover_tests(sparksim_tests DISCOVERY_TIMEOUT 60)
@@ -47,3 +50,34 @@ add_test(NAME cli_asset_project_bad_camera_key
           --camera ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/bad_camera.yaml)
 add_test(NAME cli_unknown_subcommand COMMAND ${EXPECT} 2 "" ${SPARKSIM_EXE} frobnicate)
 add_test(NAME cli_help COMMAND ${EXPECT} 0 "asset" ${SPARKSIM_EXE} --help)
+add_test(NAME cli_export_scene_missing_scene
+  COMMAND ${EXPECT} 2 "/nonexistent/scene.yaml" ${SPARKSIM_EXE} export-scene
+          --scene /nonexistent/scene.yaml
+          --camera ${SPARKSIM_SOURCE_DIR}/assets/cameras/eav24_front_left.yaml
+          --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb --out ${CLI_OUT}/missing_scene.glb)
+
+# sparksim render: one small frame end to end, and its bad inputs.
+set(RENDER_COMMON --camera ${SPARKSIM_SOURCE_DIR}/assets/cameras/eav24_front_left.yaml
+                  --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb)
+add_test(NAME cli_render_frame
+  COMMAND sh -c "\"$@\" && test -s \"$0/rgb.png\" && test -s \"$0/depth.exr\" && \
+test -s \"$0/ids.png\" && test -s \"$0/labels.json\" && test -s \"$0/overlay.png\" && \
+grep -q '\"in_view\": true' \"$0/labels.json\""
+          ${CLI_OUT}/render ${SPARKSIM_EXE} render
+          --scene ${SPARKSIM_SOURCE_DIR}/scenes/yas_marina_straight.yaml ${RENDER_COMMON}
+          --ego s=50 --car s=70,d=1,yaw_deg=20 --resolution-scale 0.25 --out ${CLI_OUT}/render)
+add_test(NAME cli_render_unknown_scene_key
+  COMMAND ${EXPECT} 2 "bad_scene_unknown_key.yaml:5: key 'track.banking_deg'" ${SPARKSIM_EXE}
+          render --scene ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/bad_scene_unknown_key.yaml
+          ${RENDER_COMMON} --out ${CLI_OUT}/bad_scene)
+add_test(NAME cli_render_car_off_track
+  COMMAND ${EXPECT} 2 "--car s" ${SPARKSIM_EXE} render
+          --scene ${SPARKSIM_SOURCE_DIR}/scenes/yas_marina_straight.yaml ${RENDER_COMMON}
+          --car s=99999 --out ${CLI_OUT}/off_track)
+add_test(NAME cli_render_bad_livery
+  COMMAND ${EXPECT} 2 "--car livery" ${SPARKSIM_EXE} render
+          --scene ${SPARKSIM_SOURCE_DIR}/scenes/yas_marina_straight.yaml ${RENDER_COMMON}
+          --car s=40,livery=nope --out ${CLI_OUT}/bad_livery)
+add_test(NAME cli_render_missing_scene
+  COMMAND ${EXPECT} 2 "/nonexistent/scene.yaml" ${SPARKSIM_EXE} render
+          --scene /nonexistent/scene.yaml ${RENDER_COMMON} --out ${CLI_OUT}/missing)

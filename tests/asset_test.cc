@@ -17,17 +17,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-// The same configuration sparksim_sim compiles tinygltf with (its implementation lives there).
-#ifndef TINYGLTF_NO_STB_IMAGE
-#define TINYGLTF_NO_STB_IMAGE
-#endif
-#ifndef TINYGLTF_NO_STB_IMAGE_WRITE
-#define TINYGLTF_NO_STB_IMAGE_WRITE
-#endif
-#ifndef TINYGLTF_NO_EXTERNAL_IMAGE
-#define TINYGLTF_NO_EXTERNAL_IMAGE
-#endif
-#include <tiny_gltf.h>
+#include <tiny_gltf.h>  // configured as in sparksim_sim (tests/CMakeLists.txt)
 
 #include "sparksim/eav24_generator.h"
 #include "sparksim/error.h"

@@ -3,13 +3,11 @@
 
 #include <filesystem>
 #include <iostream>
-#include <map>
-#include <numbers>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "frame_args.h"
 #include "sparksim/camera_io.h"
 #include "sparksim/error.h"
 #include "sparksim/file_util.h"
@@ -20,45 +18,8 @@
 namespace sparksim {
 namespace {
 
-constexpr double kDegToRad = std::numbers::pi / 180.0;
-
-// "s=80,d=-2,yaw_deg=5" -> {s: 80, d: -2, yaw_deg: 5}; every key must be one of `allowed`.
-std::map<std::string, std::string> ParseKeyValues(const std::string& text,
-                                                  const std::string& option,
-                                                  const std::vector<std::string>& allowed) {
-  std::map<std::string, std::string> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    const auto eq = item.find('=');
-    CheckInput(eq != std::string::npos, "", 0, option, "expected key=value in '" + item + "'");
-    const std::string key = item.substr(0, eq);
-    CheckInput(std::find(allowed.begin(), allowed.end(), key) != allowed.end(), "", 0,
-               option + " " + key, "unknown key (expected one of s, d, yaw_deg, livery)");
-    out[key] = item.substr(eq + 1);
-  }
-  return out;
-}
-
-double NumberOf(const std::map<std::string, std::string>& kv, const std::string& key,
-                double fallback, const std::string& option) {
-  const auto it = kv.find(key);
-  if (it == kv.end()) return fallback;
-  try {
-    std::size_t used = 0;
-    const double v = std::stod(it->second, &used);
-    if (used == it->second.size() && std::isfinite(v)) return v;
-  } catch (const std::exception&) {
-  }
-  throw InputError("", 0, option + " " + key, "expected a number, got '" + it->second + "'");
-}
-
 struct RenderArgs {
-  std::string scene;
-  std::string camera = "assets/cameras/eav24_front_left.yaml";
-  std::string asset = "assets/eav24/eav24.glb";
-  std::string ego = "s=0,d=0";
-  std::vector<std::string> cars;
+  FrameArgs frame;
   std::string out;
   std::string format = "png";
   int jpeg_quality = 95;
@@ -79,7 +40,8 @@ void RunRender(const RenderArgs& a) {
   std::optional<tbb::global_control> limit;
   if (a.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, a.threads);
 
-  CameraConfig cam = LoadCameraYaml(a.camera);
+  Frame frame = BuildFrame(a.frame);
+  CameraConfig& cam = frame.camera;
   if (a.resolution_scale != 1.0) {
     CameraIntrinsics& in = cam.intrinsics;
     const double s = a.resolution_scale;
@@ -91,29 +53,8 @@ void RunRender(const RenderArgs& a) {
     in.cy = (in.cy + 0.5) * s - 0.5;
   }
   const Camera camera(cam.intrinsics);
-  Stage stage(LoadScene(a.scene), LoadCarAsset(a.asset));
-
-  const auto ego = ParseKeyValues(a.ego, "--ego", {"s", "d", "yaw_deg"});
-  const Eigen::Isometry3d world_from_ego =
-      stage.WorldFromCarOnTrack(NumberOf(ego, "s", 0.0, "--ego"), NumberOf(ego, "d", 0.0, "--ego"),
-                                NumberOf(ego, "yaw_deg", 0.0, "--ego") * kDegToRad);
-  const Eigen::Isometry3d world_from_cam = world_from_ego * cam.vehicle_from_cam;
-  std::vector<CarPlacement> cars;
-  for (const std::string& text : a.cars) {
-    const auto kv = ParseKeyValues(text, "--car", {"s", "d", "yaw_deg", "livery"});
-    CheckInput(kv.count("s") == 1, "", 0, "--car s", "required");
-    CarPlacement car;
-    try {
-      car.world_from_car = stage.WorldFromCarOnTrack(
-          NumberOf(kv, "s", 0.0, "--car"), NumberOf(kv, "d", 0.0, "--car"),
-          NumberOf(kv, "yaw_deg", 0.0, "--car") * kDegToRad);
-    } catch (const std::out_of_range& e) {
-      throw InputError("", 0, "--car s", std::string("outside the track: ") + e.what());
-    }
-    if (kv.count("livery")) car.livery = ParseColor(kv.at("livery"));
-    cars.push_back(car);
-  }
-  stage.SetCars(cars);
+  const Stage& stage = *frame.stage;
+  const Eigen::Isometry3d& world_from_cam = frame.world_from_cam;
 
   const RayTable rays(camera);
   RenderOptions options;
@@ -166,14 +107,7 @@ void RegisterRenderCommand(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand(
       "render", "Render one frame: rgb, depth.exr, ids.png, labels.json and an overlay");
-  cmd->add_option("--scene", a->scene, "Scene YAML (scenes/)")->required();
-  cmd->add_option("--camera", a->camera, "Camera YAML")->capture_default_str();
-  cmd->add_option("--asset", a->asset, "Car asset (glTF or assimp + keypoints.yaml)")
-      ->capture_default_str();
-  cmd->add_option("--ego", a->ego, "Ego car in track coordinates: s=M,d=M[,yaw_deg=D]")
-      ->capture_default_str();
-  cmd->add_option("--car", a->cars,
-                  "An opponent: s=M,d=M[,yaw_deg=D][,livery=COLOUR] (repeat for more cars)");
+  AddFrameOptions(*cmd, a->frame);
   cmd->add_option("--out", a->out, "Output directory")->required();
   cmd->add_option("--format", a->format, "RGB and overlay format: png or jpg")
       ->capture_default_str();

@@ -10,5 +10,7 @@ namespace sparksim {
 
 void RegisterAssetCommands(CLI::App& app, int& exit_code);
 void RegisterRenderCommand(CLI::App& app, int& exit_code);
+void RegisterExportSceneCommand(CLI::App& app, int& exit_code);
+void RegisterBenchCommand(CLI::App& app, int& exit_code);
 
 }  // namespace sparksim

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   sparksim::RegisterAssetCommands(app, exit_code);
   sparksim::RegisterRenderCommand(app, exit_code);
+  sparksim::RegisterExportSceneCommand(app, exit_code);
+  sparksim::RegisterBenchCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

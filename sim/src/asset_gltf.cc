@@ -5,20 +5,19 @@
 #include <algorithm>
 #include <array>
 #include <bit>
-#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <vector>
 
 #include <tiny_gltf.h>
 
+#include "gltf_util.h"
 #include "sparksim/error.h"
-#include "sparksim/file_util.h"
 
 namespace sparksim {
 namespace {
@@ -27,13 +26,6 @@ static_assert(std::endian::native == std::endian::little,
               "glTF buffers are little-endian; this code copies them as they are");
 
 constexpr char kKeypointPrefix[] = "kp_";
-
-std::string LowerExtension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
 
 std::string ExpectedKeypointNodes() {
   std::string out;
@@ -438,22 +430,6 @@ void CheckWritable(const CarAsset& asset) {
   }
 }
 
-template <typename T>
-void Append(std::vector<unsigned char>& bytes, const T& value) {
-  const auto* p = reinterpret_cast<const unsigned char*>(&value);
-  bytes.insert(bytes.end(), p, p + sizeof(T));
-}
-
-int AddBufferView(tinygltf::Model& model, std::size_t offset, std::size_t length, int target) {
-  tinygltf::BufferView view;
-  view.buffer = 0;
-  view.byteOffset = offset;
-  view.byteLength = length;
-  view.target = target;
-  model.bufferViews.push_back(view);
-  return static_cast<int>(model.bufferViews.size()) - 1;
-}
-
 tinygltf::Model BuildModel(const CarAsset& asset) {
   tinygltf::Model model;
   model.asset.version = "2.0";
@@ -462,72 +438,21 @@ tinygltf::Model BuildModel(const CarAsset& asset) {
   std::vector<unsigned char>& bytes = buffer.data;
 
   for (const Material& in : asset.materials) {
-    tinygltf::Material material;
-    material.name = in.name;
-    material.pbrMetallicRoughness.baseColorFactor = {in.base_color.x(), in.base_color.y(),
-                                                     in.base_color.z(), 1.0};
-    material.pbrMetallicRoughness.metallicFactor = in.metallic;
-    material.pbrMetallicRoughness.roughnessFactor = in.roughness;
-    model.materials.push_back(material);
+    model.materials.push_back(
+        internal::PbrMaterial(in.name, in.base_color, in.metallic, in.roughness));
   }
 
   tinygltf::Node root;
   root.name = asset.name;
   model.nodes.push_back(root);  // node 0; its children are filled in below
 
-  std::vector<std::int64_t> local(asset.mesh.vertices.size(), -1);
   for (const MeshPart& part : asset.parts) {
-    // The part's vertices, compacted in first-use order.
-    std::vector<int> used;
-    std::vector<std::uint32_t> indices;
-    indices.reserve(3 * static_cast<std::size_t>(part.num_triangles));
-    for (std::uint32_t t = part.first_triangle; t < part.first_triangle + part.num_triangles; ++t) {
-      for (int k = 0; k < 3; ++k) {
-        const int v = asset.mesh.triangles[t][k];
-        if (local[v] < 0) {
-          local[v] = static_cast<std::int64_t>(used.size());
-          used.push_back(v);
-        }
-        indices.push_back(static_cast<std::uint32_t>(local[v]));
-      }
-    }
-    for (int v : used) local[v] = -1;
-
-    tinygltf::Accessor positions;
-    positions.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-    positions.type = TINYGLTF_TYPE_VEC3;
-    positions.count = used.size();
-    positions.minValues.assign(3, 0.0);
-    positions.maxValues.assign(3, 0.0);
-    const std::size_t positions_offset = bytes.size();
-    for (std::size_t i = 0; i < used.size(); ++i) {
-      const Eigen::Vector3f p =
-          GltfFromVehicle(asset.mesh.vertices[used[i]].cast<double>()).cast<float>();
-      for (int k = 0; k < 3; ++k) {
-        Append(bytes, p[k]);
-        if (i == 0 || p[k] < positions.minValues[k]) positions.minValues[k] = p[k];
-        if (i == 0 || p[k] > positions.maxValues[k]) positions.maxValues[k] = p[k];
-      }
-    }
-    positions.bufferView = AddBufferView(model, positions_offset, bytes.size() - positions_offset,
-                                         TINYGLTF_TARGET_ARRAY_BUFFER);
-    model.accessors.push_back(positions);
-    const int positions_index = static_cast<int>(model.accessors.size()) - 1;
-
-    tinygltf::Accessor index_accessor;
-    index_accessor.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
-    index_accessor.type = TINYGLTF_TYPE_SCALAR;
-    index_accessor.count = indices.size();
-    const std::size_t indices_offset = bytes.size();
-    for (std::uint32_t i : indices) Append(bytes, i);
-    index_accessor.bufferView = AddBufferView(model, indices_offset, bytes.size() - indices_offset,
-                                              TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
-    model.accessors.push_back(index_accessor);
-    const int indices_index = static_cast<int>(model.accessors.size()) - 1;
-
+    const internal::TriangleAccessors accessors = internal::AddTriangleAccessors(
+        model, bytes, asset.mesh.vertices,
+        std::span(asset.mesh.triangles).subspan(part.first_triangle, part.num_triangles));
     tinygltf::Primitive primitive;
-    primitive.attributes["POSITION"] = positions_index;
-    primitive.indices = indices_index;
+    primitive.attributes["POSITION"] = accessors.positions;
+    primitive.indices = accessors.indices;
     primitive.material = part.material;
     primitive.mode = TINYGLTF_MODE_TRIANGLES;
     tinygltf::Mesh mesh;
@@ -581,7 +506,7 @@ CarAsset ReadCarAssetGltf(const std::string& path, const AssetLoadOptions& optio
   tinygltf::Model model;
   std::string error;
   std::string warning;
-  const bool binary = LowerExtension(path) == ".glb";
+  const bool binary = internal::LowerGltfExtension(path) == ".glb";
   const bool ok = binary ? loader.LoadBinaryFromFile(&model, &error, &warning, path)
                          : loader.LoadASCIIFromFile(&model, &error, &warning, path);
   if (!ok) {
@@ -597,23 +522,13 @@ CarAsset ReadCarAssetGltf(const std::string& path, const AssetLoadOptions& optio
 }  // namespace internal
 
 void WriteCarAssetGltf(const CarAsset& asset, const std::string& path) {
-  const std::string ext = LowerExtension(path);
+  const std::string ext = internal::LowerGltfExtension(path);
   if (ext != ".glb" && ext != ".gltf") {
     throw InputError(path, 0, "", "the output must be a .glb or .gltf file");
   }
   const bool binary = ext == ".glb";
   CheckWritable(asset);
-  const tinygltf::Model model = BuildModel(asset);
-  WriteFileAtomically(path, [&](const std::string& tmp_path) {
-    std::ofstream out(tmp_path, std::ios::binary);
-    if (!out) throw std::runtime_error("cannot open " + tmp_path + " for writing");
-    tinygltf::TinyGLTF writer;
-    if (!writer.WriteGltfSceneToStream(&model, out, /*prettyPrint=*/!binary, binary)) {
-      throw std::runtime_error("cannot serialise glTF for " + path);
-    }
-    out.close();
-    if (!out) throw std::runtime_error("cannot write " + tmp_path);
-  });
+  internal::WriteGltfModel(BuildModel(asset), path, binary);
 }
 
 }  // namespace sparksim

@@ -16,6 +16,7 @@ namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr int kTile = 16;  // pixels per tile side; a tile is 16 packets of 4x4 pixels
+constexpr int kMaxSpp = 256;
 
 int SquareRoot(int n) {
   const int r = static_cast<int>(std::lround(std::sqrt(static_cast<double>(n))));
@@ -29,45 +30,84 @@ float ToneMap(float x) {
   return std::clamp(y, 0.0f, 1.0f);
 }
 
-float SrgbEncode(float c) {
-  return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
-}
-
 float Luma(const Eigen::Vector3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); }
 
 // One traced sample, in display-linear units after tone mapping.
 struct Sample {
   Eigen::Vector3f color = Eigen::Vector3f::Zero();
-  float depth = kInf;     // along the optical axis
-  int car = kNoHit;       // -1 static scene, kNoHit nothing hit
-  std::uint32_t key = 0;  // surface identity for edge detection (object and material)
-  bool valid = false;     // the pixel position has a ray
+  float luma = 0.0f;          // of `color`
+  float depth = kInf;         // along the optical axis
+  std::uint32_t key = 0;      // surface identity for edge detection (object and material)
+  std::int16_t car = kNoHit;  // -1 static scene, kNoHit nothing hit
+  bool valid = false;         // the pixel position has a ray
+};
+
+// Display-linear value -> 8-bit sRGB code, rounded to the nearest code of the exact sRGB
+// encoding: the 255 midpoints between codes are decoded to linear once; a 4096-bucket table
+// gives the first candidate code and at most a few comparisons finish the search.
+class SrgbQuantizer {
+ public:
+  SrgbQuantizer() {
+    for (int code = 0; code < 255; ++code) {
+      const double mid = (code + 0.5) / 255.0;  // encoded midpoint between code and code + 1
+      thresholds_[code] =
+          static_cast<float>(mid <= 0.04045 ? mid / 12.92 : std::pow((mid + 0.055) / 1.055, 2.4));
+    }
+    thresholds_[255] = std::numeric_limits<float>::infinity();
+    for (int b = 0; b < kBuckets; ++b) {
+      const float start = static_cast<float>(b) / kBuckets;
+      int code = 0;
+      while (thresholds_[code] <= start) ++code;
+      bucket_code_[b] = static_cast<std::uint8_t>(code);
+    }
+  }
+  std::uint8_t operator()(float linear) const {
+    const float c = std::clamp(linear, 0.0f, 1.0f);
+    int code = bucket_code_[std::min(static_cast<int>(c * kBuckets), kBuckets - 1)];
+    while (c >= thresholds_[code]) ++code;
+    return static_cast<std::uint8_t>(code);
+  }
+
+ private:
+  static constexpr int kBuckets = 4096;
+  std::array<float, 256> thresholds_;
+  std::array<std::uint8_t, kBuckets> bucket_code_;
+};
+
+// Rays traced, counted per task and added to the frame's totals once per task (a shared
+// counter per packet would bounce its cache line between the cores).
+struct RayCount {
+  std::uint64_t primary = 0;
+  std::uint64_t shadow = 0;
 };
 
 struct RayCounters {
   std::atomic<std::uint64_t> primary_rays{0};
   std::atomic<std::uint64_t> shadow_rays{0};
+
+  void Add(const RayCount& c) {
+    primary_rays.fetch_add(c.primary, std::memory_order_relaxed);
+    shadow_rays.fetch_add(c.shadow, std::memory_order_relaxed);
+  }
 };
 
 // Traces packets of camera rays and shades them. Stateless apart from the shared counters.
 class Tracer {
  public:
   Tracer(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
-         const ShadingTables& shading, const Lighting& lighting, const RenderOptions& options,
-         RayCounters& counters)
+         const ShadingTables& shading, const Lighting& lighting, const RenderOptions& options)
       : world_(world),
         rays_(rays),
         rotation_(world_from_cam.linear().cast<float>()),
         origin_(world_from_cam.translation().cast<float>()),
         shading_(shading),
         lighting_(lighting),
-        options_(options),
-        counters_(counters) {
+        options_(options) {
     cos_sun_radius_ = std::cos(lighting_.sun_angular_radius);
   }
 
   // Traces up to 16 image positions.
-  void Trace(const float* u, const float* v, int n, Sample* out) const {
+  void Trace(const float* u, const float* v, int n, Sample* out, RayCount& count) const {
     RayPacket16 packet;
     int active = 0;
     for (int i = 0; i < 16; ++i) {
@@ -124,7 +164,7 @@ class Tracer {
         material_index = shading_.static_triangle_material[hits.primitive[i]];
         material[i] = &shading_.static_materials[material_index];
       }
-      out[i].car = hits.car[i];
+      out[i].car = static_cast<std::int16_t>(hits.car[i]);
       out[i].depth = hits.t[i];
       out[i].key = (static_cast<std::uint32_t>(hits.car[i] + 2) << 16) |
                    static_cast<std::uint32_t>(material_index);
@@ -141,8 +181,8 @@ class Tracer {
     }
     bool occluded[16] = {};
     if (num_shadow > 0) world_.Occluded16(shadow, occluded);
-    counters_.primary_rays.fetch_add(active, std::memory_order_relaxed);
-    counters_.shadow_rays.fetch_add(num_shadow, std::memory_order_relaxed);
+    count.primary += active;
+    count.shadow += num_shadow;
 
     for (int i = 0; i < 16; ++i) {
       if (!packet.valid[i]) continue;
@@ -176,7 +216,9 @@ class Tracer {
     const float cos_sun = d.dot(lighting_.sun_direction);
     Eigen::Vector3f c = SkyGradient(d);
     // Glow around the sun, then the disc itself.
-    c += lighting_.sun_radiance * (0.08f * std::pow(std::max(cos_sun, 0.0f), 32.0f));
+    float glow = std::max(cos_sun, 0.0f);  // glow^32 by repeated squaring
+    for (int k = 0; k < 5; ++k) glow *= glow;
+    c += lighting_.sun_radiance * (0.08f * glow);
     if (cos_sun > cos_sun_radius_) c += lighting_.sun_radiance * 20.0f;
     return c;
   }
@@ -201,7 +243,10 @@ class Tracer {
       c += m.albedo.cwiseProduct(lighting_.sun_radiance) * n_dot_l;
       if (m.specular > 0.0f) {
         const Eigen::Vector3f h = (l - d).normalized();
-        const float spec = std::pow(std::max(n.dot(h), 0.0f), m.shininess);
+        // x^n by Schlick's rational approximation x / (n - n x + x): the same lobe shape,
+        // without a pow per pixel.
+        const float x = std::max(n.dot(h), 0.0f);
+        const float spec = x / (m.shininess - m.shininess * x + x);
         // Normalised so a sharper lobe is brighter, not darker.
         c += lighting_.sun_radiance * (m.specular * spec * (m.shininess + 8.0f) / 25.0f) * n_dot_l;
       }
@@ -216,7 +261,6 @@ class Tracer {
   const ShadingTables& shading_;
   const Lighting& lighting_;
   const RenderOptions& options_;
-  RayCounters& counters_;
   float cos_sun_radius_ = 1.0f;
 };
 
@@ -236,27 +280,22 @@ void StratifiedPositions(int x, int y, int n, std::uint64_t seed, std::uint64_t 
 
 // Averages `n` samples of one pixel, traced 16 at a time.
 Eigen::Vector3f SuperSample(const Tracer& tracer, int x, int y, int n, std::uint64_t seed,
-                            std::uint64_t pixel) {
-  std::vector<float> u(n), v(n);
-  StratifiedPositions(x, y, n, seed, pixel, u.data(), v.data());
+                            std::uint64_t pixel, RayCount& count) {
+  float u[kMaxSpp], v[kMaxSpp];
+  StratifiedPositions(x, y, n, seed, pixel, u, v);
   Eigen::Vector3f sum = Eigen::Vector3f::Zero();
   int valid = 0;
   Sample samples[16];
   for (int start = 0; start < n; start += 16) {
-    const int count = std::min(16, n - start);
-    tracer.Trace(&u[start], &v[start], count, samples);
-    for (int i = 0; i < count; ++i) {
+    const int lanes = std::min(16, n - start);
+    tracer.Trace(&u[start], &v[start], lanes, samples, count);
+    for (int i = 0; i < lanes; ++i) {
       if (!samples[i].valid) continue;
       sum += samples[i].color;
       ++valid;
     }
   }
   return valid > 0 ? Eigen::Vector3f(sum / static_cast<float>(valid)) : Eigen::Vector3f::Zero();
-}
-
-std::uint8_t ToByte(float display_linear) {
-  const float c = SrgbEncode(std::clamp(display_linear, 0.0f, 1.0f));
-  return static_cast<std::uint8_t>(std::lround(c * 255.0f));
 }
 
 }  // namespace
@@ -300,6 +339,14 @@ void RenderOptions::Check() const {
 RenderResult Render(const World& world, const RayTable& rays,
                     const Eigen::Isometry3d& world_from_cam, const ShadingTables& shading,
                     const Lighting& lighting, const RenderOptions& options) {
+  RenderResult result;
+  RenderInto(world, rays, world_from_cam, shading, lighting, options, result);
+  return result;
+}
+
+void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
+                const ShadingTables& shading, const Lighting& lighting,
+                const RenderOptions& options, RenderResult& result) {
   options.Check();
   lighting.Check();
   if (shading.car_materials.empty() && world.num_cars() > 0) {
@@ -308,13 +355,19 @@ RenderResult Render(const World& world, const RayTable& rays,
   const int w = rays.width();
   const int h = rays.height();
   RayCounters counters;
-  const Tracer tracer(world, rays, world_from_cam, shading, lighting, options, counters);
+  const Tracer tracer(world, rays, world_from_cam, shading, lighting, options);
 
-  // Pass 1: the centre of every pixel, 4x4 pixels per packet, 16x16-pixel tiles.
-  std::vector<Sample> centre(static_cast<std::size_t>(w) * h);
+  // Pass 1: the centre of every pixel, 4x4 pixels per packet, 16x16-pixel tiles. The buffer
+  // is kept between frames (every entry is overwritten), so a frame loop does not pay for
+  // fresh pages each time.
+  // A named reference: the worker threads must all use the calling thread's buffer.
+  static thread_local std::vector<Sample> scratch;
+  std::vector<Sample>& centre = scratch;
+  centre.resize(static_cast<std::size_t>(w) * h);
   const int tiles_x = (w + kTile - 1) / kTile;
   const int tiles_y = (h + kTile - 1) / kTile;
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y), [&](const auto& range) {
+    RayCount count;
     for (int tile = range.begin(); tile != range.end(); ++tile) {
       const int x0 = (tile % tiles_x) * kTile;
       const int y0 = (tile / tiles_x) * kTile;
@@ -334,25 +387,28 @@ RenderResult Render(const World& world, const RayTable& rays,
             }
           }
           Sample samples[16];
-          tracer.Trace(u, v, n, samples);
+          tracer.Trace(u, v, n, samples, count);
           for (int k = 0; k < n; ++k) {
             centre[static_cast<std::size_t>(py[k]) * w + px[k]] = samples[k];
           }
         }
       }
     }
+    counters.Add(count);
   });
 
   // Pass 2: edges, then the final samples of every pixel.
-  RenderResult result;
-  result.rgb = Image<std::uint8_t>(w, h, 3);
-  result.depth = Image<float>(w, h, 1, kInf);
-  result.ids = Image<std::uint16_t>(w, h, 1, 0);
+  if (result.rgb.width != w || result.rgb.height != h || result.rgb.channels != 3) {
+    result.rgb = Image<std::uint8_t>(w, h, 3);
+    result.depth = Image<float>(w, h, 1);
+    result.ids = Image<std::uint16_t>(w, h, 1);
+  }
+  static const SrgbQuantizer quantize;
   std::atomic<std::uint64_t> edge_pixels{0};
   std::atomic<std::uint64_t> invalid_pixels{0};
   auto is_edge = [&](int x, int y) {
     const Sample& c = centre[static_cast<std::size_t>(y) * w + x];
-    const float luma = Luma(c.color);
+    const float luma = c.luma;
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
         const int nx = x + dx;
@@ -360,7 +416,7 @@ RenderResult Render(const World& world, const RayTable& rays,
         if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
         const Sample& s = centre[static_cast<std::size_t>(ny) * w + nx];
         if (s.key != c.key || s.valid != c.valid) return true;
-        if (std::abs(Luma(s.color) - luma) > options.edge_luminance) return true;
+        if (std::abs(s.luma - luma) > options.edge_luminance) return true;
         if (std::isfinite(c.depth) &&
             std::abs(s.depth - c.depth) > options.edge_depth * std::min(s.depth, c.depth)) {
           return true;
@@ -370,11 +426,13 @@ RenderResult Render(const World& world, const RayTable& rays,
     return false;
   };
   tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const auto& range) {
+    RayCount count;
+    std::uint64_t edges = 0, invalid = 0;
     for (int y = range.begin(); y != range.end(); ++y) {
       for (int x = 0; x < w; ++x) {
         const std::size_t pixel = static_cast<std::size_t>(y) * w + x;
         const Sample& c = centre[pixel];
-        if (!c.valid) invalid_pixels.fetch_add(1, std::memory_order_relaxed);
+        invalid += !c.valid;
         result.depth.at(x, y) = c.depth;
         result.ids.at(x, y) = c.car >= 0 ? static_cast<std::uint16_t>(c.car + 1) : 0;
         int n = options.spp;
@@ -382,19 +440,21 @@ RenderResult Render(const World& world, const RayTable& rays,
           n = options.edge_spp;
         } else if (is_edge(x, y)) {
           n = options.edge_spp;
-          edge_pixels.fetch_add(1, std::memory_order_relaxed);
+          ++edges;
         }
         const Eigen::Vector3f color =
-            n == 1 ? c.color : SuperSample(tracer, x, y, n, options.seed, pixel);
-        for (int k = 0; k < 3; ++k) result.rgb.at(x, y, k) = ToByte(color[k]);
+            n == 1 ? c.color : SuperSample(tracer, x, y, n, options.seed, pixel, count);
+        for (int k = 0; k < 3; ++k) result.rgb.at(x, y, k) = quantize(color[k]);
       }
     }
+    counters.Add(count);
+    edge_pixels.fetch_add(edges, std::memory_order_relaxed);
+    invalid_pixels.fetch_add(invalid, std::memory_order_relaxed);
   });
   result.stats.primary_rays = counters.primary_rays.load();
   result.stats.shadow_rays = counters.shadow_rays.load();
   result.stats.edge_pixels = edge_pixels.load();
   result.stats.invalid_pixels = invalid_pixels.load();
-  return result;
 }
 
 }  // namespace sparksim

@@ -93,5 +93,9 @@ struct RenderResult {
 RenderResult Render(const World& world, const RayTable& rays,
                     const Eigen::Isometry3d& world_from_cam, const ShadingTables& shading,
                     const Lighting& lighting, const RenderOptions& options = {});
+// The same into `result`, reusing its images when they have the right size (frame loops).
+void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
+                const ShadingTables& shading, const Lighting& lighting,
+                const RenderOptions& options, RenderResult& result);
 
 }  // namespace sparksim

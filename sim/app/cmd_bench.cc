@@ -1,0 +1,239 @@
+// `sparksim bench render|labels`: Google Benchmark runs of the harness's hot paths on the
+// shipped scene and car. Figures go to docs/PERFORMANCE.md.
+#include <benchmark/benchmark.h>
+#include <sys/resource.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <iostream>
+#include <memory>
+
+#include "commands.h"
+#include "sparksim/camera_io.h"
+#include "sparksim/labeler.h"
+#include "sparksim/random.h"
+#include "sparksim/stage.h"
+
+namespace sparksim {
+namespace {
+
+struct BenchData {
+  std::string source_dir = ".";
+};
+
+BenchData& Data() {
+  static BenchData data;
+  return data;
+}
+
+std::string Path(const std::string& relative) { return Data().source_dir + "/" + relative; }
+
+// The benchmark frame: yas_marina_straight, the ego at s = 100 m, three cars 15, 45 and 110 m
+// ahead of the camera at assorted lateral offsets and headings.
+struct RenderFixture {
+  CameraConfig cam = LoadCameraYaml(Path("assets/cameras/eav24_front_left.yaml"));
+  Camera camera{cam.intrinsics};
+  RayTable rays{camera};
+  Stage stage{LoadScene(Path("scenes/yas_marina_straight.yaml")),
+              LoadCarAsset(Path("assets/eav24/eav24.glb"))};
+  Eigen::Isometry3d world_from_cam;
+
+  explicit RenderFixture(int num_cars) {
+    const double ego_s = 100.0;
+    world_from_cam = stage.WorldFromCarOnTrack(ego_s, 0.0, 0.0) * cam.vehicle_from_cam;
+    std::vector<CarPlacement> cars;
+    const double ranges[3] = {15.0, 45.0, 110.0};
+    for (int i = 0; i < num_cars; ++i) {
+      const double ahead = i < 3 ? ranges[i] : 12.0 + 9.0 * i;
+      const double d = i < 3 ? 1.5 - 2.0 * i : ((i % 5) - 2) * 2.5;
+      cars.push_back({stage.WorldFromCarOnTrack(ego_s + 0.62 + ahead, d, 0.1 * (i % 4)), {}});
+    }
+    stage.SetCars(cars);
+  }
+};
+
+RenderFixture& Fixture3() {
+  static RenderFixture fixture(3);
+  return fixture;
+}
+
+void BM_RenderFrame(benchmark::State& state) {
+  RenderFixture& f = Fixture3();
+  RenderOptions options;
+  RenderStats stats;
+  RenderResult r;
+  for (auto _ : state) {
+    RenderInto(f.stage.world(), f.rays, f.world_from_cam, f.stage.shading(), f.stage.lighting(),
+               options, r);
+    stats = r.stats;
+    benchmark::DoNotOptimize(r.rgb.data.data());
+  }
+  const double rays = static_cast<double>(stats.primary_rays + stats.shadow_rays);
+  state.counters["rays_per_frame"] = rays;
+  state.counters["edge_pixels"] = static_cast<double>(stats.edge_pixels);
+  state.counters["rays_per_s"] =
+      benchmark::Counter(rays, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// The same primary rays (every pixel's centre) traced bare, with no shading: Embree's raw
+// traversal rate on this frame, for the renderer's overhead ratio.
+template <bool kPacket>
+void BM_RawPrimaryRays(benchmark::State& state) {
+  RenderFixture& f = Fixture3();
+  const int w = f.rays.width();
+  const int h = f.rays.height();
+  const Eigen::Matrix3f rot = f.world_from_cam.linear().cast<float>();
+  const Eigen::Vector3f eye = f.world_from_cam.translation().cast<float>();
+  std::atomic<std::uint64_t> hits{0};
+  for (auto _ : state) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, h / 4), [&](const auto& range) {
+      std::uint64_t local = 0;
+      for (int by = range.begin(); by != range.end(); ++by) {
+        for (int bx = 0; bx < w / 4; ++bx) {
+          if constexpr (kPacket) {
+            RayPacket16 p;
+            for (int k = 0; k < 16; ++k) {
+              const Eigen::Vector3f d = rot * *f.rays.Ray(bx * 4 + k % 4, by * 4 + k / 4);
+              p.ox[k] = eye.x(), p.oy[k] = eye.y(), p.oz[k] = eye.z();
+              p.dx[k] = d.x(), p.dy[k] = d.y(), p.dz[k] = d.z();
+              p.tnear[k] = 0.0f;
+              p.tfar[k] = std::numeric_limits<float>::infinity();
+              p.valid[k] = -1;
+            }
+            HitPacket16 hp;
+            f.stage.world().Intersect16(p, hp);
+            for (int k = 0; k < 16; ++k) local += hp.car[k] != kNoHit;
+          } else {
+            for (int k = 0; k < 16; ++k) {
+              const Eigen::Vector3f d = rot * *f.rays.Ray(bx * 4 + k % 4, by * 4 + k / 4);
+              local += f.stage.world()
+                           .Intersect(eye, d, 0.0f, std::numeric_limits<float>::infinity())
+                           .has_value();
+            }
+          }
+        }
+      }
+      hits += local;
+    });
+  }
+  const double rays = static_cast<double>(w / 4 * 4) * (h / 4 * 4);
+  state.counters["rays_per_s"] =
+      benchmark::Counter(rays, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+std::size_t PeakRssBytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<std::size_t>(usage.ru_maxrss) * 1024;
+}
+
+// Peak memory of the whole process with 20 cars placed and one frame rendered.
+void BM_Render20Cars(benchmark::State& state) {
+  static RenderFixture f(20);
+  for (auto _ : state) {
+    const RenderResult r = Render(f.stage.world(), f.rays, f.world_from_cam, f.stage.shading(),
+                                  f.stage.lighting(), {});
+    benchmark::DoNotOptimize(r.rgb.data.data());
+  }
+  state.counters["peak_rss_MB"] = static_cast<double>(PeakRssBytes()) / (1024.0 * 1024.0);
+}
+
+// Labels-only throughput: cars labelled per second (9 projections, 9 occlusion rays, the
+// silhouette box and truncation each), 4 cars per frame at random ranges 5-120 m and headings,
+// frames labelled in parallel.
+void BM_Labels(benchmark::State& state) {
+  static RenderFixture f(4);
+  static const Labeler labeler(f.stage.car());
+  constexpr int kFrames = 256;
+  struct FrameSetup {
+    std::unique_ptr<World> unused;
+  };
+  // One world per thread is not needed: labelling only reads the world. Poses vary per frame
+  // by moving the camera instead of the cars.
+  std::vector<Eigen::Isometry3d> cams;
+  for (int i = 0; i < kFrames; ++i) {
+    CounterRng rng(7, i, "bench.labels");
+    const double back = rng.Uniform(0.0, 100.0);
+    cams.push_back(
+        f.stage.WorldFromCarOnTrack(100.0 - back, rng.Uniform(-4.0, 4.0), rng.Uniform(-0.3, 0.3)) *
+        f.cam.vehicle_from_cam);
+  }
+  std::atomic<std::uint64_t> labelled{0};
+  for (auto _ : state) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, kFrames), [&](const auto& range) {
+      for (int i = range.begin(); i != range.end(); ++i) {
+        const FrameLabels labels = labeler.Label(f.stage.world(), f.camera, cams[i]);
+        labelled += labels.cars.size();
+      }
+    });
+  }
+  state.counters["car_labels_per_s"] =
+      benchmark::Counter(static_cast<double>(labelled.load()), benchmark::Counter::kIsRate);
+}
+
+}  // namespace
+
+void RegisterBenchCommand(CLI::App& app, int& exit_code) {
+  CLI::App* bench = app.add_subcommand("bench", "Benchmarks (Google Benchmark)");
+  bench->require_subcommand(1);
+  bench->allow_extras();  // Google Benchmark flags (--benchmark_filter=..., ...)
+  auto source = std::make_shared<std::string>(".");
+  bench->add_option("--source-dir", *source, "Repository root (scenes/, assets/)")
+      ->capture_default_str();
+  auto run = [source, &exit_code](const std::vector<std::string>& extra,
+                                  const std::function<void()>& reg) {
+    Data().source_dir = *source;
+    reg();
+    std::vector<std::string> args = {"sparksim-bench"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    int argc = static_cast<int>(argv.size());
+    benchmark::Initialize(&argc, argv.data());
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    exit_code = 0;
+  };
+  CLI::App* render = bench->add_subcommand(
+      "render", "Render 1920x1080 yas_marina_straight with 3 cars; raw Embree rate; 20-car memory");
+  render->allow_extras();
+  render->fallthrough();
+  render->callback([render, run] {
+    std::vector<std::string> extra = render->remaining();
+    for (const std::string& e : render->get_parent()->remaining()) extra.push_back(e);
+    run(extra, [] {
+      benchmark::RegisterBenchmark("render/frame_3_cars", BM_RenderFrame)
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(3.0)
+          ->UseRealTime();
+      benchmark::RegisterBenchmark("render/raw_primary_rtcIntersect1", BM_RawPrimaryRays<false>)
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(2.0)
+          ->UseRealTime();
+      benchmark::RegisterBenchmark("render/raw_primary_rtcIntersect16", BM_RawPrimaryRays<true>)
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(2.0)
+          ->UseRealTime();
+      benchmark::RegisterBenchmark("render/frame_20_cars", BM_Render20Cars)
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(3)
+          ->UseRealTime();
+    });
+  });
+  CLI::App* labels = bench->add_subcommand("labels", "Labels-only car labels per second");
+  labels->allow_extras();
+  labels->fallthrough();
+  labels->callback([labels, run] {
+    std::vector<std::string> extra = labels->remaining();
+    for (const std::string& e : labels->get_parent()->remaining()) extra.push_back(e);
+    run(extra, [] {
+      benchmark::RegisterBenchmark("labels/car_labels", BM_Labels)
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(3.0)
+          ->UseRealTime();
+    });
+  });
+}
+
+}  // namespace sparksim
