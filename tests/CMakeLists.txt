@@ -3,6 +3,7 @@ include(GoogleTest)
 
 add_executable(sparksim_tests
   camera_test.cc
+  convex_hull_test.cc
   yaml_reader_test.cc
   asset_test.cc
   eav24_generator_test.cc

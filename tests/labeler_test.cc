@@ -273,6 +273,33 @@ TEST(LabelerTest, TruncationOfAHalfVisiblePlateMatchesTheAnalyticValue) {
   EXPECT_LT(half.truncation, 0.65);
 }
 
+TEST(LabelerTest, CarAlongsideTheCameraHasTheBoxOfItsVisiblePart) {
+  // A car 3.8 m to the left whose rear half is behind the camera plane: its silhouette reaches
+  // far above and below the image, but only outside it. The amodal box must be the box of the
+  // silhouette's part inside the image, as rendered.
+  World world(Ground(), Eav24().mesh);
+  world.SetCars(std::vector<Eigen::Isometry3d>{CarPose(2.9, 3.8, 0.08)});
+  const Camera camera(DefaultIntrinsics());
+  const RayTable table(camera);
+  const Eigen::Isometry3d world_from_cam = WorldFromCam(0.66);
+  const Labeler labeler(Eav24());
+  FrameLabels labels = labeler.Label(world, camera, world_from_cam);
+  ShadingTables shading;
+  shading.static_materials = {ShadingMaterial{}};
+  shading.static_triangle_material.assign(2, 0);
+  shading.car_materials = {{ShadingMaterial{}}};
+  shading.car_triangle_material.assign(Eav24().mesh.triangles.size(), 0);
+  const RenderResult render = Render(world, table, world_from_cam, shading, Lighting{});
+  labeler.AddImageMeasurements(world, table, world_from_cam, render.ids, labels);
+  const CarLabel& car = labels.cars[0];
+  ASSERT_TRUE(car.in_view);
+  ASSERT_TRUE(car.box2d_visible.has_value());
+  EXPECT_GT(car.truncation, 0.5);
+  EXPECT_NEAR(car.box2d[0], -0.5, 1e-9);
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(car.box2d[k], (*car.box2d_visible)[k], 1.0) << k;
+  EXPECT_LT(car.box2d[3] - car.box2d[1], 700.0);  // not the whole image height
+}
+
 TEST(LabelerTest, CarBehindTheCameraIsAllZeroAndFinite) {
   World world(Ground(), Eav24().mesh);
   world.SetCars(std::vector<Eigen::Isometry3d>{CarPose(-12.0, 1.0, 0.3)});

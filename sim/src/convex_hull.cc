@@ -65,13 +65,18 @@ ConvexHull ComputeConvexHull(const std::vector<Eigen::Vector3d>& p, double toler
   if (i3 < 0) return AllPoints(p.size());
 
   std::vector<Face> faces;
+  // Directed edge (a, b) -> the live face that contains it in that direction.
+  std::map<std::pair<int, int>, int> edge_face;
   const Eigen::Vector3d centroid = (p[i0] + p[i1] + p[i2] + p[i3]) / 4.0;
+  auto link = [&](int f) {
+    const auto& v = faces[f].v;
+    for (int k = 0; k < 3; ++k) edge_face[{v[k], v[(k + 1) % 3]}] = f;
+  };
   auto add_face = [&](int a, int b, int c) {
     Face f = MakeFace(p, a, b, c);
-    if (f.normal.dot(centroid) > f.offset) {  // inward: flip
-      f = MakeFace(p, a, c, b);
-    }
+    if (f.normal.dot(centroid) > f.offset) f = MakeFace(p, a, c, b);  // inward: flip
     faces.push_back(f);
+    link(static_cast<int>(faces.size()) - 1);
   };
   add_face(i0, i1, i2);
   add_face(i0, i1, i3);
@@ -86,37 +91,58 @@ ConvexHull ComputeConvexHull(const std::vector<Eigen::Vector3d>& p, double toler
     return (p[a] - centroid).squaredNorm() > (p[b] - centroid).squaredNorm();
   });
 
-  std::vector<int> visible;
+  std::vector<int> visible, stack;
+  std::vector<char> is_visible;
+  const std::size_t max_faces = 20 * static_cast<std::size_t>(n) + 64;
   for (int idx : order) {
     if (idx == i0 || idx == i1 || idx == i2 || idx == i3) continue;
-    visible.clear();
+    // The face this point sees best, then every face connected to it that it also sees: the
+    // visible region is kept connected, so its boundary (the horizon) is one loop.
+    int seed = -1;
+    double best_dist = tolerance;
     for (int f = 0; f < static_cast<int>(faces.size()); ++f) {
-      if (faces[f].alive && faces[f].normal.dot(p[idx]) - faces[f].offset > tolerance) {
-        visible.push_back(f);
+      if (!faces[f].alive) continue;
+      const double dist = faces[f].normal.dot(p[idx]) - faces[f].offset;
+      if (dist > best_dist) best_dist = dist, seed = f;
+    }
+    if (seed < 0) continue;
+    is_visible.assign(faces.size(), 0);
+    visible.clear();
+    stack.assign(1, seed);
+    is_visible[seed] = 1;
+    while (!stack.empty()) {
+      const int f = stack.back();
+      stack.pop_back();
+      visible.push_back(f);
+      const auto& v = faces[f].v;
+      for (int k = 0; k < 3; ++k) {
+        const auto it = edge_face.find({v[(k + 1) % 3], v[k]});  // the neighbour across
+        if (it == edge_face.end()) continue;
+        const int g = it->second;
+        if (is_visible[g] || faces[g].normal.dot(p[idx]) - faces[g].offset <= tolerance) continue;
+        is_visible[g] = 1;
+        stack.push_back(g);
       }
     }
-    if (visible.empty()) continue;
-    // Horizon: directed edges of visible faces whose twin belongs to no visible face.
-    std::set<std::pair<int, int>> visible_edges;
+    std::vector<std::pair<int, int>> horizon;
     for (int f : visible) {
       const auto& v = faces[f].v;
-      for (int k = 0; k < 3; ++k) visible_edges.insert({v[k], v[(k + 1) % 3]});
+      for (int k = 0; k < 3; ++k) {
+        const auto it = edge_face.find({v[(k + 1) % 3], v[k]});
+        if (it == edge_face.end() || !is_visible[it->second])
+          horizon.push_back({v[k], v[(k + 1) % 3]});
+      }
     }
-    std::vector<std::pair<int, int>> horizon;
-    for (const auto& e : visible_edges) {
-      if (!visible_edges.count({e.second, e.first})) horizon.push_back(e);
+    for (int f : visible) {
+      faces[f].alive = false;
+      const auto& v = faces[f].v;
+      for (int k = 0; k < 3; ++k) edge_face.erase({v[k], v[(k + 1) % 3]});
     }
-    for (int f : visible) faces[f].alive = false;
     for (const auto& e : horizon) {
-      Face f = MakeFace(p, e.first, e.second, idx);  // keeps the outward orientation
-      faces.push_back(f);
+      faces.push_back(MakeFace(p, e.first, e.second, idx));  // keeps the outward orientation
+      link(static_cast<int>(faces.size()) - 1);
     }
-    // Compact dead faces now and then so the scan stays proportional to the hull size.
-    if (faces.size() > 4096) {
-      faces.erase(
-          std::remove_if(faces.begin(), faces.end(), [](const Face& f) { return !f.alive; }),
-          faces.end());
-    }
+    if (faces.size() > max_faces) return AllPoints(p.size());  // degenerate input: give up
   }
   faces.erase(std::remove_if(faces.begin(), faces.end(), [](const Face& f) { return !f.alive; }),
               faces.end());

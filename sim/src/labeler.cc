@@ -49,14 +49,71 @@ Labeler::Labeler(const CarAsset& car, const LabelOptions& options) : car_(car), 
   std::vector<Eigen::Vector3d> vertices;
   vertices.reserve(car.mesh.vertices.size());
   for (const Eigen::Vector3f& v : car.mesh.vertices) vertices.push_back(v.cast<double>());
-  hull_ = ComputeConvexHull(vertices);
-  std::vector<int> remap(vertices.size(), -1);
-  for (int v : hull_.vertices) {
-    remap[v] = static_cast<int>(hull_points_.size());
-    hull_points_.push_back(vertices[v]);
+  car_hull_ = MakeHullShape(vertices, &hull_);
+  for (const MeshPart& part : car.parts) {
+    std::vector<char> used(vertices.size(), 0);
+    std::vector<Eigen::Vector3d> part_vertices;
+    for (std::uint32_t t = part.first_triangle; t < part.first_triangle + part.num_triangles; ++t) {
+      for (int k = 0; k < 3; ++k) {
+        const int v = car.mesh.triangles[t][k];
+        if (!used[v]) part_vertices.push_back(vertices[v]);
+        used[v] = 1;
+      }
+    }
+    part_hulls_.push_back(MakeHullShape(part_vertices, nullptr));
   }
-  for (const auto& e : hull_.edges) hull_edges_.push_back({remap[e[0]], remap[e[1]]});
   car_.mesh = TriangleMesh{};  // only the keypoints and dims are needed from here on
+}
+
+Labeler::HullShape Labeler::MakeHullShape(const std::vector<Eigen::Vector3d>& vertices,
+                                          ConvexHull* hull_out) {
+  const ConvexHull hull = ComputeConvexHull(vertices);
+  HullShape shape;
+  std::vector<int> remap(vertices.size(), -1);
+  for (int v : hull.vertices) {
+    remap[v] = static_cast<int>(shape.points.size());
+    shape.points.push_back(vertices[v]);
+  }
+  for (const auto& e : hull.edges) shape.edges.push_back({remap[e[0]], remap[e[1]]});
+  if (hull_out) *hull_out = hull;
+  return shape;
+}
+
+std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const Camera& camera,
+                                                  const Eigen::Isometry3d& cam_from_car) const {
+  const double near = options_.near_plane_m;
+  std::vector<Eigen::Vector3d> cam(shape.points.size());
+  double max_z = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < shape.points.size(); ++i) {
+    cam[i] = cam_from_car * shape.points[i];
+    max_z = std::max(max_z, cam[i].z());
+  }
+  std::vector<Eigen::Vector2d> image_points;
+  if (max_z < near) return image_points;  // entirely behind the camera
+  image_points.reserve(cam.size() * 2);
+  for (const Eigen::Vector3d& p : cam) {
+    if (p.z() >= near) image_points.push_back(ProjectForSilhouette(camera, p));
+  }
+  const bool distorted =
+      std::any_of(camera.intrinsics().dist.begin(), camera.intrinsics().dist.end(),
+                  [](double d) { return d != 0.0; });
+  for (const auto& e : shape.edges) {
+    Eigen::Vector3d a = cam[e[0]];
+    Eigen::Vector3d b = cam[e[1]];
+    if (a.z() < near && b.z() < near) continue;
+    if (a.z() < near || b.z() < near) {  // clip at the near plane
+      const Eigen::Vector3d cut = a + (b - a) * ((near - a.z()) / (b.z() - a.z()));
+      image_points.push_back(ProjectForSilhouette(camera, cut));
+      (a.z() < near ? a : b) = cut;
+    }
+    if (!distorted) continue;
+    const double step = options_.edge_step_per_depth * std::min(a.z(), b.z());
+    const int pieces = static_cast<int>(std::ceil((b - a).norm() / step));
+    for (int s = 1; s < pieces; ++s) {
+      image_points.push_back(ProjectForSilhouette(camera, a + (b - a) * (double(s) / pieces)));
+    }
+  }
+  return image_points;
 }
 
 double Labeler::SurfaceTolerance(double distance_m) const {
@@ -142,42 +199,11 @@ CarLabel Labeler::LabelCar(const World& world, const Camera& camera,
   label.azimuth = std::atan2(to_centre.dot(left), to_centre.dot(forward));
 
   // Silhouette candidates in the camera frame, clipped at the near plane.
-  const double near = options_.near_plane_m;
-  std::vector<Eigen::Vector3d> cam(hull_points_.size());
-  double min_z = std::numeric_limits<double>::infinity();
-  double max_z = -min_z;
-  for (std::size_t i = 0; i < hull_points_.size(); ++i) {
-    cam[i] = label.cam_from_car * hull_points_[i];
-    min_z = std::min(min_z, cam[i].z());
-    max_z = std::max(max_z, cam[i].z());
-  }
-  if (max_z < near) {  // entirely behind the camera
+  const std::vector<Eigen::Vector2d> image_points =
+      ProjectHull(car_hull_, camera, label.cam_from_car);
+  if (image_points.empty()) {  // entirely behind the camera
     label.truncation = 1.0;
     return label;
-  }
-  std::vector<Eigen::Vector2d> image_points;
-  image_points.reserve(cam.size() * 2);
-  for (const Eigen::Vector3d& p : cam) {
-    if (p.z() >= near) image_points.push_back(ProjectForSilhouette(camera, p));
-  }
-  const bool distorted =
-      std::any_of(camera.intrinsics().dist.begin(), camera.intrinsics().dist.end(),
-                  [](double d) { return d != 0.0; });
-  for (const auto& e : hull_edges_) {
-    Eigen::Vector3d a = cam[e[0]];
-    Eigen::Vector3d b = cam[e[1]];
-    if (a.z() < near && b.z() < near) continue;
-    if (a.z() < near || b.z() < near) {  // clip at the near plane
-      const Eigen::Vector3d cut = a + (b - a) * ((near - a.z()) / (b.z() - a.z()));
-      image_points.push_back(ProjectForSilhouette(camera, cut));
-      (a.z() < near ? a : b) = cut;
-    }
-    if (!distorted) continue;
-    const double step = options_.edge_step_per_depth * std::min(a.z(), b.z());
-    const int pieces = static_cast<int>(std::ceil((b - a).norm() / step));
-    for (int s = 1; s < pieces; ++s) {
-      image_points.push_back(ProjectForSilhouette(camera, a + (b - a) * (double(s) / pieces)));
-    }
   }
 
   Eigen::AlignedBox2d box;
@@ -185,31 +211,54 @@ CarLabel Labeler::LabelCar(const World& world, const Camera& camera,
   const CameraIntrinsics& in = camera.intrinsics();
   const Eigen::AlignedBox2d image(Eigen::Vector2d(-0.5, -0.5),
                                   Eigen::Vector2d(in.width - 0.5, in.height - 0.5));
-  const Eigen::AlignedBox2d clipped = box.intersection(image);
-  label.in_view = !clipped.isEmpty() && clipped.volume() > 0.0;
-  if (label.in_view) {
-    label.box2d = {clipped.min().x(), clipped.min().y(), clipped.max().x(), clipped.max().y()};
-  }
-  if (!label.in_view) {
-    label.truncation = 1.0;
-  } else if (image.contains(box)) {
+  if (image.contains(box)) {
+    label.in_view = true;
     label.truncation = 0.0;
+    label.box2d = {box.min().x(), box.min().y(), box.max().x(), box.max().y()};
+  } else if (box.intersection(image).isEmpty()) {
+    label.truncation = 1.0;
   } else {
-    std::vector<cv::Point2f> pts;
-    pts.reserve(image_points.size());
-    for (const Eigen::Vector2d& p : image_points) {
-      pts.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
-    }
-    std::vector<cv::Point2f> hull;
-    cv::convexHull(pts, hull);
+    // Across the border. Truncation: the share of the car's convex silhouette outside the
+    // image. Box: the union of the parts' convex silhouettes clipped to the image.
     const std::vector<cv::Point2f> rect = {{-0.5f, -0.5f},
                                            {in.width - 0.5f, -0.5f},
                                            {in.width - 0.5f, in.height - 0.5f},
                                            {-0.5f, in.height - 0.5f}};
-    std::vector<cv::Point2f> inside;
-    const float inside_area = cv::intersectConvexConvex(hull, rect, inside, true);
-    const double total = PolygonArea(hull);
-    label.truncation = total > 0.0 ? std::clamp(1.0 - inside_area / total, 0.0, 1.0) : 1.0;
+    auto clip_to_image = [&](const std::vector<Eigen::Vector2d>& points, double* total_area,
+                             Eigen::AlignedBox2d& box_inside) {
+      std::vector<cv::Point2f> pts;
+      pts.reserve(points.size());
+      for (const Eigen::Vector2d& p : points) {
+        pts.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+      }
+      std::vector<cv::Point2f> hull, inside;
+      cv::convexHull(pts, hull);
+      if (total_area) *total_area = PolygonArea(hull);
+      if (hull.size() < 3) return 0.0f;
+      const float area = cv::intersectConvexConvex(hull, rect, inside, true);
+      if (area > 0.0f) {
+        for (const cv::Point2f& p : inside) box_inside.extend(Eigen::Vector2d(p.x, p.y));
+      }
+      return area;
+    };
+    double total = 0.0;
+    Eigen::AlignedBox2d whole_inside;
+    const float inside_area = clip_to_image(image_points, &total, whole_inside);
+    label.truncation =
+        inside_area > 0.0f && total > 0.0 ? std::clamp(1.0 - inside_area / total, 0.0, 1.0) : 1.0;
+    Eigen::AlignedBox2d clipped;
+    for (const HullShape& part : part_hulls_) {
+      const std::vector<Eigen::Vector2d> part_points =
+          ProjectHull(part, camera, label.cam_from_car);
+      if (!part_points.empty()) clip_to_image(part_points, nullptr, clipped);
+    }
+    clipped = clipped.intersection(image);
+    label.in_view = !clipped.isEmpty() && clipped.volume() > 0.0;
+    if (label.in_view) {
+      label.box2d = {clipped.min().x(), clipped.min().y(), clipped.max().x(), clipped.max().y()};
+    } else {
+      label.truncation = 1.0;
+    }
   }
 
   // Occlusion estimate without an image: keypoints hidden by other cars or the track among

@@ -104,6 +104,10 @@ class Tracer {
         lighting_(lighting),
         options_(options) {
     cos_sun_radius_ = std::cos(lighting_.sun_angular_radius);
+    // The sky dome seen by an upward normal: half zenith, half horizon; the ground below.
+    ambient_sky_ =
+        lighting_.ambient * 0.5f * (SkyGradient(Eigen::Vector3f::UnitZ()) + lighting_.sky_horizon);
+    ambient_ground_ = lighting_.ambient * lighting_.ground_below_horizon;
   }
 
   // Traces up to 16 image positions.
@@ -233,10 +237,7 @@ class Tracer {
     const Eigen::Vector3f& l = lighting_.sun_direction;
     // Sky-dome ambient: sky above, ground bounce below.
     const float up = 0.5f + 0.5f * n.z();
-    const Eigen::Vector3f ambient =
-        lighting_.ambient *
-        (SkyGradient(Eigen::Vector3f::UnitZ()) * 0.5f * up + lighting_.sky_horizon * 0.5f * up +
-         lighting_.ground_below_horizon * (1.0f - up));
+    const Eigen::Vector3f ambient = ambient_sky_ * up + ambient_ground_ * (1.0f - up);
     Eigen::Vector3f c = m.albedo.cwiseProduct(ambient);
     const float n_dot_l = n.dot(l);
     if (lit && n_dot_l > 0.0f) {
@@ -262,6 +263,8 @@ class Tracer {
   const Lighting& lighting_;
   const RenderOptions& options_;
   float cos_sun_radius_ = 1.0f;
+  Eigen::Vector3f ambient_sky_;
+  Eigen::Vector3f ambient_ground_;
 };
 
 // Stratified jittered positions of `n` = m * m samples inside pixel (x, y).
@@ -406,9 +409,13 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
   static const SrgbQuantizer quantize;
   std::atomic<std::uint64_t> edge_pixels{0};
   std::atomic<std::uint64_t> invalid_pixels{0};
+  // An edge: another object or material, or a luminance step, among the 8 neighbours; or a
+  // depth discontinuity or crease. On a plane the inverse depth is affine in the image, so a
+  // smooth surface seen at a grazing angle (the road towards the horizon) is not an edge
+  // however fast its depth grows: the test is the second difference of inverse depth across
+  // the pixel, along the 4 directions.
   auto is_edge = [&](int x, int y) {
     const Sample& c = centre[static_cast<std::size_t>(y) * w + x];
-    const float luma = c.luma;
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
         const int nx = x + dx;
@@ -416,12 +423,17 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
         if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
         const Sample& s = centre[static_cast<std::size_t>(ny) * w + nx];
         if (s.key != c.key || s.valid != c.valid) return true;
-        if (std::abs(s.luma - luma) > options.edge_luminance) return true;
-        if (std::isfinite(c.depth) &&
-            std::abs(s.depth - c.depth) > options.edge_depth * std::min(s.depth, c.depth)) {
-          return true;
-        }
+        if (std::abs(s.luma - c.luma) > options.edge_luminance) return true;
       }
+    }
+    if (!std::isfinite(c.depth) || x == 0 || y == 0 || x == w - 1 || y == h - 1) return false;
+    const float inv = 1.0f / c.depth;
+    constexpr int kDirections[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+    for (const auto& d : kDirections) {
+      const Sample& a = centre[static_cast<std::size_t>(y + d[1]) * w + x + d[0]];
+      const Sample& b = centre[static_cast<std::size_t>(y - d[1]) * w + x - d[0]];
+      const float second = 2.0f * inv - 1.0f / a.depth - 1.0f / b.depth;
+      if (std::abs(second) > options.edge_depth * inv) return true;
     }
     return false;
   };

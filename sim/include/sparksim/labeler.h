@@ -18,7 +18,10 @@
 // computed once per asset; with distortion, hull edges bend in the image, so they are sampled
 // finely enough (steps of at most 5% of their depth) that the bend between samples is far below
 // a pixel. The silhouette is clipped at a near plane for cars beside the camera.
-// Truncation is the fraction of the (convex) silhouette's area outside the image.
+// Truncation is the fraction of the (convex) silhouette's area outside the image. For a car
+// across the image border the box is that of the silhouette's part inside the image: the
+// union over the car's parts of their clipped convex silhouettes (the whole car's hull would
+// overreach where it spans empty space, e.g. beside the camera).
 #pragma once
 
 #include <vector>
@@ -64,11 +67,22 @@ class Labeler {
                     const Eigen::Isometry3d& cam_from_world,
                     const Eigen::Isometry3d& world_from_cam, int index) const;
 
+  // A convex hull's vertices and edges in the car frame.
+  struct HullShape {
+    std::vector<Eigen::Vector3d> points;
+    std::vector<std::array<int, 2>> edges;  // into points
+  };
+  static HullShape MakeHullShape(const std::vector<Eigen::Vector3d>& vertices, ConvexHull* hull);
+  // Image points bounding the projection of `shape` (near-plane clipped, edges sampled under
+  // distortion); empty when the shape is entirely behind the camera.
+  std::vector<Eigen::Vector2d> ProjectHull(const HullShape& shape, const Camera& camera,
+                                           const Eigen::Isometry3d& cam_from_car) const;
+
   CarAsset car_;  // keypoints, dims
   LabelOptions options_;
-  std::vector<Eigen::Vector3d> hull_points_;    // hull vertices, car frame
-  std::vector<std::array<int, 2>> hull_edges_;  // into hull_points_
   ConvexHull hull_;
+  HullShape car_hull_;                 // the whole car: boxes inside the image, truncation
+  std::vector<HullShape> part_hulls_;  // each part: boxes of cars across the image border
 };
 
 }  // namespace sparksim

@@ -68,7 +68,7 @@ struct RenderOptions {
   int edge_spp = 16;             // samples per pixel at edges (a square)
   bool adaptive = true;          // false: every pixel gets edge_spp
   float edge_luminance = 0.03f;  // luminance step (display units) that marks an edge
-  float edge_depth = 0.02f;      // relative depth step that marks an edge
+  float edge_depth = 0.02f;      // second difference of inverse depth, relative: a crease or step
   bool shadows = true;
   float exposure = 0.6f;   // multiplies radiance before tone mapping (mid-grey asphalt in sun)
   std::uint64_t seed = 0;  // jitter seed

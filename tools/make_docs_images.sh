@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Regenerates the pictures in docs/images/ from the shipped scenes, camera and car:
+#   tools/make_docs_images.sh [build/sim/sparksim]
+# Scenes and close-ups are 960x540 JPEGs rendered through the default camera (its image
+# size and intrinsics halved); the labelled frames are the overlays of the same renders.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+S=${1:-build/sim/sparksim}
+OUT=docs/images
+TMP=$(mktemp -d)
+trap 'rm -rf "$TMP"' EXIT
+mkdir -p "$OUT"
+render() {  # name, then render arguments
+  local name=$1
+  shift
+  "$S" render --resolution-scale 0.5 --format jpg --jpeg-quality 85 --out "$TMP/$name" "$@" 2>/dev/null
+}
+# The three scenes, cars at several ranges and headings.
+render yas --scene scenes/yas_marina_straight.yaml --ego s=100 --car s=115.6,d=1.5 \
+  --car s=145.6,d=-2,yaw_deg=25,livery=blue --car s=210.6,d=-3.5,yaw_deg=-10,livery=yellow
+render oval --scene scenes/banked_oval.yaml --ego s=520 --car s=535,d=2 \
+  --car s=560,d=-3,livery=blue --car s=600,d=1,livery=yellow --car s=640,d=-1,livery=green
+render esses --scene scenes/esses.yaml --ego s=150,d=-2 --car s=200 \
+  --car s=245,d=1,livery=blue --car s=300,livery=yellow
+for n in yas oval esses; do cp "$TMP/$n/rgb.jpg" "$OUT/scene_$n.jpg"; done
+# Close-ups of the car: the camera's own view of a car 7 m ahead.
+render front --scene scenes/yas_marina_straight.yaml --ego s=100 --car s=108.2,yaw_deg=180
+render rear --scene scenes/yas_marina_straight.yaml --ego s=100 --car s=108.2
+render side --scene scenes/yas_marina_straight.yaml --ego s=100 --car s=108.2,d=0.2,yaw_deg=90
+render threequarter --scene scenes/yas_marina_straight.yaml --ego s=100 --car s=107.8,yaw_deg=145
+for n in front rear side threequarter; do cp "$TMP/$n/rgb.jpg" "$OUT/car_$n.jpg"; done
+# Labelled frames for three hard cases: a car train (mutual occlusion), a car behind the inside
+# wall of the esses, and a car alongside, half out of the image.
+render train --scene scenes/yas_marina_straight.yaml --ego s=100 --car s=112,d=0.8 \
+  --car s=121,d=-0.3,livery=blue --car s=131,d=0.5,livery=yellow
+render wall --scene scenes/esses.yaml --ego s=150,d=-2 --car s=200 --car s=245,d=1,livery=blue
+render alongside --scene scenes/yas_marina_straight.yaml --ego s=100 --car s=103.5,d=4,yaw_deg=8
+for n in train wall alongside; do cp "$TMP/$n/overlay.jpg" "$OUT/labels_$n.jpg"; done
+echo "wrote $OUT/"
