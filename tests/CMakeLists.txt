@@ -82,3 +82,11 @@ add_test(NAME cli_render_bad_livery
 add_test(NAME cli_render_missing_scene
   COMMAND ${EXPECT} 2 "/nonexistent/scene.yaml" ${SPARKSIM_EXE} render
           --scene /nonexistent/scene.yaml ${RENDER_COMMON} --out ${CLI_OUT}/missing)
+add_test(NAME cli_render_negative_width
+  COMMAND ${EXPECT} 2 "bad_scene_negative_width.yaml:4: key 'track.width'" ${SPARKSIM_EXE}
+          render --scene ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/bad_scene_negative_width.yaml
+          ${RENDER_COMMON} --out ${CLI_OUT}/bad_width)
+add_test(NAME cli_render_arc_radius_below_half_width
+  COMMAND ${EXPECT} 2 "bad_scene_small_radius.yaml:9: key 'segments\\[1\\].radius'" ${SPARKSIM_EXE}
+          render --scene ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/bad_scene_small_radius.yaml
+          ${RENDER_COMMON} --out ${CLI_OUT}/bad_radius)
