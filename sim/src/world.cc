@@ -80,6 +80,50 @@ void SetInstanceTransform(RTCGeometry inst, const Eigen::Isometry3d& world_from_
   rtcCommitGeometry(inst);
 }
 
+RTCRay MakeRay(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear, float tfar) {
+  RTCRay ray;
+  ray.org_x = origin.x();
+  ray.org_y = origin.y();
+  ray.org_z = origin.z();
+  ray.dir_x = dir.x();
+  ray.dir_y = dir.y();
+  ray.dir_z = dir.z();
+  ray.tnear = tnear;
+  ray.tfar = tfar;
+  ray.time = 0.0f;
+  ray.mask = 0xFFFFFFFFu;
+  ray.id = 0;
+  ray.flags = 0;
+  return ray;
+}
+
+void FillRay16(const RayPacket16& rays, RTCRay16& ray) {
+  std::memcpy(ray.org_x, rays.ox, sizeof(rays.ox));
+  std::memcpy(ray.org_y, rays.oy, sizeof(rays.oy));
+  std::memcpy(ray.org_z, rays.oz, sizeof(rays.oz));
+  std::memcpy(ray.dir_x, rays.dx, sizeof(rays.dx));
+  std::memcpy(ray.dir_y, rays.dy, sizeof(rays.dy));
+  std::memcpy(ray.dir_z, rays.dz, sizeof(rays.dz));
+  std::memcpy(ray.tnear, rays.tnear, sizeof(rays.tnear));
+  std::memcpy(ray.tfar, rays.tfar, sizeof(rays.tfar));
+  for (int i = 0; i < 16; ++i) {
+    ray.time[i] = 0.0f;
+    ray.mask[i] = 0xFFFFFFFFu;
+    ray.id[i] = static_cast<unsigned>(i);
+    ray.flags[i] = 0;
+  }
+}
+
+// True when `scene` has any hit along the ray.
+bool AnyHit(RTCScene scene, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
+            float tfar) {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRay ray = MakeRay(origin, dir, tnear, tfar);
+  rtcOccluded1(scene, &context, &ray);
+  return ray.tfar == -std::numeric_limits<float>::infinity();
+}
+
 }  // namespace
 
 void WorldOptions::Check() const {
@@ -158,18 +202,7 @@ std::optional<RayHit> World::Intersect(const Eigen::Vector3f& origin, const Eige
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh;
-  rh.ray.org_x = origin.x();
-  rh.ray.org_y = origin.y();
-  rh.ray.org_z = origin.z();
-  rh.ray.dir_x = dir.x();
-  rh.ray.dir_y = dir.y();
-  rh.ray.dir_z = dir.z();
-  rh.ray.tnear = tnear;
-  rh.ray.tfar = tfar;
-  rh.ray.time = 0.0f;
-  rh.ray.mask = 0xFFFFFFFFu;
-  rh.ray.id = 0;
-  rh.ray.flags = 0;
+  rh.ray = MakeRay(origin, dir, tnear, tfar);
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(impl_->top.get(), &context, &rh);
@@ -189,23 +222,7 @@ std::optional<RayHit> World::Intersect(const Eigen::Vector3f& origin, const Eige
 
 bool World::Occluded(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
                      float tfar) const {
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  RTCRay ray;
-  ray.org_x = origin.x();
-  ray.org_y = origin.y();
-  ray.org_z = origin.z();
-  ray.dir_x = dir.x();
-  ray.dir_y = dir.y();
-  ray.dir_z = dir.z();
-  ray.tnear = tnear;
-  ray.tfar = tfar;
-  ray.time = 0.0f;
-  ray.mask = 0xFFFFFFFFu;
-  ray.id = 0;
-  ray.flags = 0;
-  rtcOccluded1(impl_->top.get(), &context, &ray);
-  return ray.tfar == -std::numeric_limits<float>::infinity();
+  return AnyHit(impl_->top.get(), origin, dir, tnear, tfar);
 }
 
 void World::Intersect16(const RayPacket16& rays, HitPacket16& hits) const {
@@ -213,19 +230,8 @@ void World::Intersect16(const RayPacket16& rays, HitPacket16& hits) const {
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   alignas(64) RTCRayHit16 rh;
-  std::memcpy(rh.ray.org_x, rays.ox, sizeof(rays.ox));
-  std::memcpy(rh.ray.org_y, rays.oy, sizeof(rays.oy));
-  std::memcpy(rh.ray.org_z, rays.oz, sizeof(rays.oz));
-  std::memcpy(rh.ray.dir_x, rays.dx, sizeof(rays.dx));
-  std::memcpy(rh.ray.dir_y, rays.dy, sizeof(rays.dy));
-  std::memcpy(rh.ray.dir_z, rays.dz, sizeof(rays.dz));
-  std::memcpy(rh.ray.tnear, rays.tnear, sizeof(rays.tnear));
-  std::memcpy(rh.ray.tfar, rays.tfar, sizeof(rays.tfar));
+  FillRay16(rays, rh.ray);
   for (int i = 0; i < 16; ++i) {
-    rh.ray.time[i] = 0.0f;
-    rh.ray.mask[i] = 0xFFFFFFFFu;
-    rh.ray.id[i] = static_cast<unsigned>(i);
-    rh.ray.flags[i] = 0;
     rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
   }
@@ -255,20 +261,7 @@ void World::Occluded16(const RayPacket16& rays, bool occluded[16]) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   alignas(64) RTCRay16 ray;
-  std::memcpy(ray.org_x, rays.ox, sizeof(rays.ox));
-  std::memcpy(ray.org_y, rays.oy, sizeof(rays.oy));
-  std::memcpy(ray.org_z, rays.oz, sizeof(rays.oz));
-  std::memcpy(ray.dir_x, rays.dx, sizeof(rays.dx));
-  std::memcpy(ray.dir_y, rays.dy, sizeof(rays.dy));
-  std::memcpy(ray.dir_z, rays.dz, sizeof(rays.dz));
-  std::memcpy(ray.tnear, rays.tnear, sizeof(rays.tnear));
-  std::memcpy(ray.tfar, rays.tfar, sizeof(rays.tfar));
-  for (int i = 0; i < 16; ++i) {
-    ray.time[i] = 0.0f;
-    ray.mask[i] = 0xFFFFFFFFu;
-    ray.id[i] = static_cast<unsigned>(i);
-    ray.flags[i] = 0;
-  }
+  FillRay16(rays, ray);
   rtcOccluded16(rays.valid, impl_->top.get(), &context, &ray);
   for (int i = 0; i < 16; ++i) {
     occluded[i] = rays.valid[i] && ray.tfar[i] == -std::numeric_limits<float>::infinity();
@@ -281,23 +274,7 @@ bool World::HitsCarAlone(int car, const Eigen::Vector3f& origin, const Eigen::Ve
   const Eigen::Isometry3d& world_from = world_from_car_.at(car);
   const Eigen::Vector3f o = (world_from.inverse() * origin.cast<double>()).cast<float>();
   const Eigen::Vector3f d = (world_from.linear().transpose() * dir.cast<double>()).cast<float>();
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  RTCRay ray;
-  ray.org_x = o.x();
-  ray.org_y = o.y();
-  ray.org_z = o.z();
-  ray.dir_x = d.x();
-  ray.dir_y = d.y();
-  ray.dir_z = d.z();
-  ray.tnear = tnear;
-  ray.tfar = tfar;
-  ray.time = 0.0f;
-  ray.mask = 0xFFFFFFFFu;
-  ray.id = 0;
-  ray.flags = 0;
-  rtcOccluded1(impl_->car_scene.get(), &context, &ray);
-  return ray.tfar == -std::numeric_limits<float>::infinity();
+  return AnyHit(impl_->car_scene.get(), o, d, tnear, tfar);
 }
 
 std::size_t World::geometry_bytes() const { return impl_->geometry_bytes; }
