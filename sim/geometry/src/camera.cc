@@ -1,6 +1,8 @@
 #include "sparksim/geometry/camera.h"
 
 #include <cmath>
+
+#include <opencv2/core/utility.hpp>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -202,16 +204,18 @@ RayTable::RayTable(const Camera& camera) : width_(camera.width()), height_(camer
   const int nv = height_ + 1;
   xy_.resize(static_cast<std::size_t>(nu) * nv);
   valid_.resize(xy_.size());
-  for (int j = 0; j < nv; ++j) {
-    // Warm start would be faster, but each node is solved independently so the table does
-    // not depend on the order it is filled in.
-    for (int i = 0; i < nu; ++i) {
-      const UndistortResult r = camera.Undistort(i - 0.5, j - 0.5);
-      const std::size_t idx = static_cast<std::size_t>(j) * nu + i;
-      xy_[idx] = r.xy.cast<float>();
-      valid_[idx] = r.valid ? 1 : 0;
+  // Each node is solved on its own (no warm start), so the table does not depend on the
+  // order or the thread it is filled in; rows run in parallel.
+  cv::parallel_for_(cv::Range(0, nv), [&](const cv::Range& rows) {
+    for (int j = rows.start; j < rows.end; ++j) {
+      for (int i = 0; i < nu; ++i) {
+        const UndistortResult r = camera.Undistort(i - 0.5, j - 0.5);
+        const std::size_t idx = static_cast<std::size_t>(j) * nu + i;
+        xy_[idx] = r.xy.cast<float>();
+        valid_[idx] = r.valid ? 1 : 0;
+      }
     }
-  }
+  });
 }
 
 std::optional<Eigen::Vector3f> RayTable::Ray(double u, double v) const {
