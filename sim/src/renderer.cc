@@ -37,6 +37,7 @@ struct Sample {
   Eigen::Vector3f color = Eigen::Vector3f::Zero();
   float luma = 0.0f;          // of `color`
   float depth = kInf;         // along the optical axis
+  float inv_depth = 0.0f;     // 1 / depth (0 where nothing is hit), for the edge test
   std::uint32_t key = 0;      // surface identity for edge detection (object and material)
   std::int16_t car = kNoHit;  // -1 static scene, kNoHit nothing hit
   bool valid = false;         // the pixel position has a ray
@@ -170,6 +171,7 @@ class Tracer {
       }
       out[i].car = static_cast<std::int16_t>(hits.car[i]);
       out[i].depth = hits.t[i];
+      out[i].inv_depth = 1.0f / hits.t[i];
       out[i].key = (static_cast<std::uint32_t>(hits.car[i] + 2) << 16) |
                    static_cast<std::uint32_t>(material_index);
       if (options_.shadows && n.dot(l) > 0.0f) {
@@ -427,13 +429,13 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
       }
     }
     if (!std::isfinite(c.depth) || x == 0 || y == 0 || x == w - 1 || y == h - 1) return false;
-    const float inv = 1.0f / c.depth;
+    const float inv = c.inv_depth;
+    const float limit = options.edge_depth * inv;
     constexpr int kDirections[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
     for (const auto& d : kDirections) {
       const Sample& a = centre[static_cast<std::size_t>(y + d[1]) * w + x + d[0]];
       const Sample& b = centre[static_cast<std::size_t>(y - d[1]) * w + x - d[0]];
-      const float second = 2.0f * inv - 1.0f / a.depth - 1.0f / b.depth;
-      if (std::abs(second) > options.edge_depth * inv) return true;
+      if (std::abs(2.0f * inv - a.inv_depth - b.inv_depth) > limit) return true;
     }
     return false;
   };
