@@ -7,6 +7,7 @@ add_executable(sparksim_tests
   yaml_reader_test.cc
   asset_test.cc
   eav24_generator_test.cc
+  image_io_test.cc
   labeler_test.cc
   render_label_consistency_test.cc
   renderer_test.cc
