@@ -128,6 +128,26 @@ TEST(RendererTest, GroundPlaneDepthMatchesTheClosedForm) {
   EXPECT_TRUE(std::isinf(r.depth.at(960, 100)));
 }
 
+TEST(RendererTest, SupersampleBoxesForceEdgeSamplingInside) {
+  const Camera camera(CameraIntrinsics{320, 180, 228.5, 228.5, 159.5, 89.5, {}});
+  const RayTable table(camera);
+  TriangleMesh ground;
+  AddGroundSquare(ground, 2000.0f);
+  World world(ground, TriangleMesh{});
+  Lighting lighting;
+  lighting.haze_per_m = 0.0f;
+  RenderOptions options;
+  const RenderResult plain =
+      Render(world, table, WorldFromCam(), UniformShading(2, 0), lighting, options);
+  // A box on the smooth ground, well below the horizon: 10 x 10 pixel centres, plus the 1 px
+  // margin on each side.
+  options.supersample_boxes = {{{100.0, 150.0, 109.0, 159.0}}};
+  const RenderResult boxed =
+      Render(world, table, WorldFromCam(), UniformShading(2, 0), lighting, options);
+  EXPECT_EQ(boxed.stats.edge_pixels, plain.stats.edge_pixels + 12 * 12);
+  EXPECT_EQ(boxed.stats.primary_rays, plain.stats.primary_rays + 12 * 12 * 16);
+}
+
 TEST(RendererTest, InstanceMaskBoxMatchesProjectedVertices) {
   const Camera camera(StrongBarrel());
   const RayTable table(camera);

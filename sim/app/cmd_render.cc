@@ -69,11 +69,12 @@ void RunRender(const RenderArgs& a) {
   } catch (const std::invalid_argument& e) {
     throw InputError("", 0, "--spp/--edge-spp/--exposure", e.what());
   }
-  const RenderResult r =
-      Render(stage.world(), rays, world_from_cam, stage.shading(), stage.lighting(), options);
-
+  // Labels first: the boxes of distant cars are supersampled whole.
   const Labeler labeler(stage.car());
   FrameLabels labels = labeler.Label(stage.world(), camera, world_from_cam);
+  options.supersample_boxes = SupersampleBoxes(labels);
+  const RenderResult r =
+      Render(stage.world(), rays, world_from_cam, stage.shading(), stage.lighting(), options);
   labeler.AddImageMeasurements(stage.world(), rays, world_from_cam, r.ids, labels);
   labels.seed = a.seed;
   labels.scene = stage.scene().name;

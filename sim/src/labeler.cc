@@ -34,6 +34,15 @@ double PolygonArea(const std::vector<cv::Point2f>& poly) {
 
 }  // namespace
 
+std::vector<std::array<double, 4>> SupersampleBoxes(const FrameLabels& labels,
+                                                    double max_height_px) {
+  std::vector<std::array<double, 4>> boxes;
+  for (const CarLabel& car : labels.cars) {
+    if (car.in_view && car.box2d[3] - car.box2d[1] <= max_height_px) boxes.push_back(car.box2d);
+  }
+  return boxes;
+}
+
 void LabelOptions::Check() const {
   if (!(surface_tolerance_m >= 0.0) || !(surface_tolerance_per_m >= 0.0)) {
     throw std::invalid_argument("LabelOptions: tolerances must be non-negative");

@@ -439,6 +439,12 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
     }
     return false;
   };
+  auto in_supersample_box = [&](int x, int y) {
+    for (const auto& b : options.supersample_boxes) {
+      if (x >= b[0] - 1.0 && x <= b[2] + 1.0 && y >= b[1] - 1.0 && y <= b[3] + 1.0) return true;
+    }
+    return false;
+  };
   tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const auto& range) {
     RayCount count;
     std::uint64_t edges = 0, invalid = 0;
@@ -452,7 +458,7 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
         int n = options.spp;
         if (!options.adaptive) {
           n = options.edge_spp;
-        } else if (is_edge(x, y)) {
+        } else if (in_supersample_box(x, y) || is_edge(x, y)) {
           n = options.edge_spp;
           ++edges;
         }

@@ -44,6 +44,11 @@ struct LabelOptions {
   void Check() const;
 };
 
+// Boxes of the cars in view whose amodal box is at most `max_height_px` tall (distant cars:
+// 48 px is about 25 m with the default camera), for RenderOptions::supersample_boxes.
+std::vector<std::array<double, 4>> SupersampleBoxes(const FrameLabels& labels,
+                                                    double max_height_px = 48.0);
+
 class Labeler {
  public:
   explicit Labeler(const CarAsset& car, const LabelOptions& options = {});

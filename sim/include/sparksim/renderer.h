@@ -13,6 +13,7 @@
 // thread count.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -72,6 +73,10 @@ struct RenderOptions {
   bool shadows = true;
   float exposure = 0.6f;   // multiplies radiance before tone mapping (mid-grey asphalt in sun)
   std::uint64_t seed = 0;  // jitter seed
+  // Image regions [x1, y1, x2, y2] where every pixel gets edge_spp samples, edge or not: the
+  // boxes of small, distant cars, whose thin parts (wing endplates, the camera dome) can fall
+  // between pixel centres and so escape the edge test.
+  std::vector<std::array<double, 4>> supersample_boxes;
 
   void Check() const;
 };
