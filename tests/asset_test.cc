@@ -17,7 +17,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <tiny_gltf.h>  // configured as in sparksim_sim (tests/CMakeLists.txt)
+#include "test_gltf.h"
 
 #include "sparksim/eav24_generator.h"
 #include "sparksim/error.h"
@@ -196,9 +196,9 @@ void ExpectSameVertexSet(const TriangleMesh& a, const TriangleMesh& b, double to
           break;
         }
       }
-      if (!found) return testing::AssertionFailure() << "no match for " << v.transpose();
+      if (!found) return ::testing::AssertionFailure() << "no match for " << v.transpose();
     }
-    return testing::AssertionSuccess();
+    return ::testing::AssertionSuccess();
   };
   EXPECT_TRUE(covered(a, b));
   EXPECT_TRUE(covered(b, a));
@@ -216,17 +216,7 @@ void ExpectSameTriangles(const TriangleMesh& actual, const TriangleMesh& expecte
   }
 }
 
-tinygltf::Model ReadGltfModel(const std::string& path) {
-  tinygltf::TinyGLTF loader;
-  tinygltf::Model model;
-  std::string error;
-  std::string warning;
-  const bool binary = fs::path(path).extension() == ".glb";
-  const bool ok = binary ? loader.LoadBinaryFromFile(&model, &error, &warning, path)
-                         : loader.LoadASCIIFromFile(&model, &error, &warning, path);
-  EXPECT_TRUE(ok) << error << warning;
-  return model;
-}
+using testing::ReadGltfModel;
 
 void WriteGltfModel(const tinygltf::Model& model, const std::string& path) {
   tinygltf::TinyGLTF writer;

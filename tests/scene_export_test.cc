@@ -16,7 +16,7 @@
 
 #include <gtest/gtest.h>
 
-#include <tiny_gltf.h>  // configured as in sparksim_sim (tests/CMakeLists.txt)
+#include "test_gltf.h"
 
 #include "sparksim/camera_io.h"
 #include "sparksim/error.h"
@@ -38,17 +38,7 @@ std::string SourcePath(const std::string& relative) {
 // World (or vehicle) axes to glTF axes, written out independently of the code under test.
 Eigen::Vector3d ToGltf(const Eigen::Vector3d& p) { return {p.y(), p.z(), p.x()}; }
 
-tinygltf::Model LoadGltf(const std::string& path) {
-  tinygltf::TinyGLTF loader;
-  tinygltf::Model model;
-  std::string error;
-  std::string warning;
-  const bool binary = fs::path(path).extension() == ".glb";
-  const bool ok = binary ? loader.LoadBinaryFromFile(&model, &error, &warning, path)
-                         : loader.LoadASCIIFromFile(&model, &error, &warning, path);
-  EXPECT_TRUE(ok) << path << ": " << error << " " << warning;
-  return model;
-}
+tinygltf::Model LoadGltf(const std::string& path) { return testing::ReadGltfModel(path); }
 
 int NodeIndex(const tinygltf::Model& model, const std::string& name) {
   for (std::size_t i = 0; i < model.nodes.size(); ++i) {
