@@ -6,7 +6,6 @@
 #include <tbb/parallel_for.h>
 
 #include <atomic>
-#include <iostream>
 #include <memory>
 
 #include "commands.h"
@@ -146,11 +145,8 @@ void BM_Labels(benchmark::State& state) {
   static RenderFixture f(4);
   static const Labeler labeler(f.stage.car());
   constexpr int kFrames = 256;
-  struct FrameSetup {
-    std::unique_ptr<World> unused;
-  };
-  // One world per thread is not needed: labelling only reads the world. Poses vary per frame
-  // by moving the camera instead of the cars.
+  // Labelling only reads the world, so the frames share it; poses vary per frame by moving
+  // the camera instead of the cars.
   std::vector<Eigen::Isometry3d> cams;
   for (int i = 0; i < kFrames; ++i) {
     CounterRng rng(7, i, "bench.labels");
@@ -195,44 +191,42 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
     benchmark::Shutdown();
     exit_code = 0;
   };
-  CLI::App* render = bench->add_subcommand(
-      "render", "Render 1920x1080 yas_marina_straight with 3 cars; raw Embree rate; 20-car memory");
-  render->allow_extras();
-  render->fallthrough();
-  render->callback([render, run] {
-    std::vector<std::string> extra = render->remaining();
-    for (const std::string& e : render->get_parent()->remaining()) extra.push_back(e);
-    run(extra, [] {
-      benchmark::RegisterBenchmark("render/frame_3_cars", BM_RenderFrame)
-          ->Unit(benchmark::kMillisecond)
-          ->MinTime(3.0)
-          ->UseRealTime();
-      benchmark::RegisterBenchmark("render/raw_primary_rtcIntersect1", BM_RawPrimaryRays<false>)
-          ->Unit(benchmark::kMillisecond)
-          ->MinTime(2.0)
-          ->UseRealTime();
-      benchmark::RegisterBenchmark("render/raw_primary_rtcIntersect16", BM_RawPrimaryRays<true>)
-          ->Unit(benchmark::kMillisecond)
-          ->MinTime(2.0)
-          ->UseRealTime();
-      benchmark::RegisterBenchmark("render/frame_20_cars", BM_Render20Cars)
-          ->Unit(benchmark::kMillisecond)
-          ->Iterations(3)
-          ->UseRealTime();
+  // A bench subcommand: Google Benchmark flags may follow it (or precede it, after `bench`).
+  auto add = [bench, run](const char* name, const char* description,
+                          std::function<void()> register_benchmarks) {
+    CLI::App* sub = bench->add_subcommand(name, description);
+    sub->allow_extras();
+    sub->fallthrough();
+    sub->callback([sub, run, register_benchmarks] {
+      std::vector<std::string> extra = sub->remaining();
+      for (const std::string& e : sub->get_parent()->remaining()) extra.push_back(e);
+      run(extra, register_benchmarks);
     });
-  });
-  CLI::App* labels = bench->add_subcommand("labels", "Labels-only car labels per second");
-  labels->allow_extras();
-  labels->fallthrough();
-  labels->callback([labels, run] {
-    std::vector<std::string> extra = labels->remaining();
-    for (const std::string& e : labels->get_parent()->remaining()) extra.push_back(e);
-    run(extra, [] {
-      benchmark::RegisterBenchmark("labels/car_labels", BM_Labels)
-          ->Unit(benchmark::kMillisecond)
-          ->MinTime(3.0)
-          ->UseRealTime();
-    });
+  };
+  add("render", "Render 1920x1080 yas_marina_straight with 3 cars; raw Embree rate; 20-car memory",
+      [] {
+        benchmark::RegisterBenchmark("render/frame_3_cars", BM_RenderFrame)
+            ->Unit(benchmark::kMillisecond)
+            ->MinTime(3.0)
+            ->UseRealTime();
+        benchmark::RegisterBenchmark("render/raw_primary_rtcIntersect1", BM_RawPrimaryRays<false>)
+            ->Unit(benchmark::kMillisecond)
+            ->MinTime(2.0)
+            ->UseRealTime();
+        benchmark::RegisterBenchmark("render/raw_primary_rtcIntersect16", BM_RawPrimaryRays<true>)
+            ->Unit(benchmark::kMillisecond)
+            ->MinTime(2.0)
+            ->UseRealTime();
+        benchmark::RegisterBenchmark("render/frame_20_cars", BM_Render20Cars)
+            ->Unit(benchmark::kMillisecond)
+            ->Iterations(3)
+            ->UseRealTime();
+      });
+  add("labels", "Labels-only car labels per second", [] {
+    benchmark::RegisterBenchmark("labels/car_labels", BM_Labels)
+        ->Unit(benchmark::kMillisecond)
+        ->MinTime(3.0)
+        ->UseRealTime();
   });
 }
 

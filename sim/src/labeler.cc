@@ -58,7 +58,7 @@ Labeler::Labeler(const CarAsset& car, const LabelOptions& options) : car_(car), 
   std::vector<Eigen::Vector3d> vertices;
   vertices.reserve(car.mesh.vertices.size());
   for (const Eigen::Vector3f& v : car.mesh.vertices) vertices.push_back(v.cast<double>());
-  car_hull_ = MakeHullShape(vertices, &hull_);
+  car_hull_ = MakeHullShape(vertices);
   for (const MeshPart& part : car.parts) {
     std::vector<char> used(vertices.size(), 0);
     std::vector<Eigen::Vector3d> part_vertices;
@@ -69,13 +69,12 @@ Labeler::Labeler(const CarAsset& car, const LabelOptions& options) : car_(car), 
         used[v] = 1;
       }
     }
-    part_hulls_.push_back(MakeHullShape(part_vertices, nullptr));
+    part_hulls_.push_back(MakeHullShape(part_vertices));
   }
   car_.mesh = TriangleMesh{};  // only the keypoints and dims are needed from here on
 }
 
-Labeler::HullShape Labeler::MakeHullShape(const std::vector<Eigen::Vector3d>& vertices,
-                                          ConvexHull* hull_out) {
+Labeler::HullShape Labeler::MakeHullShape(const std::vector<Eigen::Vector3d>& vertices) {
   const ConvexHull hull = ComputeConvexHull(vertices);
   HullShape shape;
   std::vector<int> remap(vertices.size(), -1);
@@ -84,7 +83,6 @@ Labeler::HullShape Labeler::MakeHullShape(const std::vector<Eigen::Vector3d>& ve
     shape.points.push_back(vertices[v]);
   }
   for (const auto& e : hull.edges) shape.edges.push_back({remap[e[0]], remap[e[1]]});
-  if (hull_out) *hull_out = hull;
   return shape;
 }
 

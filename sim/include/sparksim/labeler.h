@@ -65,7 +65,6 @@ class Labeler {
 
   // The visibility tolerance at `distance_m`.
   double SurfaceTolerance(double distance_m) const;
-  const ConvexHull& hull() const { return hull_; }
 
  private:
   CarLabel LabelCar(const World& world, const Camera& camera,
@@ -77,7 +76,7 @@ class Labeler {
     std::vector<Eigen::Vector3d> points;
     std::vector<std::array<int, 2>> edges;  // into points
   };
-  static HullShape MakeHullShape(const std::vector<Eigen::Vector3d>& vertices, ConvexHull* hull);
+  static HullShape MakeHullShape(const std::vector<Eigen::Vector3d>& vertices);
   // Image points bounding the projection of `shape` (near-plane clipped, edges sampled under
   // distortion); empty when the shape is entirely behind the camera.
   std::vector<Eigen::Vector2d> ProjectHull(const HullShape& shape, const Camera& camera,
@@ -85,7 +84,6 @@ class Labeler {
 
   CarAsset car_;  // keypoints, dims
   LabelOptions options_;
-  ConvexHull hull_;
   HullShape car_hull_;                 // the whole car: boxes inside the image, truncation
   std::vector<HullShape> part_hulls_;  // each part: boxes of cars across the image border
 };
