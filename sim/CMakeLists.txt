@@ -15,22 +15,30 @@ add_library(sparksim_sim
   src/asset_gltf.cc
   src/asset_assimp.cc
   src/camera_io.cc
+  src/coco_format.cc
   src/convex_hull.cc
+  src/dataset.cc
   src/error.cc
   src/file_util.cc
+  src/frame_plan.cc
   src/gltf_util.cc
   src/image_io.cc
+  src/kitti_format.cc
   src/labeler.cc
   src/overlay.cc
+  src/random_frames.cc
   src/renderer.cc
+  src/scenario.cc
   src/scene_export.cc
   src/stage.cc
   src/track.cc
   src/track_geometry.cc
   src/world.cc
   src/yaml_reader.cc
+  src/yolo_format.cc
 )
 target_include_directories(sparksim_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(sparksim_sim PRIVATE SPARKSIM_VERSION="${PROJECT_VERSION}")
 # tinygltf decodes no images here: textures are not part of the car asset, and every image
 # file of the project goes through OpenImageIO.
 target_compile_definitions(sparksim_sim PRIVATE TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE
@@ -45,6 +53,7 @@ add_executable(sparksim
   app/cmd_asset.cc
   app/cmd_bench.cc
   app/cmd_render.cc
+  app/cmd_dataset.cc
   app/cmd_export_scene.cc
   app/frame_args.cc
 )

@@ -4,16 +4,22 @@ include(GoogleTest)
 add_executable(sparksim_tests
   camera_test.cc
   convex_hull_test.cc
+  coco_format_test.cc
+  dataset_test.cc
   yaml_reader_test.cc
   asset_test.cc
   eav24_generator_test.cc
   image_io_test.cc
+  kitti_format_test.cc
   labeler_test.cc
+  random_frames_test.cc
   render_label_consistency_test.cc
   renderer_test.cc
+  scenario_test.cc
   scene_export_test.cc
   track_test.cc
   world_test.cc
+  yolo_format_test.cc
 )
 target_link_libraries(sparksim_tests PRIVATE sparksim_sim sparksim_assets GTest::gtest_main GTest::gmock
                                              assimp::assimp)
@@ -91,3 +97,70 @@ add_test(NAME cli_render_arc_radius_below_half_width
   COMMAND ${EXPECT} 2 "bad_scene_small_radius.yaml:9: key 'segments\\[1\\].radius'" ${SPARKSIM_EXE}
           render --scene ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/bad_scene_small_radius.yaml
           ${RENDER_COMMON} --out ${CLI_OUT}/bad_radius)
+
+# sparksim dataset: shards + merge equal the unsharded run; SIGKILL + --resume equals an
+# uninterrupted run; a non-empty or differently configured output directory is refused.
+add_test(NAME dataset_shard_merge_resume
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/dataset_shard_resume.sh ${SPARKSIM_EXE}
+          ${SPARKSIM_SOURCE_DIR} ${CLI_OUT}/dataset_shard_resume)
+set_tests_properties(dataset_shard_merge_resume PROPERTIES TIMEOUT 300)
+add_test(NAME cli_dataset_bad_format
+  COMMAND ${EXPECT} 2 "--format" ${SPARKSIM_EXE} dataset
+          --random ${SPARKSIM_SOURCE_DIR}/scenarios/random_default.yaml --frames 2
+          --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb --format yolo,voc
+          --out ${CLI_OUT}/dataset_bad_format)
+add_test(NAME cli_dataset_bad_shard
+  COMMAND ${EXPECT} 2 "--shard" ${SPARKSIM_EXE} dataset
+          --random ${SPARKSIM_SOURCE_DIR}/scenarios/random_default.yaml --frames 2
+          --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb --shard 2/2
+          --out ${CLI_OUT}/dataset_bad_shard)
+add_test(NAME cli_dataset_merge_not_a_dataset
+  COMMAND ${EXPECT} 2 "no dataset.json" ${SPARKSIM_EXE} dataset merge ${CMAKE_CURRENT_SOURCE_DIR})
+
+# Scenarios: every shipped scenario renders its first frame; bad scenario files are exit 2
+# with file, line and key.
+file(GLOB SHIPPED_SCENARIOS ${SPARKSIM_SOURCE_DIR}/scenarios/*.yaml)
+foreach(scenario ${SHIPPED_SCENARIOS})
+  get_filename_component(name ${scenario} NAME_WE)
+  if(name STREQUAL "random_default")
+    continue()
+  endif()
+  add_test(NAME scenario_renders_${name}
+    COMMAND sh -c "\"$@\" && test -s \"$0/rgb.png\" && test -s \"$0/labels.json\""
+            ${CLI_OUT}/scenario_${name} ${SPARKSIM_EXE} render --scenario ${scenario} --frame 0
+            --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb --resolution-scale 0.25
+            --out ${CLI_OUT}/scenario_${name})
+endforeach()
+add_test(NAME cli_render_scenario_frames
+  COMMAND sh -c "\"$@\" && test -s \"$0/000002/labels.json\" && test ! -e \"$0/000003\" && \
+grep -q '\"frame\": 2' \"$0/000002/labels.json\""
+          ${CLI_OUT}/scenario_frames ${SPARKSIM_EXE} render
+          --scenario ${SPARKSIM_SOURCE_DIR}/scenarios/approach_120m.yaml --frames 0:3
+          --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb --resolution-scale 0.2
+          --out ${CLI_OUT}/scenario_frames)
+set(BAD_SCENARIO ${CMAKE_CURRENT_SOURCE_DIR}/fixtures)
+foreach(case
+    "unknown_key|bad_scenario_unknown_key.yaml:9: key 'opponents\\[0\\].speed_mp'"
+    "keyframe_order|bad_scenario_keyframe_order.yaml:12: key 'opponents\\[1\\].keyframes\\[2\\].t'"
+    "overlap|bad_scenario_overlap.yaml:8: key 'opponents\\[1\\]'.*overlaps the ego"
+    "missing_scene|bad_scenario_missing_scene.yaml:3: key 'scene'.*not found"
+    "off_track|bad_scenario_off_track.yaml:7: key 'opponents\\[0\\]'.*off the open track"
+    "short_keyframes|bad_scenario_short_keyframes.yaml:12: key 'opponents\\[0\\].keyframes\\[2\\].t'")
+  string(REPLACE "|" ";" parts "${case}")
+  list(GET parts 0 name)
+  list(GET parts 1 pattern)
+  add_test(NAME cli_bad_scenario_${name}
+    COMMAND ${EXPECT} 2 "${pattern}" ${SPARKSIM_EXE} render
+            --scenario ${BAD_SCENARIO}/bad_scenario_${name}.yaml
+            --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb --out ${CLI_OUT}/bad_scenario)
+  add_test(NAME cli_dataset_bad_scenario_${name}
+    COMMAND ${EXPECT} 2 "${pattern}" ${SPARKSIM_EXE} dataset
+            --scenario ${BAD_SCENARIO}/bad_scenario_${name}.yaml --format yolo
+            --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb --out ${CLI_OUT}/bad_scenario_ds)
+endforeach()
+add_test(NAME cli_dataset_scenario_labels_only
+  COMMAND sh -c "\"$@\" && test -s \"$0/manifest.json\" && test -s \"$0/labels/test/000000.txt\""
+          ${CLI_OUT}/dataset_scenario ${SPARKSIM_EXE} dataset
+          --scenario ${SPARKSIM_SOURCE_DIR}/scenarios/car_train.yaml --labels-only --force
+          --format yolo,kitti,coco --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb
+          --out ${CLI_OUT}/dataset_scenario)

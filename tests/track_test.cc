@@ -17,6 +17,7 @@
 
 #include "sparksim/error.h"
 #include "sparksim/track_geometry.h"
+#include "test_input_error.h"
 
 namespace sparksim {
 namespace {
@@ -58,26 +59,6 @@ TrackSegment Arc(double radius, double angle_deg, double bank_deg = 0.0) {
   seg.angle = angle_deg * kDeg;
   seg.bank = bank_deg * kDeg;
   return seg;
-}
-
-// Expects `error` to name file, line and key, and the message to contain `file:line`.
-void ExpectInputError(const std::function<void()>& load, const std::string& file, int line,
-                      const std::string& key) {
-  try {
-    load();
-    ADD_FAILURE() << "expected an InputError at " << file << ":" << line << " key " << key;
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), file) << e.what();
-    EXPECT_EQ(e.line(), line) << e.what();
-    EXPECT_EQ(e.key(), key) << e.what();
-    const std::string what = e.what();
-    if (line > 0) {
-      EXPECT_NE(what.find(file + ":" + std::to_string(line)), std::string::npos) << what;
-    }
-    if (!key.empty()) {
-      EXPECT_NE(what.find("'" + key + "'"), std::string::npos) << what;
-    }
-  }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -36,4 +36,14 @@ render train --scene scenes/yas_marina_straight.yaml --ego s=100 --car s=112,d=0
 render wall --scene scenes/esses.yaml --ego s=150,d=-2 --car s=200 --car s=245,d=1,livery=blue
 render alongside --scene scenes/yas_marina_straight.yaml --ego s=100 --car s=103.5,d=4,yaw_deg=8
 for n in train wall alongside; do cp "$TMP/$n/overlay.jpg" "$OUT/labels_$n.jpg"; done
+# The first frame of every shipped scenario, and a dataset frame with its labels drawn.
+for scenario in scenarios/*.yaml; do
+  name=$(basename "$scenario" .yaml)
+  [ "$name" = random_default ] && continue
+  render "scenario_$name" --scenario "$scenario" --frame 0
+  cp "$TMP/scenario_$name/overlay.jpg" "$OUT/scenario_$name.jpg"
+done
+"$S" dataset --random scenarios/random_default.yaml --frames 4 --seed 3 --format yolo \
+  --overlay --resolution-scale 0.5 --jpeg-quality 85 --out "$TMP/dataset" 2>/dev/null
+cp "$(ls "$TMP"/dataset/overlays/*/000002.jpg)" "$OUT/dataset_overlay.jpg"
 echo "wrote $OUT/"

@@ -5,13 +5,19 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <unistd.h>
+
 #include <atomic>
+#include <filesystem>
 #include <memory>
 
 #include "commands.h"
+#include "sparksim/asset.h"
 #include "sparksim/camera_io.h"
+#include "sparksim/dataset.h"
 #include "sparksim/labeler.h"
 #include "sparksim/random.h"
+#include "sparksim/random_frames.h"
 #include "sparksim/stage.h"
 
 namespace sparksim {
@@ -168,6 +174,42 @@ void BM_Labels(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(labelled.load()), benchmark::Counter::kIsRate);
 }
 
+// End-to-end dataset generation from scenarios/random_default.yaml into a scratch directory:
+// sampling, placing, labelling, rendering (unless labels-only), encoding, writing every file
+// atomically and the final manifest and split files. Frames per second over the whole run,
+// setup (stages, ray tables) included.
+void BM_Dataset(benchmark::State& state, bool labels_only, std::int64_t frames) {
+  const std::string config = Path("scenarios/random_default.yaml");
+  const std::string asset = Path("assets/eav24/eav24.glb");
+  const CarAsset car = LoadCarAsset(asset);
+  RandomFramesLoadOptions load;
+  load.car_length = car.dims.length;
+  load.car_width = car.dims.width;
+  load.car_height = car.dims.height;
+  const std::unique_ptr<RandomFrames> source = LoadRandomFrames(config, load);
+  DatasetOptions o;
+  o.out = (std::filesystem::temp_directory_path() /
+           ("sparksim_bench_dataset." + std::to_string(::getpid())))
+              .string();
+  o.num_frames = frames;
+  o.seed = 1;
+  o.formats.yolo = true;
+  o.formats.coco = true;
+  o.labels_only = labels_only;
+  o.jpeg_quality = 95;
+  o.existing = ExistingOutput::kForce;
+  std::int64_t written = 0, cars = 0;
+  for (auto _ : state) {
+    const DatasetRunStats stats = RunDataset(*source, config, asset, o);
+    written += stats.frames_written;
+    cars += stats.cars_labelled;
+  }
+  std::filesystem::remove_all(o.out);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(written), benchmark::Counter::kIsRate);
+  state.counters["cars_per_frame"] = static_cast<double>(cars) / static_cast<double>(written);
+}
+
 }  // namespace
 
 void RegisterBenchCommand(CLI::App& app, int& exit_code) {
@@ -220,6 +262,17 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
         benchmark::RegisterBenchmark("render/frame_20_cars", BM_Render20Cars)
             ->Unit(benchmark::kMillisecond)
             ->Iterations(3)
+            ->UseRealTime();
+      });
+  add("dataset", "Dataset frames per second end to end: 1920x1080 JPEG q95 images, and labels only",
+      [] {
+        benchmark::RegisterBenchmark("dataset/images_1080p_jpeg95", BM_Dataset, false, 40)
+            ->Unit(benchmark::kSecond)
+            ->Iterations(1)
+            ->UseRealTime();
+        benchmark::RegisterBenchmark("dataset/labels_only", BM_Dataset, true, 40000)
+            ->Unit(benchmark::kSecond)
+            ->Iterations(1)
             ->UseRealTime();
       });
   add("labels", "Labels-only car labels per second", [] {

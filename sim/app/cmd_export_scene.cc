@@ -23,15 +23,18 @@ void RunExportScene(const ExportSceneArgs& a) {
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   CheckInput(ext == ".glb" || ext == ".gltf", "", 0, "--out", "must end in .glb or .gltf");
 
-  const Frame frame = BuildFrame(a.frame);
+  FrameSelection selection(a.frame);
+  const FrameSelection::Frame frame = selection.Place(selection.frames().front());
   SceneExportOptions options;
-  options.ego_on_track = frame.ego;
+  options.seed = a.frame.seed;
+  options.ego_on_track = EgoOnTrack{frame.plan.ego.s, frame.plan.ego.d, frame.plan.ego.yaw};
   const fs::path parent = fs::path(a.out).parent_path();
   if (!parent.empty()) fs::create_directories(parent);
-  ExportSceneGltf(*frame.stage, frame.camera, frame.world_from_cam, frame.cars, a.out, options);
+  ExportSceneGltf(*frame.stage, selection.source().camera(), frame.placed.world_from_cam,
+                  frame.placed.cars, a.out, options);
   std::cerr << "exported " << frame.stage->scene().name << " ("
             << frame.stage->geometry().mesh.triangles.size() << " track triangles), "
-            << frame.cars.size() << " cars and the camera -> " << a.out << "\n";
+            << frame.placed.cars.size() << " cars and the camera -> " << a.out << "\n";
 }
 
 }  // namespace
@@ -41,7 +44,7 @@ void RegisterExportSceneCommand(CLI::App& app, int& exit_code) {
   CLI::App* cmd = app.add_subcommand(
       "export-scene",
       "Write one frame's track, cars, camera and sun as glTF (.glb or .gltf) for Blender");
-  AddFrameOptions(*cmd, a->frame);
+  AddFrameOptions(*cmd, a->frame, /*multiple_frames=*/false);
   cmd->add_option("--out", a->out, "Output file (.glb or .gltf)")->required();
   cmd->callback([a, &exit_code] {
     RunExportScene(*a);

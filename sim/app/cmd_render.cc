@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "frame_args.h"
 #include "sparksim/camera_io.h"
+#include "sparksim/dataset.h"
 #include "sparksim/error.h"
 #include "sparksim/file_util.h"
 #include "sparksim/labeler.h"
@@ -28,8 +29,7 @@ struct RenderArgs {
   bool no_adaptive = false;
   bool no_shadows = false;
   double resolution_scale = 1.0;
-  double exposure = RenderOptions{}.exposure;
-  std::uint64_t seed = 0;
+  std::optional<double> exposure;  // default: the frame's (scenario, random draw)
   int threads = 0;
 };
 
@@ -40,66 +40,70 @@ void RunRender(const RenderArgs& a) {
   std::optional<tbb::global_control> limit;
   if (a.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, a.threads);
 
-  Frame frame = BuildFrame(a.frame);
-  CameraConfig& cam = frame.camera;
-  if (a.resolution_scale != 1.0) {
-    CameraIntrinsics& in = cam.intrinsics;
-    const double s = a.resolution_scale;
-    in.width = static_cast<int>(std::lround(in.width * s));
-    in.height = static_cast<int>(std::lround(in.height * s));
-    in.fx *= s;
-    in.fy *= s;
-    in.cx = (in.cx + 0.5) * s - 0.5;  // pixel-centre convention
-    in.cy = (in.cy + 0.5) * s - 0.5;
-  }
+  FrameSelection selection(a.frame);
+  CameraConfig cam = selection.source().camera();
+  cam.intrinsics = ScaleIntrinsics(cam.intrinsics, a.resolution_scale);
   const Camera camera(cam.intrinsics);
-  const Stage& stage = *frame.stage;
-  const Eigen::Isometry3d& world_from_cam = frame.world_from_cam;
-
   const RayTable rays(camera);
   RenderOptions options;
   options.spp = a.spp;
   options.edge_spp = a.edge_spp;
   options.adaptive = !a.no_adaptive;
   options.shadows = !a.no_shadows;
-  options.seed = a.seed;
-  options.exposure = static_cast<float>(a.exposure);
+  options.seed = a.frame.seed;
   try {
     options.Check();
   } catch (const std::invalid_argument& e) {
     throw InputError("", 0, "--spp/--edge-spp/--exposure", e.what());
   }
-  // Labels first: the boxes of distant cars are supersampled whole.
-  const Labeler labeler(stage.car());
-  FrameLabels labels = labeler.Label(stage.world(), camera, world_from_cam);
-  options.supersample_boxes = SupersampleBoxes(labels);
-  const RenderResult r =
-      Render(stage.world(), rays, world_from_cam, stage.shading(), stage.lighting(), options);
-  labeler.AddImageMeasurements(stage.world(), rays, world_from_cam, r.ids, labels);
-  labels.seed = a.seed;
-  labels.scene = stage.scene().name;
+  const bool many = selection.frames().size() > 1;
+  const std::int64_t num_frames =
+      std::max<std::int64_t>(selection.source().num_frames(), selection.frames().back() + 1);
+  RenderResult r;
+  for (const std::int64_t k : selection.frames()) {
+    const FrameSelection::Frame f = selection.Place(k);
+    const Stage& stage = *f.stage;
+    const Eigen::Isometry3d& world_from_cam = f.placed.world_from_cam;
+    options.exposure = static_cast<float>(a.exposure ? *a.exposure : f.plan.exposure);
+    try {
+      options.Check();
+    } catch (const std::invalid_argument& e) {
+      throw InputError("", 0, "--exposure", e.what());
+    }
+    // Labels first: the boxes of distant cars are supersampled whole.
+    const Labeler labeler(stage.car());
+    FrameLabels labels = labeler.Label(stage.world(), camera, world_from_cam);
+    options.supersample_boxes = SupersampleBoxes(labels);
+    RenderInto(stage.world(), rays, world_from_cam, stage.shading(), f.placed.lighting, options, r);
+    labeler.AddImageMeasurements(stage.world(), rays, world_from_cam, r.ids, labels);
+    labels.seed = a.frame.seed;
+    labels.frame = k;
+    labels.time_s = f.plan.time_s;
+    labels.scene = stage.scene().name;
 
-  namespace fs = std::filesystem;
-  fs::create_directories(a.out);
-  nlohmann::ordered_json meta;
-  meta["scene"] = stage.scene().name;
-  meta["seed"] = a.seed;
-  meta["camera"] = {{"width", cam.intrinsics.width}, {"height", cam.intrinsics.height},
-                    {"fx", cam.intrinsics.fx},       {"fy", cam.intrinsics.fy},
-                    {"cx", cam.intrinsics.cx},       {"cy", cam.intrinsics.cy},
-                    {"dist", cam.intrinsics.dist}};
-  ImageWriteOptions write;
-  write.jpeg_quality = a.jpeg_quality;
-  write.description = meta.dump();
-  const std::string ext = "." + a.format;
-  WriteImage(a.out + "/rgb" + ext, r.rgb, write);
-  WriteImage(a.out + "/depth.exr", r.depth, write);
-  WriteImage(a.out + "/ids.png", r.ids, write);
-  WriteImage(a.out + "/overlay" + ext, DrawOverlay(r.rgb, labels), write);
-  WriteTextAtomically(a.out + "/labels.json", FrameLabelsToJson(labels));
-  std::cerr << "rendered " << cam.intrinsics.width << "x" << cam.intrinsics.height << ": "
-            << r.stats.primary_rays << " primary and " << r.stats.shadow_rays << " shadow rays, "
-            << r.stats.edge_pixels << " edge pixels -> " << a.out << "\n";
+    const std::string dir = many ? a.out + "/" + FrameName(k, num_frames) : a.out;
+    std::filesystem::create_directories(dir);
+    nlohmann::ordered_json meta;
+    meta["scene"] = stage.scene().name;
+    meta["seed"] = a.frame.seed;
+    meta["frame"] = k;
+    meta["camera"] = {{"width", cam.intrinsics.width}, {"height", cam.intrinsics.height},
+                      {"fx", cam.intrinsics.fx},       {"fy", cam.intrinsics.fy},
+                      {"cx", cam.intrinsics.cx},       {"cy", cam.intrinsics.cy},
+                      {"dist", cam.intrinsics.dist}};
+    ImageWriteOptions write;
+    write.jpeg_quality = a.jpeg_quality;
+    write.description = meta.dump();
+    const std::string ext = "." + a.format;
+    WriteImage(dir + "/rgb" + ext, r.rgb, write);
+    WriteImage(dir + "/depth.exr", r.depth, write);
+    WriteImage(dir + "/ids.png", r.ids, write);
+    WriteImage(dir + "/overlay" + ext, DrawOverlay(r.rgb, labels), write);
+    WriteTextAtomically(dir + "/labels.json", FrameLabelsToJson(labels));
+    std::cerr << "frame " << k << ": " << cam.intrinsics.width << "x" << cam.intrinsics.height
+              << ", " << r.stats.primary_rays << " primary and " << r.stats.shadow_rays
+              << " shadow rays, " << r.stats.edge_pixels << " edge pixels -> " << dir << "\n";
+  }
 }
 
 }  // namespace
@@ -107,8 +111,8 @@ void RunRender(const RenderArgs& a) {
 void RegisterRenderCommand(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "render", "Render one frame: rgb, depth.exr, ids.png, labels.json and an overlay");
-  AddFrameOptions(*cmd, a->frame);
+      "render", "Render frames: rgb, depth.exr, ids.png, labels.json and an overlay per frame");
+  AddFrameOptions(*cmd, a->frame, /*multiple_frames=*/true);
   cmd->add_option("--out", a->out, "Output directory")->required();
   cmd->add_option("--format", a->format, "RGB and overlay format: png or jpg")
       ->capture_default_str();
@@ -122,9 +126,8 @@ void RegisterRenderCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--resolution-scale", a->resolution_scale,
                   "Scale the camera's image size and intrinsics (0.5: 960x540)")
       ->capture_default_str();
-  cmd->add_option("--exposure", a->exposure, "Multiplies the radiance before tone mapping")
-      ->capture_default_str();
-  cmd->add_option("--seed", a->seed, "Seed of the anti-aliasing jitter")->capture_default_str();
+  cmd->add_option("--exposure", a->exposure,
+                  "Multiplies the radiance before tone mapping (default: the frame's, 0.6)");
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
   cmd->callback([a, &exit_code] {
     RunRender(*a);

@@ -12,5 +12,6 @@ void RegisterAssetCommands(CLI::App& app, int& exit_code);
 void RegisterRenderCommand(CLI::App& app, int& exit_code);
 void RegisterExportSceneCommand(CLI::App& app, int& exit_code);
 void RegisterBenchCommand(CLI::App& app, int& exit_code);
+void RegisterDatasetCommand(CLI::App& app, int& exit_code);
 
 }  // namespace sparksim

@@ -7,7 +7,11 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <nlohmann/json.hpp>
+
 #include "sparksim/error.h"
+#include "sparksim/random_frames.h"
+#include "sparksim/scenario.h"
 
 namespace sparksim {
 namespace {
@@ -45,11 +49,75 @@ double NumberOf(const std::map<std::string, std::string>& kv, const std::string&
   throw InputError("", 0, option + " " + key, "expected a number, got '" + it->second + "'");
 }
 
+// One frame given on the command line (--scene, --camera, --ego, --car).
+class CommandLineFrame : public FrameSource {
+ public:
+  CommandLineFrame(const FrameArgs& args)
+      : scenes_{LoadScene(args.scene)}, camera_(LoadCameraYaml(args.camera)) {
+    const auto ego = ParseKeyValues(args.ego, "--ego", {"s", "d", "yaw_deg"});
+    plan_.ego = {NumberOf(ego, "s", 0.0, "--ego"), NumberOf(ego, "d", 0.0, "--ego"),
+                 NumberOf(ego, "yaw_deg", 0.0, "--ego") * kDegToRad};
+    for (const std::string& text : args.cars) {
+      const auto kv = ParseKeyValues(text, "--car", {"s", "d", "yaw_deg", "livery"});
+      CheckInput(kv.count("s") == 1, "", 0, "--car s", "required");
+      PlannedCar car;
+      car.pose = {NumberOf(kv, "s", 0.0, "--car"), NumberOf(kv, "d", 0.0, "--car"),
+                  NumberOf(kv, "yaw_deg", 0.0, "--car") * kDegToRad};
+      if (kv.count("livery")) {
+        try {
+          car.livery = ParseColor(kv.at("livery"));
+        } catch (const std::invalid_argument& e) {
+          throw InputError("", 0, "--car livery", e.what());
+        }
+      }
+      plan_.cars.push_back(car);
+    }
+  }
+  const std::vector<Scene>& scenes() const override { return scenes_; }
+  const CameraConfig& camera() const override { return camera_; }
+  std::int64_t num_frames() const override { return 1; }
+  FramePlan Plan(std::int64_t, std::uint64_t) const override { return plan_; }
+  std::string ConfigJson() const override { return "{}"; }
+
+ private:
+  std::vector<Scene> scenes_;
+  CameraConfig camera_;
+  FramePlan plan_;
+};
+
+// "A:B" -> frames A .. B-1.
+std::vector<std::int64_t> ParseFrameRange(const std::string& text) {
+  const auto colon = text.find(':');
+  std::int64_t a = 0, b = 0;
+  try {
+    if (colon == std::string::npos) throw std::invalid_argument("");
+    std::size_t used_a = 0, used_b = 0;
+    a = std::stoll(text.substr(0, colon), &used_a);
+    b = std::stoll(text.substr(colon + 1), &used_b);
+    if (used_a != colon || used_b != text.size() - colon - 1) throw std::invalid_argument("");
+  } catch (const std::exception&) {
+    throw InputError("", 0, "--frames", "expected A:B (frames A .. B-1), got '" + text + "'");
+  }
+  CheckInput(0 <= a && a < b, "", 0, "--frames", "needs 0 <= A < B, got '" + text + "'");
+  std::vector<std::int64_t> frames;
+  for (std::int64_t k = a; k < b; ++k) frames.push_back(k);
+  return frames;
+}
+
 }  // namespace
 
-void AddFrameOptions(CLI::App& cmd, FrameArgs& args) {
-  cmd.add_option("--scene", args.scene, "Scene YAML (scenes/)")->required();
-  cmd.add_option("--camera", args.camera, "Camera YAML")->capture_default_str();
+void AddFrameOptions(CLI::App& cmd, FrameArgs& args, bool multiple_frames) {
+  cmd.add_option("--scenario", args.scenario, "Scripted scenario YAML (scenarios/)");
+  cmd.add_option("--random", args.random, "Random dataset configuration YAML (with --seed)");
+  cmd.add_option("--seed", args.seed, "Seed of the random frames and the anti-aliasing jitter")
+      ->capture_default_str();
+  cmd.add_option("--frame", args.frame, "Frame of the scenario or random configuration")
+      ->capture_default_str();
+  if (multiple_frames) {
+    cmd.add_option("--frames", args.frames, "Frames A:B (A .. B-1), each into OUT/NNNNNN/");
+  }
+  cmd.add_option("--scene", args.scene, "Scene YAML (scenes/), for a frame built here");
+  cmd.add_option("--camera", args.camera, "Camera YAML (with --scene)")->capture_default_str();
   cmd.add_option("--asset", args.asset, "Car asset (glTF or assimp + keypoints.yaml)")
       ->capture_default_str();
   cmd.add_option("--ego", args.ego, "Ego car in track coordinates: s=M,d=M[,yaw_deg=D]")
@@ -58,44 +126,64 @@ void AddFrameOptions(CLI::App& cmd, FrameArgs& args) {
                  "An opponent: s=M,d=M[,yaw_deg=D][,livery=COLOUR] (repeat for more cars)");
 }
 
-Frame BuildFrame(const FrameArgs& args) {
-  Frame frame;
-  frame.camera = LoadCameraYaml(args.camera);
-  frame.stage = std::make_unique<Stage>(LoadScene(args.scene), LoadCarAsset(args.asset));
-  const Stage& stage = *frame.stage;
+FrameSelection::FrameSelection(const FrameArgs& args) : seed_(args.seed) {
+  const int sources = !args.scenario.empty() + !args.random.empty() + !args.scene.empty();
+  CheckInput(sources == 1, "", 0, "--scenario/--random/--scene", "give exactly one of them");
+  car_ = LoadCarAsset(args.asset);
+  const double length = car_.dims.length, width = car_.dims.width;
+  if (!args.scenario.empty()) {
+    ScenarioLoadOptions options;
+    options.car_length = length;
+    options.car_width = width;
+    source_ = LoadScenario(args.scenario, options);
+    source_file_ = args.scenario;
+  } else if (!args.random.empty()) {
+    RandomFramesLoadOptions options;
+    options.car_length = length;
+    options.car_width = width;
+    options.car_height = car_.dims.height;
+    source_ = LoadRandomFrames(args.random, options);
+    source_file_ = args.random;
+  } else {
+    CheckInput(args.frame == 0 && args.frames.empty(), "", 0, "--frame",
+               "only with --scenario or --random");
+    source_ = std::make_unique<CommandLineFrame>(args);
+    source_file_ = args.scene;
+    command_line_ = true;
+  }
+  CheckInput(args.scene.empty() || args.cars.empty() || command_line_, "", 0, "--car",
+             "only with --scene");
+  if (!args.frames.empty()) {
+    CheckInput(!command_line_, "", 0, "--frames", "only with --scenario or --random");
+    frames_ = ParseFrameRange(args.frames);
+  } else {
+    frames_ = {args.frame};
+  }
+  const std::int64_t n = source_->num_frames();
+  for (std::int64_t k : frames_) {
+    CheckInput(
+        k >= 0 && (n < 0 || k < n), source_file_, 0, args.frames.empty() ? "--frame" : "--frames",
+        "frame " + std::to_string(k) + " is outside the source's " + std::to_string(n) + " frames");
+  }
+  stages_.resize(source_->scenes().size());
+}
 
-  const auto ego = ParseKeyValues(args.ego, "--ego", {"s", "d", "yaw_deg"});
-  frame.ego.s = NumberOf(ego, "s", 0.0, "--ego");
-  frame.ego.d = NumberOf(ego, "d", 0.0, "--ego");
-  frame.ego.yaw = NumberOf(ego, "yaw_deg", 0.0, "--ego") * kDegToRad;
+FrameSelection::Frame FrameSelection::Place(std::int64_t frame) {
+  Frame f;
+  f.plan = source_->Plan(frame, seed_);
+  CheckInput(f.plan.scene >= 0 && f.plan.scene < static_cast<int>(stages_.size()), source_file_, 0,
+             "scene", "frame " + std::to_string(frame) + " names no scene");
+  std::unique_ptr<Stage>& stage = stages_[f.plan.scene];
+  if (!stage) stage = std::make_unique<Stage>(source_->scenes()[f.plan.scene], car_);
+  f.stage = stage.get();
   try {
-    frame.world_from_ego = stage.WorldFromCarOnTrack(frame.ego.s, frame.ego.d, frame.ego.yaw);
+    f.placed = PlaceFrame(*stage, f.plan, source_->camera());
   } catch (const std::out_of_range& e) {
-    throw InputError("", 0, "--ego s", std::string("outside the track: ") + e.what());
+    throw InputError(command_line_ ? "" : source_file_, 0,
+                     command_line_ ? "--ego/--car s" : "frame " + std::to_string(frame),
+                     std::string("outside the track: ") + e.what());
   }
-  frame.world_from_cam = frame.world_from_ego * frame.camera.vehicle_from_cam;
-  for (const std::string& text : args.cars) {
-    const auto kv = ParseKeyValues(text, "--car", {"s", "d", "yaw_deg", "livery"});
-    CheckInput(kv.count("s") == 1, "", 0, "--car s", "required");
-    CarPlacement car;
-    try {
-      car.world_from_car = stage.WorldFromCarOnTrack(
-          NumberOf(kv, "s", 0.0, "--car"), NumberOf(kv, "d", 0.0, "--car"),
-          NumberOf(kv, "yaw_deg", 0.0, "--car") * kDegToRad);
-    } catch (const std::out_of_range& e) {
-      throw InputError("", 0, "--car s", std::string("outside the track: ") + e.what());
-    }
-    if (kv.count("livery")) {
-      try {
-        car.livery = ParseColor(kv.at("livery"));
-      } catch (const std::invalid_argument& e) {
-        throw InputError("", 0, "--car livery", e.what());
-      }
-    }
-    frame.cars.push_back(car);
-  }
-  frame.stage->SetCars(frame.cars);
-  return frame;
+  return f;
 }
 
 }  // namespace sparksim

@@ -1,49 +1,74 @@
-// The command-line description of one frame, shared by `sparksim render` and
-// `sparksim export-scene`: the scene, camera and car asset files, the ego pose in track
-// coordinates and the opponents.
+// The command-line description of frames, shared by `sparksim render` and
+// `sparksim export-scene`: either a scripted scenario's frames, a random dataset
+// configuration's frames (with a seed), or one frame given by a scene and cars placed in
+// track coordinates:
 //
-//   --ego s=M,d=M[,yaw_deg=D]                   default s=0,d=0
-//   --car s=M,d=M[,yaw_deg=D][,livery=COLOUR]   repeatable; s is required; ids 1..N in order
-// The camera is mounted on the ego car: world_from_cam = world_from_ego * vehicle_from_cam.
+//   --scenario S.yaml  [--frame K | --frames A:B]      frames of a scripted scenario
+//   --random R.yaml --seed S [--frame K | --frames A:B] frames of a random dataset
+//   --scene SCENE.yaml [--camera C.yaml]                one frame built on the command line:
+//     --ego s=M,d=M[,yaw_deg=D]                         default s=0,d=0
+//     --car s=M,d=M[,yaw_deg=D][,livery=COLOUR]         repeatable; s is required; ids 1..N
+// --frames A:B is half open (frames A .. B-1). The camera is mounted on the ego car:
+// world_from_cam = world_from_ego * vehicle_from_cam.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
-#include <Eigen/Geometry>
 
-#include "sparksim/camera_io.h"
-#include "sparksim/scene_export.h"
+#include "sparksim/frame_plan.h"
 #include "sparksim/stage.h"
 
 namespace sparksim {
 
 struct FrameArgs {
+  std::string scenario;
+  std::string random;
+  std::uint64_t seed = 0;
   std::string scene;
   std::string camera = "assets/cameras/eav24_front_left.yaml";
   std::string asset = "assets/eav24/eav24.glb";
   std::string ego = "s=0,d=0";
   std::vector<std::string> cars;
+  std::int64_t frame = 0;
+  std::string frames;  // "A:B"
 };
 
-// Adds --scene (required), --camera, --asset, --ego and --car to `cmd`, bound to `args`
-// (which must outlive the parse).
-void AddFrameOptions(CLI::App& cmd, FrameArgs& args);
+// Adds the options above to `cmd`, bound to `args` (which must outlive the parse);
+// `--frames` only when `multiple_frames`.
+void AddFrameOptions(CLI::App& cmd, FrameArgs& args, bool multiple_frames);
 
-// A frame ready to render or export.
-struct Frame {
-  CameraConfig camera;
-  std::unique_ptr<Stage> stage;  // with `cars` set
-  EgoOnTrack ego;
-  Eigen::Isometry3d world_from_ego = Eigen::Isometry3d::Identity();
-  Eigen::Isometry3d world_from_cam = Eigen::Isometry3d::Identity();
-  std::vector<CarPlacement> cars;
+// The selected frames, with one stage per scene (built on first use).
+class FrameSelection {
+ public:
+  // Loads the source (scenario, random configuration or the command-line frame) and the
+  // asset. Throws InputError on bad input.
+  explicit FrameSelection(const FrameArgs& args);
+
+  const FrameSource& source() const { return *source_; }
+  const std::string& source_file() const { return source_file_; }
+  const std::vector<std::int64_t>& frames() const { return frames_; }
+  std::uint64_t seed() const { return seed_; }
+  // The frame's plan, its stage with the cars set, and the placed poses. Throws InputError
+  // for a car off an open track.
+  struct Frame {
+    FramePlan plan;
+    Stage* stage = nullptr;
+    PlacedFrame placed;
+  };
+  Frame Place(std::int64_t frame);
+
+ private:
+  std::unique_ptr<FrameSource> source_;
+  std::string source_file_;
+  CarAsset car_;
+  std::vector<std::unique_ptr<Stage>> stages_;
+  std::vector<std::int64_t> frames_;
+  std::uint64_t seed_ = 0;
+  bool command_line_ = false;
 };
-
-// Loads the camera, scene and asset and places the ego car and the cars. Throws InputError
-// on bad input (files, malformed --ego/--car values, a car off an open track).
-Frame BuildFrame(const FrameArgs& args);
 
 }  // namespace sparksim

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   sparksim::RegisterAssetCommands(app, exit_code);
   sparksim::RegisterRenderCommand(app, exit_code);
   sparksim::RegisterExportSceneCommand(app, exit_code);
+  sparksim::RegisterDatasetCommand(app, exit_code);
   sparksim::RegisterBenchCommand(app, exit_code);
   try {
     app.parse(argc, argv);

@@ -1,6 +1,7 @@
 #include "sparksim/camera_io.h"
 
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 #include <stdexcept>
 
@@ -18,6 +19,21 @@ Eigen::Matrix3d VehicleFromCamRotation(double yaw, double pitch, double roll) {
                                    .toRotationMatrix();
   return turn * looking_ahead;
 }
+
+namespace {
+
+Eigen::Isometry3d ParseMount(const YamlMap& mount) {
+  const std::vector<double> t = mount.Get<std::vector<double>>("translation", {0, 0, 0});
+  mount.Check(t.size() == 3, "translation", "expected [x, y, z]");
+  Eigen::Isometry3d vehicle_from_cam = Eigen::Isometry3d::Identity();
+  vehicle_from_cam.linear() =
+      VehicleFromCamRotation(mount.GetAngleDeg("yaw_deg", 0.0), mount.GetAngleDeg("pitch_deg", 0.0),
+                             mount.GetAngleDeg("roll_deg", 0.0));
+  vehicle_from_cam.translation() = Eigen::Vector3d(t[0], t[1], t[2]);
+  return vehicle_from_cam;
+}
+
+}  // namespace
 
 CameraConfig ParseCamera(const YamlMap& map) {
   CameraConfig config;
@@ -49,12 +65,7 @@ CameraConfig ParseCamera(const YamlMap& map) {
       "needs 0, 4, 5 or 8 coefficients (k1 k2 p1 p2 [k3 [k4 k5 k6]]), got " + std::to_string(n));
 
   if (const std::optional<YamlMap> mount = map.OptionalMap("vehicle_from_cam")) {
-    const std::vector<double> t = mount->Get<std::vector<double>>("translation", {0, 0, 0});
-    mount->Check(t.size() == 3, "translation", "expected [x, y, z]");
-    config.vehicle_from_cam.linear() = VehicleFromCamRotation(mount->GetAngleDeg("yaw_deg", 0.0),
-                                                              mount->GetAngleDeg("pitch_deg", 0.0),
-                                                              mount->GetAngleDeg("roll_deg", 0.0));
-    config.vehicle_from_cam.translation() = Eigen::Vector3d(t[0], t[1], t[2]);
+    config.vehicle_from_cam = ParseMount(*mount);
   } else {
     config.vehicle_from_cam.linear() = VehicleFromCamRotation(0.0, 0.0, 0.0);
   }
@@ -71,6 +82,39 @@ CameraConfig LoadCameraYaml(const std::string& path) {
   CameraConfig config = ParseCamera(file.Root());
   file.Finish();
   return config;
+}
+
+CameraConfig ParseCameraRig(const YamlMap& parent, const std::string& key) {
+  if (!parent.IsMap(key)) {
+    return LoadCameraYaml(ResolveRelativeTo(parent.file(), parent.Require<std::string>(key)));
+  }
+  const YamlMap rig = parent.Map(key);
+  CameraConfig config =
+      LoadCameraYaml(ResolveRelativeTo(rig.file(), rig.Require<std::string>("file")));
+  if (const std::optional<YamlMap> mount = rig.OptionalMap("vehicle_from_cam")) {
+    config.vehicle_from_cam = ParseMount(*mount);
+  }
+  return config;
+}
+
+nlohmann::ordered_json CameraConfigJson(const CameraConfig& camera) {
+  using Json = nlohmann::ordered_json;
+  const CameraIntrinsics& in = camera.intrinsics;
+  Json mount = Json::array();
+  for (int r = 0; r < 4; ++r) {
+    Json row = Json::array();
+    for (int c = 0; c < 4; ++c) row.push_back(camera.vehicle_from_cam.matrix()(r, c));
+    mount.push_back(row);
+  }
+  return {{"name", camera.name}, {"width", in.width}, {"height", in.height},
+          {"fx", in.fx},         {"fy", in.fy},       {"cx", in.cx},
+          {"cy", in.cy},         {"dist", in.dist},   {"vehicle_from_cam", mount}};
+}
+
+std::string ResolveRelativeTo(const std::string& referring_file, const std::string& path) {
+  const std::filesystem::path p(path);
+  if (p.is_absolute() || referring_file.empty()) return path;
+  return (std::filesystem::path(referring_file).parent_path() / p).lexically_normal().string();
 }
 
 }  // namespace sparksim

@@ -9,11 +9,13 @@ void StageOptions::Check() const {
   world.Check();
 }
 
-Lighting LightingFromScene(const Scene& scene) {
+Lighting LightingFromScene(const Scene& scene) { return LightingFromScene(scene, scene.sun); }
+
+Lighting LightingFromScene(const Scene& scene, const Sun& sun) {
   Lighting l;
-  l.sun_direction = scene.sun.DirectionToSun().cast<float>();
-  l.sun_radiance = scene.sun.color * scene.sun.intensity;
-  l.sun_angular_radius = static_cast<float>(0.5 * scene.sun.angular_diameter);
+  l.sun_direction = sun.DirectionToSun().cast<float>();
+  l.sun_radiance = sun.color * sun.intensity;
+  l.sun_angular_radius = static_cast<float>(0.5 * sun.angular_diameter);
   l.sky_zenith = scene.sky.zenith_color * scene.sky.intensity;
   l.sky_horizon = scene.sky.horizon_color * scene.sky.intensity;
   l.ground_below_horizon = scene.ground.color * 0.5f;
@@ -71,6 +73,19 @@ Eigen::Isometry3d Stage::WorldFromCarOnTrack(double s, double d, double yaw) con
   pose.linear() =
       pose.linear() * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   return pose;
+}
+
+PlacedFrame PlaceFrame(Stage& stage, const FramePlan& plan, const CameraConfig& camera) {
+  PlacedFrame placed;
+  placed.world_from_ego = stage.WorldFromCarOnTrack(plan.ego.s, plan.ego.d, plan.ego.yaw);
+  placed.world_from_cam = placed.world_from_ego * camera.vehicle_from_cam;
+  for (const PlannedCar& car : plan.cars) {
+    placed.cars.push_back(
+        {stage.WorldFromCarOnTrack(car.pose.s, car.pose.d, car.pose.yaw), car.livery});
+  }
+  stage.SetCars(placed.cars);
+  placed.lighting = plan.sun ? LightingFromScene(stage.scene(), *plan.sun) : stage.lighting();
+  return placed;
 }
 
 }  // namespace sparksim

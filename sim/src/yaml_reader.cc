@@ -128,6 +128,13 @@ bool YamlMap::Has(const std::string& key) const {
   return value && !value.IsNull();
 }
 
+bool YamlMap::IsMap(const std::string& key) const {
+  const YAML::Node& node = context_->maps[index_].node;
+  if (!node.IsMap()) return false;
+  const YAML::Node value = node[key];
+  return value && value.IsMap();
+}
+
 YAML::Node YamlMap::Value(const std::string& key) const {
   auto& entry = context_->maps[index_];
   entry.read.insert(key);

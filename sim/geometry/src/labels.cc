@@ -97,6 +97,7 @@ std::string FrameLabelsToJson(const FrameLabels& labels) {
   j["time_s"] = labels.time_s;
   j["seed"] = labels.seed;
   j["scene"] = labels.scene;
+  if (!labels.split.empty()) j["split"] = labels.split;
   const CameraIntrinsics& c = labels.camera;
   Json k = Json::array();
   const Eigen::Matrix3d km = c.K();
@@ -159,6 +160,7 @@ FrameLabels FrameLabelsFromJson(const std::string& text) {
     labels.time_s = At(j, "time_s").get<double>();
     labels.seed = At(j, "seed").get<std::uint64_t>();
     labels.scene = j.value("scene", "");
+    labels.split = j.value("split", "");
     const Json& cam = At(j, "camera");
     labels.camera.width = At(cam, "width").get<int>();
     labels.camera.height = At(cam, "height").get<int>();

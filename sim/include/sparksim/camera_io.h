@@ -21,6 +21,7 @@
 #include <string>
 
 #include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
 
 #include "sparksim/geometry/camera.h"
 #include "sparksim/yaml_reader.h"
@@ -40,5 +41,19 @@ Eigen::Matrix3d VehicleFromCamRotation(double yaw, double pitch, double roll);
 CameraConfig ParseCamera(const YamlMap& map);
 // Loads a camera YAML file strictly (every key must be known).
 CameraConfig LoadCameraYaml(const std::string& path);
+
+// A camera rig named by another file (a scenario, a random dataset configuration) under `key`:
+// either the path of a camera YAML, or a mapping
+//   file:              path of a camera YAML (required)
+//   vehicle_from_cam:  a mount as above; replaces the file's mount
+// Relative paths are resolved against the directory of the file that names them.
+CameraConfig ParseCameraRig(const YamlMap& parent, const std::string& key);
+
+// The camera as JSON (for configuration records): name, width, height, fx, fy, cx, cy, dist,
+// vehicle_from_cam (4x4, rows).
+nlohmann::ordered_json CameraConfigJson(const CameraConfig& camera);
+
+// `path` resolved against the directory of `referring_file`; absolute paths are unchanged.
+std::string ResolveRelativeTo(const std::string& referring_file, const std::string& path);
 
 }  // namespace sparksim

@@ -7,6 +7,8 @@
 #include <vector>
 
 #include "sparksim/asset.h"
+#include "sparksim/camera_io.h"
+#include "sparksim/frame_plan.h"
 #include "sparksim/renderer.h"
 #include "sparksim/track.h"
 #include "sparksim/track_geometry.h"
@@ -55,7 +57,21 @@ class Stage {
   Lighting lighting_;
 };
 
-// Lighting of a scene (sun, sky, haze) for the renderer.
+// Lighting of a scene (sun, sky, haze) for the renderer; the second form with another sun.
 Lighting LightingFromScene(const Scene& scene);
+Lighting LightingFromScene(const Scene& scene, const Sun& sun);
+
+// A FramePlan realised on a stage: the cars are set, the poses and the light are known.
+struct PlacedFrame {
+  Eigen::Isometry3d world_from_ego = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d world_from_cam = Eigen::Isometry3d::Identity();
+  std::vector<CarPlacement> cars;
+  Lighting lighting;
+};
+
+// Places the plan's ego and cars on `stage` (Stage::SetCars) with the camera mounted on the
+// ego car: world_from_cam = world_from_ego * camera.vehicle_from_cam. Throws
+// std::out_of_range for a car off an open track.
+PlacedFrame PlaceFrame(Stage& stage, const FramePlan& plan, const CameraConfig& camera);
 
 }  // namespace sparksim

@@ -45,6 +45,8 @@ class YamlFile {
 class YamlMap {
  public:
   bool Has(const std::string& key) const;
+  // `key` is present and holds a mapping (marks nothing as read).
+  bool IsMap(const std::string& key) const;
 
   // Typed reads. T is bool, int, double, std::string, or std::vector of those. A value of
   // the wrong type is an InputError naming the key.

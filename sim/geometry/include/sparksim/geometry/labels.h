@@ -72,6 +72,7 @@ struct FrameLabels {
   std::int64_t frame = 0;
   double time_s = 0.0;
   std::string scene;  // scene name, informational
+  std::string split;  // dataset split (train | val | test); "" outside datasets (not written)
 };
 
 // The 8 corners of a car's box in the car frame (x forward, y left, z up, origin at the

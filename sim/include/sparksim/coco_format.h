@@ -1,0 +1,74 @@
+// COCO keypoints annotations (one JSON file per split) from FrameLabels: a writer that
+// collects images and produces the JSON text (the dataset runner writes the file).
+//
+// {"info": {"description", "version", "contributor"},
+//  "images": [{"id", "file_name", "width", "height"}],          in AddImage order
+//  "annotations": [{"id", "image_id", "category_id": 1, "bbox": [x, y, w, h], "area",
+//                   "iscrowd": 0, "keypoints": [x0, y0, v0, ..., x8, y8, v8],
+//                   "num_keypoints"}],                           one per car with `in_view`
+//  "categories": [{"id": 1, "name": "racecar", "supercategory": "vehicle",
+//                  "keypoints": [the 9 names in label order], "skeleton": [[a, b], ...]}]}
+//
+// - Annotation ids run 1, 2, 3, ... over the whole file in insertion order (image order, then
+//   label order); image ids are the caller's (unique, else AddImage throws).
+// - bbox: the amodal box `CarLabel::box2d` in COCO's continuous pixel-EDGE coordinates (0 is
+//   the left edge of the first pixel, as pycocotools' masks and detectron2 read boxes):
+//   x = x1 + 0.5, y = y1 + 0.5, w = x2 - x1, h = y2 - y1 (our pixel (0,0) is the centre of the
+//   top-left pixel). area = w * h (the box area; there are no masks).
+// - keypoints: 27 numbers, (u + offset, v + offset, vis) per keypoint in label order, vis in
+//   {0, 1, 2} (COCO: 0 not labelled, 1 labelled not visible, 2 visible); a keypoint with vis 0
+//   is 0, 0, 0. offset = CocoOptions::keypoint_offset_px, 0.5 by default: the same edge
+//   coordinates as the box (what Ultralytics' COCO converter assumes: convert_coco divides
+//   keypoints and box alike by the image size, without a shift). COCO's evaluation (OKS) does
+//   not care as long as truth and detections agree. Beware: detectron2 reads COCO keypoints as
+//   pixel INDICES (integer = pixel centre: "keypoint coordinates are integers in [0, H-1 or
+//   W-1]") and adds 0.5 on load, so for detectron2 set keypoint_offset_px = 0 (centre
+//   coordinates), or its keypoints sit 0.5 px right of and below the truth.
+// - num_keypoints: the number of keypoints with vis > 0 (COCO's evaluation ignores
+//   annotations with 0).
+// - skeleton: kKeypointSkeleton with 1-based keypoint indices (COCO's convention).
+// - Deterministic: fixed key order, no dates; numbers are written with full double precision.
+#pragma once
+
+#include <cstdint>
+#include <set>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "sparksim/geometry/labels.h"
+
+namespace sparksim {
+
+struct CocoOptions {
+  // Added to keypoint pixel coordinates: 0.5 writes pixel-edge coordinates (like the box), 0
+  // pixel-centre coordinates (detectron2's reading). See above.
+  double keypoint_offset_px = 0.5;
+
+  // Throws std::invalid_argument unless keypoint_offset_px is 0 or 0.5.
+  void Check() const;
+};
+
+class CocoKeypointsWriter {
+ public:
+  explicit CocoKeypointsWriter(const CocoOptions& options = {});
+
+  // Adds an image of labels.camera's size and an annotation for each of its cars with
+  // `in_view`. Throws std::invalid_argument on a repeated image_id, or labels whose boxes or
+  // keypoints (vis > 0) lie outside the image.
+  void AddImage(std::int64_t image_id, const std::string& file_name, const FrameLabels& labels);
+
+  int num_images() const { return static_cast<int>(images_.size()); }
+  int num_annotations() const { return static_cast<int>(annotations_.size()); }
+
+  // The whole file; indent < 0 writes it compactly (nlohmann::json::dump).
+  std::string ToJson(int indent = -1) const;
+
+ private:
+  CocoOptions options_;
+  nlohmann::ordered_json images_ = nlohmann::ordered_json::array();
+  nlohmann::ordered_json annotations_ = nlohmann::ordered_json::array();
+  std::set<std::int64_t> image_ids_;
+};
+
+}  // namespace sparksim

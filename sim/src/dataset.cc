@@ -1,0 +1,530 @@
+#include "sparksim/dataset.h"
+
+#include <embree3/rtcore_config.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <OpenImageIO/oiioversion.h>
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <opencv2/core/version.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "sparksim/coco_format.h"
+#include "sparksim/error.h"
+#include "sparksim/file_util.h"
+#include "sparksim/image_io.h"
+#include "sparksim/labeler.h"
+#include "sparksim/overlay.h"
+#include "sparksim/random.h"
+#include "sparksim/stage.h"
+#include "sparksim/yolo_format.h"
+
+namespace sparksim {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+constexpr const char* kSplits[] = {"train", "val", "test"};
+constexpr const char* kTmpPrefix = ".tmp.";  // file_util's temporary names
+
+std::string Join(const std::string& dir, const std::string& name) {
+  return (fs::path(dir) / name).string();
+}
+
+Json FormatsJson(const DatasetFormats& f) {
+  Json j = Json::array();
+  if (f.yolo) j.push_back("yolo");
+  if (f.kitti) j.push_back("kitti");
+  if (f.coco) j.push_back("coco");
+  return j;
+}
+
+const char* KittiBoxName(KittiOptions::Box box) {
+  switch (box) {
+    case KittiOptions::Box::kAmodal:
+      return "amodal";
+    case KittiOptions::Box::kMask:
+      return "mask";
+    case KittiOptions::Box::kKeypoints:
+      return "keypoints";
+  }
+  return "amodal";
+}
+
+// dataset.json: everything that determines the output bytes (not the shard, not the thread
+// count, not the output path).
+Json RunConfigJson(const FrameSource& source, const std::string& source_file,
+                   const std::string& asset_path, const DatasetOptions& o) {
+  Json j;
+  j["format"] = "sparksim-dataset";
+  j["version"] = 1;
+  j["source_file"] = source_file;
+  j["source"] = Json::parse(source.ConfigJson());
+  j["asset"] = asset_path;
+  j["seed"] = o.seed;
+  j["num_frames"] = o.num_frames;
+  j["formats"] = FormatsJson(o.formats);
+  j["labels_only"] = o.labels_only;
+  j["overlay"] = o.overlay;
+  j["jpeg_quality"] = o.jpeg_quality;
+  j["resolution_scale"] = o.resolution_scale;
+  j["kitti"] = {{"crop", o.kitti.crop},
+                {"crop_width", o.kitti.crop_width},
+                {"crop_height", o.kitti.crop_height},
+                {"box", KittiBoxName(o.kitti.box)}};
+  j["render"] = {{"spp", o.render.spp},
+                 {"edge_spp", o.render.edge_spp},
+                 {"adaptive", o.render.adaptive},
+                 {"edge_luminance", o.render.edge_luminance},
+                 {"edge_depth", o.render.edge_depth},
+                 {"shadows", o.render.shadows}};
+  return j;
+}
+
+bool DirectoryEmpty(const std::string& dir) { return !fs::exists(dir) || fs::is_empty(dir); }
+
+// The frame a temporary file belongs to (".tmp.<pid>.<NNNNNN>.ext"), or -1.
+std::int64_t TmpFileFrame(const std::string& filename) {
+  if (filename.rfind(kTmpPrefix, 0) != 0) return -1;
+  const auto pid_end = filename.find('.', std::char_traits<char>::length(kTmpPrefix));
+  if (pid_end == std::string::npos) return -1;
+  std::size_t i = pid_end + 1, j = i;
+  while (j < filename.size() && std::isdigit(static_cast<unsigned char>(filename[j]))) ++j;
+  if (j == i) return -1;
+  return std::stoll(filename.substr(i, j - i));
+}
+
+// Removes the temporary files a killed run left behind: those of this shard's frames, and
+// (unsharded) every other one.
+void RemoveStaleTemporaries(const std::string& out, const Shard& shard) {
+  for (const auto& entry : fs::recursive_directory_iterator(out)) {
+    if (!entry.is_regular_file()) continue;
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(kTmpPrefix, 0) != 0) continue;
+    const std::int64_t frame = TmpFileFrame(name);
+    if (shard.count == 1 || (frame >= 0 && shard.Owns(frame))) fs::remove(entry.path());
+  }
+}
+
+// Makes `out` ready for this run: created, emptied (--force) or checked against the
+// configuration it holds (resume, other shards).
+void PrepareOutput(const DatasetOptions& o, const std::string& config_text) {
+  const std::string config_path = Join(o.out, "dataset.json");
+  if (o.existing == ExistingOutput::kForce && fs::exists(o.out)) {
+    for (const auto& entry : fs::directory_iterator(o.out)) fs::remove_all(entry.path());
+  }
+  if (!DirectoryEmpty(o.out)) {
+    CheckInput(fs::is_directory(o.out), o.out, 0, "--out", "is not a directory");
+    CheckInput(fs::exists(config_path), o.out, 0, "--out",
+               "is not empty and holds no dataset.json: choose another directory or pass "
+               "--force to delete its contents");
+    const std::string existing = ReadFile(config_path);
+    if (existing != config_text) {
+      // Name the first top-level key that differs.
+      std::string key = "dataset.json";
+      try {
+        const Json a = Json::parse(existing), b = Json::parse(config_text);
+        for (auto it = b.begin(); it != b.end(); ++it) {
+          if (!a.contains(it.key()) || a.at(it.key()) != it.value()) {
+            key = it.key();
+            break;
+          }
+        }
+      } catch (const Json::exception&) {
+      }
+      throw InputError(config_path, 0, key,
+                       "the output directory holds a dataset made with another configuration "
+                       "(pass --force to replace it)");
+    }
+    CheckInput(o.existing == ExistingOutput::kResume || o.shard.count > 1, o.out, 0, "--out",
+               "is not empty: pass --resume to complete it or --force to start again");
+    RemoveStaleTemporaries(o.out, o.shard);
+  }
+  fs::create_directories(o.out);
+  if (!fs::exists(config_path)) WriteTextAtomically(config_path, config_text);
+}
+
+// Per-thread state: one stage per scene (Embree worlds are moved per frame, so each thread
+// needs its own) and image buffers reused from frame to frame.
+struct Workspace {
+  std::vector<std::unique_ptr<Stage>> stages;
+  RenderResult image;
+  RenderResult kitti_image;
+};
+
+std::string ImageDescription(const FramePlan& plan, const std::string& scene, std::uint64_t seed,
+                             const CameraIntrinsics& c) {
+  Json meta;
+  meta["scene"] = scene;
+  meta["seed"] = seed;
+  meta["frame"] = plan.frame;
+  meta["camera"] = {{"width", c.width}, {"height", c.height}, {"fx", c.fx},    {"fy", c.fy},
+                    {"cx", c.cx},       {"cy", c.cy},         {"dist", c.dist}};
+  return meta.dump();
+}
+
+}  // namespace
+
+DatasetFormats ParseDatasetFormats(const std::string& text) {
+  DatasetFormats f;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (item == "yolo") {
+      f.yolo = true;
+    } else if (item == "kitti") {
+      f.kitti = true;
+    } else if (item == "coco") {
+      f.coco = true;
+    } else {
+      throw std::invalid_argument("unknown format '" + item + "' (expected yolo, kitti, coco)");
+    }
+  }
+  if (!f.yolo && !f.kitti && !f.coco) throw std::invalid_argument("no format given");
+  return f;
+}
+
+Shard ParseShard(const std::string& text) {
+  Shard s;
+  const auto slash = text.find('/');
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("");
+    std::size_t used_i = 0, used_n = 0;
+    s.index = std::stoi(text.substr(0, slash), &used_i);
+    s.count = std::stoi(text.substr(slash + 1), &used_n);
+    if (used_i != slash || used_n != text.size() - slash - 1) throw std::invalid_argument("");
+  } catch (const std::exception&) {
+    throw std::invalid_argument("expected i/N, got '" + text + "'");
+  }
+  if (s.count < 1 || s.index < 0 || s.index >= s.count) {
+    throw std::invalid_argument("needs 0 <= i < N, got '" + text + "'");
+  }
+  return s;
+}
+
+void DatasetOptions::Check() const {
+  if (out.empty()) throw std::invalid_argument("--out: required");
+  if (num_frames <= 0) throw std::invalid_argument("--frames: must be positive");
+  if (!formats.yolo && !formats.kitti && !formats.coco) {
+    throw std::invalid_argument("--format: at least one of yolo, kitti, coco");
+  }
+  if (labels_only && overlay) {
+    throw std::invalid_argument("--overlay: needs images (drop --labels-only)");
+  }
+  if (jpeg_quality < 1 || jpeg_quality > 100) {
+    throw std::invalid_argument("--jpeg-quality: must be in 1..100");
+  }
+  if (!(resolution_scale > 0.0 && resolution_scale <= 4.0)) {
+    throw std::invalid_argument("--resolution-scale: must be in (0, 4]");
+  }
+  if (shard.count < 1 || shard.index < 0 || shard.index >= shard.count) {
+    throw std::invalid_argument("--shard: needs 0 <= i < N");
+  }
+  if (threads < 0) throw std::invalid_argument("--threads: must be >= 0");
+  kitti.Check();
+  render.Check();
+}
+
+std::string FrameName(std::int64_t frame, std::int64_t num_frames) {
+  int digits = 6;
+  for (std::int64_t n = 1000000; n < num_frames && digits < 19; n *= 10) ++digits;
+  std::string s = std::to_string(frame);
+  if (static_cast<int>(s.size()) < digits) s.insert(0, digits - s.size(), '0');
+  return s;
+}
+
+CameraIntrinsics ScaleIntrinsics(const CameraIntrinsics& camera, double scale) {
+  if (scale == 1.0) return camera;
+  CameraIntrinsics in = camera;
+  in.width = static_cast<int>(std::lround(in.width * scale));
+  in.height = static_cast<int>(std::lround(in.height * scale));
+  in.fx *= scale;
+  in.fy *= scale;
+  in.cx = (in.cx + 0.5) * scale - 0.5;  // pixel-centre convention
+  in.cy = (in.cy + 0.5) * scale - 0.5;
+  return in;
+}
+
+DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_file,
+                           const std::string& asset_path, const DatasetOptions& o) {
+  o.Check();
+  CheckInput(source.num_frames() < 0 || o.num_frames <= source.num_frames(), source_file, 0,
+             "--frames",
+             "the scenario has " + std::to_string(source.num_frames()) + " frames, asked for " +
+                 std::to_string(o.num_frames));
+  const std::string config_text = RunConfigJson(source, source_file, asset_path, o).dump(2) + "\n";
+  PrepareOutput(o, config_text);
+
+  // The frames this run produces.
+  std::vector<std::int64_t> frames;
+  DatasetRunStats stats;
+  for (std::int64_t k = 0; k < o.num_frames; ++k) {
+    if (!o.shard.Owns(k)) continue;
+    const std::string gt = Join(o.out, "gt/" + FrameName(k, o.num_frames) + ".json");
+    if (o.existing == ExistingOutput::kResume && fs::exists(gt)) {
+      ++stats.frames_skipped;
+      continue;
+    }
+    frames.push_back(k);
+  }
+
+  const CarAsset car = LoadCarAsset(asset_path);
+  CameraConfig camera = source.camera();
+  camera.intrinsics = ScaleIntrinsics(camera.intrinsics, o.resolution_scale);
+  const Camera cam(camera.intrinsics);
+  const CameraIntrinsics kitti_intrinsics = KittiCamera(camera.intrinsics, o.kitti);
+  const Camera kitti_cam(kitti_intrinsics);
+  const Eigen::Isometry3d cam_from_vehicle = camera.vehicle_from_cam.inverse();
+  const bool images = !o.labels_only;
+  std::unique_ptr<RayTable> rays, kitti_rays;
+  if (images && (o.formats.yolo || o.formats.coco || o.overlay)) {
+    rays = std::make_unique<RayTable>(cam);
+  }
+  if (images && o.formats.kitti) kitti_rays = std::make_unique<RayTable>(kitti_cam);
+  const Labeler labeler(car);
+  const std::vector<Scene>& scenes = source.scenes();
+
+  tbb::enumerable_thread_specific<Workspace> workspaces;
+  std::atomic<std::int64_t> cars_labelled{0};
+  const auto process = [&](std::int64_t k) {
+    Workspace& ws = workspaces.local();
+    const FramePlan plan = source.Plan(k, o.seed);
+    CheckInput(plan.scene >= 0 && plan.scene < static_cast<int>(scenes.size()), source_file, 0,
+               "scene", "frame " + std::to_string(k) + " names no scene");
+    if (ws.stages.empty()) ws.stages.resize(scenes.size());
+    std::unique_ptr<Stage>& stage_ptr = ws.stages[plan.scene];
+    if (!stage_ptr) stage_ptr = std::make_unique<Stage>(scenes[plan.scene], car);
+    Stage& stage = *stage_ptr;
+    PlacedFrame placed;
+    try {
+      placed = PlaceFrame(stage, plan, camera);
+    } catch (const std::out_of_range& e) {
+      throw InputError(source_file, 0, "frame " + std::to_string(k),
+                       std::string("a car is off the track: ") + e.what());
+    }
+    const World& world = stage.world();
+    const std::string name = FrameName(k, o.num_frames);
+    const auto fill = [&](FrameLabels& labels) {
+      labels.seed = o.seed;
+      labels.frame = k;
+      labels.time_s = plan.time_s;
+      labels.scene = stage.scene().name;
+      labels.split = plan.split;
+    };
+    RenderOptions render = o.render;
+    render.seed = HashCombine(o.seed, static_cast<std::uint64_t>(k));
+    render.exposure = static_cast<float>(plan.exposure);
+
+    FrameLabels labels = labeler.Label(world, cam, placed.world_from_cam);
+    fill(labels);
+    if (rays) {
+      render.supersample_boxes = SupersampleBoxes(labels);
+      RenderInto(world, *rays, placed.world_from_cam, stage.shading(), placed.lighting, render,
+                 ws.image);
+      labeler.AddImageMeasurements(world, *rays, placed.world_from_cam, ws.image.ids, labels);
+      ImageWriteOptions write;
+      write.jpeg_quality = o.jpeg_quality;
+      write.description = ImageDescription(plan, labels.scene, o.seed, camera.intrinsics);
+      if (o.formats.yolo || o.formats.coco) {
+        WriteImage(Join(o.out, "images/" + plan.split + "/" + name + ".jpg"), ws.image.rgb, write);
+      }
+      if (o.overlay) {
+        WriteImage(Join(o.out, "overlays/" + plan.split + "/" + name + ".jpg"),
+                   DrawOverlay(ws.image.rgb, labels), write);
+      }
+    }
+    if (o.formats.yolo) {
+      WriteTextAtomically(Join(o.out, "labels/" + plan.split + "/" + name + ".txt"),
+                          YoloLabelText(labels));
+    }
+    if (o.formats.kitti) {
+      FrameLabels kitti = labeler.Label(world, kitti_cam, placed.world_from_cam);
+      fill(kitti);
+      if (kitti_rays) {
+        render.supersample_boxes = SupersampleBoxes(kitti);
+        RenderInto(world, *kitti_rays, placed.world_from_cam, stage.shading(), placed.lighting,
+                   render, ws.kitti_image);
+        labeler.AddImageMeasurements(world, *kitti_rays, placed.world_from_cam, ws.kitti_image.ids,
+                                     kitti);
+        ImageWriteOptions write;
+        write.description = ImageDescription(plan, kitti.scene, o.seed, kitti_intrinsics);
+        WriteImage(Join(o.out, "kitti/image_2/" + name + ".png"), ws.kitti_image.rgb, write);
+      }
+      WriteTextAtomically(Join(o.out, "kitti/label_2/" + name + ".txt"),
+                          KittiLabelText(kitti, o.kitti.box));
+      WriteTextAtomically(Join(o.out, "kitti/calib/" + name + ".txt"),
+                          KittiCalibText(kitti_intrinsics, cam_from_vehicle));
+      WriteTextAtomically(Join(o.out, "kitti/gt/" + name + ".json"), FrameLabelsToJson(kitti));
+    }
+    std::int64_t in_view = 0;
+    for (const CarLabel& c : labels.cars) in_view += c.in_view ? 1 : 0;
+    cars_labelled += in_view;
+    // Last: the frame's completion mark.
+    WriteTextAtomically(Join(o.out, "gt/" + name + ".json"), FrameLabelsToJson(labels));
+  };
+
+  // Frames run in parallel, each on its thread's workspace; a frame's own parallel work
+  // (rendering) is isolated so that a waiting thread never starts another frame on the same
+  // workspace.
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, frames.size(), 1),
+      [&](const tbb::blocked_range<std::size_t>& range) {
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+          tbb::this_task_arena::isolate([&] { process(frames[i]); });
+        }
+      },
+      tbb::simple_partitioner());
+  stats.frames_written = static_cast<std::int64_t>(frames.size());
+  stats.cars_labelled = cars_labelled;
+  if (o.shard.count == 1) {
+    MergeDataset(o.out);
+    stats.finalized = true;
+  }
+  return stats;
+}
+
+std::int64_t MergeDataset(const std::string& out) {
+  const std::string config_path = Join(out, "dataset.json");
+  CheckInput(fs::exists(config_path), out, 0, "dataset.json",
+             "not a dataset directory (no dataset.json)");
+  Json config;
+  try {
+    config = Json::parse(ReadFile(config_path));
+  } catch (const Json::exception& e) {
+    throw InputError(config_path, 0, "", std::string("malformed JSON: ") + e.what());
+  }
+  const auto get = [&](const char* key) -> const Json& {
+    CheckInput(config.contains(key), config_path, 0, key, "missing");
+    return config.at(key);
+  };
+  const std::int64_t num_frames = get("num_frames").get<std::int64_t>();
+  DatasetFormats formats;
+  for (const Json& f : get("formats")) {
+    formats.yolo |= f == "yolo";
+    formats.kitti |= f == "kitti";
+    formats.coco |= f == "coco";
+  }
+  const bool labels_only = get("labels_only").get<bool>();
+  const bool overlay = get("overlay").get<bool>();
+
+  std::map<std::string, std::vector<std::string>> split_frames;
+  std::map<std::string, CocoKeypointsWriter> coco;
+  Json records = Json::array();
+  // Frames are read in parallel, a chunk at a time (bounded memory), and consumed in order.
+  constexpr std::int64_t kChunk = 4096;
+  std::vector<FrameLabels> chunk;
+  for (std::int64_t k = 0; k < num_frames; ++k) {
+    const std::string name = FrameName(k, num_frames);
+    if (k % kChunk == 0) {
+      const std::int64_t n = std::min(kChunk, num_frames - k);
+      chunk.assign(static_cast<std::size_t>(n), FrameLabels{});
+      for (std::int64_t i = 0; i < n; ++i) {  // the first missing frame, deterministically
+        const std::string gt = Join(out, "gt/" + FrameName(k + i, num_frames) + ".json");
+        CheckInput(fs::exists(gt), gt, 0, "",
+                   "frame " + std::to_string(k + i) +
+                       " is missing: run the remaining shards, or the run again with --resume");
+      }
+      tbb::parallel_for(std::int64_t{0}, n, [&](std::int64_t i) {
+        const std::string gt = Join(out, "gt/" + FrameName(k + i, num_frames) + ".json");
+        try {
+          chunk[i] = FrameLabelsFromJson(ReadFile(gt));
+        } catch (const std::invalid_argument& e) {
+          throw InputError(gt, 0, "", e.what());
+        }
+      });
+    }
+    const FrameLabels& labels = chunk[static_cast<std::size_t>(k % kChunk)];
+    const std::string& split = labels.split;
+    split_frames[split].push_back(name);
+    int in_view = 0;
+    for (const CarLabel& c : labels.cars) in_view += c.in_view ? 1 : 0;
+    Json files = Json::array();
+    files.push_back("gt/" + name + ".json");
+    const std::string image = "images/" + split + "/" + name + ".jpg";
+    if (!labels_only && (formats.yolo || formats.coco)) files.push_back(image);
+    if (formats.yolo) files.push_back("labels/" + split + "/" + name + ".txt");
+    if (overlay) files.push_back("overlays/" + split + "/" + name + ".jpg");
+    if (formats.kitti) {
+      if (!labels_only) files.push_back("kitti/image_2/" + name + ".png");
+      files.push_back("kitti/label_2/" + name + ".txt");
+      files.push_back("kitti/calib/" + name + ".txt");
+      files.push_back("kitti/gt/" + name + ".json");
+    }
+    if (formats.coco) coco[split].AddImage(k + 1, image, labels);
+    Json r;
+    r["frame"] = k;
+    r["name"] = name;
+    r["split"] = split;
+    r["scene"] = labels.scene;
+    r["time_s"] = labels.time_s;
+    r["cars"] = labels.cars.size();
+    r["cars_in_view"] = in_view;
+    r["files"] = std::move(files);
+    records.push_back(std::move(r));
+  }
+
+  std::vector<std::string> splits;
+  for (const char* s : kSplits) {
+    if (split_frames.count(s)) splits.push_back(s);
+  }
+  for (const auto& [split, names] : split_frames) {
+    std::string list;
+    for (const std::string& n : names) list += n + "\n";
+    WriteTextAtomically(Join(out, "splits/" + split + ".txt"), list);
+    if (formats.kitti) WriteTextAtomically(Join(out, "kitti/ImageSets/" + split + ".txt"), list);
+    if (formats.coco) {
+      WriteTextAtomically(Join(out, "annotations/keypoints_" + split + ".json"),
+                          coco.at(split).ToJson());
+    }
+  }
+  if (formats.yolo) {
+    // Ultralytics needs a train and a val split; a small dataset may have drawn no frame for
+    // one of them, which then names the other's images (said in a comment).
+    std::vector<std::string> yolo_splits = splits;
+    std::string missing;
+    for (const char* required : {"train", "val"}) {
+      if (!split_frames.count(required)) {
+        yolo_splits.push_back(required);
+        missing = required;
+      }
+    }
+    std::string yaml = YoloDataYaml(fs::absolute(out).lexically_normal().string(), yolo_splits);
+    if (!missing.empty()) {
+      const std::string other = missing == "val" ? (split_frames.count("train") ? "train" : "test")
+                                                 : (split_frames.count("val") ? "val" : "test");
+      const std::string line = missing + ": images/" + missing;
+      const auto at = yaml.find(line);
+      if (at != std::string::npos) {
+        yaml.replace(at, line.size(),
+                     missing + ": images/" + other + "  # no frame of this dataset fell in '" +
+                         missing + "'");
+      }
+    }
+    WriteTextAtomically(Join(out, "data.yaml"), yaml);
+  }
+  Json manifest;
+  manifest["format"] = "sparksim-dataset-manifest";
+  manifest["version"] = 1;
+  manifest["versions"] = {{"sparksim", SPARKSIM_VERSION},
+                          {"embree", RTC_VERSION_STRING},
+                          {"opencv", CV_VERSION},
+                          {"openimageio", OIIO_VERSION_STRING}};
+  manifest["config"] = config;
+  Json counts;
+  for (const auto& [split, names] : split_frames) counts[split] = names.size();
+  manifest["split_counts"] = counts;
+  manifest["frames"] = std::move(records);
+  WriteTextAtomically(Join(out, "manifest.json"), manifest.dump(1) + "\n");
+  return num_frames;
+}
+
+}  // namespace sparksim

@@ -1,0 +1,281 @@
+// Dataset generation end to end (sim/include/sparksim/dataset.h): a small random dataset in
+// all three formats, validated file by file against its labels.json; thread-count
+// determinism; the refusal rules.
+#include "sparksim/dataset.h"
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "sparksim/asset.h"
+#include "sparksim/error.h"
+#include "sparksim/file_util.h"
+#include "sparksim/image_io.h"
+#include "sparksim/kitti_format.h"
+#include "sparksim/random_frames.h"
+#include "sparksim/yolo_format.h"
+
+namespace sparksim {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kSource = SPARKSIM_SOURCE_DIR;
+const std::string kConfig = kSource + "/scenarios/random_default.yaml";
+const std::string kAsset = kSource + "/assets/eav24/eav24.glb";
+
+std::string ScratchDir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("sparksim_dataset_test." + std::to_string(::getpid())) / name;
+  fs::remove_all(dir);
+  return dir.string();
+}
+
+const RandomFrames& Source() {
+  static const std::unique_ptr<RandomFrames> source = [] {
+    const CarAsset car = LoadCarAsset(kAsset);
+    RandomFramesLoadOptions o;
+    o.car_length = car.dims.length;
+    o.car_width = car.dims.width;
+    o.car_height = car.dims.height;
+    return LoadRandomFrames(kConfig, o);
+  }();
+  return *source;
+}
+
+DatasetOptions SmallOptions(const std::string& out, std::int64_t frames) {
+  DatasetOptions o;
+  o.out = out;
+  o.num_frames = frames;
+  o.seed = 5;
+  o.formats = {true, true, true};
+  o.resolution_scale = 0.2;  // 384 x 216: cheap, and every label path still runs
+  return o;
+}
+
+std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::stringstream ss(text);
+  std::string line;
+  while (std::getline(ss, line)) {
+    if (!line.empty()) lines.push_back(line);
+  }
+  return lines;
+}
+
+// Every regular file below `dir`, relative path -> contents.
+std::map<std::string, std::string> Tree(const std::string& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file()) files[fs::relative(e.path(), dir).string()] = ReadFile(e.path());
+  }
+  return files;
+}
+
+// The validator: every YOLO label file parses back, has one row per car in view, values in
+// range, and matches labels.json to 1e-6 (normalised); the images exist at the camera's size;
+// COCO and KITTI hold the same cars; the manifest lists every frame.
+TEST(Dataset, EveryFormatMatchesLabelsJson) {
+  const std::string out = ScratchDir("formats");
+  const DatasetOptions o = SmallOptions(out, 24);
+  const DatasetRunStats stats = RunDataset(Source(), kConfig, kAsset, o);
+  EXPECT_EQ(stats.frames_written, 24);
+  EXPECT_TRUE(stats.finalized);
+
+  std::int64_t cars_in_view = 0, keypoints_checked = 0;
+  std::map<std::string, int> split_cars;
+  for (std::int64_t k = 0; k < o.num_frames; ++k) {
+    const std::string name = FrameName(k, o.num_frames);
+    const FrameLabels labels = FrameLabelsFromJson(ReadFile(out + "/gt/" + name + ".json"));
+    ASSERT_EQ(labels.frame, k);
+    ASSERT_FALSE(labels.split.empty());
+    const int w = labels.camera.width, h = labels.camera.height;
+    EXPECT_EQ(w, 384);
+    EXPECT_EQ(h, 216);
+    const Image<std::uint8_t> image =
+        ReadImageU8(out + "/images/" + labels.split + "/" + name + ".jpg");
+    EXPECT_EQ(image.width, w);
+    EXPECT_EQ(image.height, h);
+
+    const std::vector<YoloLabel> rows =
+        ParseYoloLabelText(ReadFile(out + "/labels/" + labels.split + "/" + name + ".txt"));
+    std::vector<const CarLabel*> in_view;
+    for (const CarLabel& c : labels.cars) {
+      if (c.in_view) in_view.push_back(&c);
+    }
+    ASSERT_EQ(rows.size(), in_view.size()) << name;
+    cars_in_view += static_cast<std::int64_t>(in_view.size());
+    split_cars[labels.split] += static_cast<int>(in_view.size());
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const YoloLabel& r = rows[i];
+      const CarLabel& c = *in_view[i];
+      EXPECT_EQ(r.class_id, 0);
+      EXPECT_NEAR(r.cx, 0.5 * (c.box2d[0] + c.box2d[2] + 1.0) / w, 1e-6);
+      EXPECT_NEAR(r.cy, 0.5 * (c.box2d[1] + c.box2d[3] + 1.0) / h, 1e-6);
+      EXPECT_NEAR(r.w, (c.box2d[2] - c.box2d[0]) / w, 1e-6);
+      EXPECT_NEAR(r.h, (c.box2d[3] - c.box2d[1]) / h, 1e-6);
+      for (double v : {r.cx, r.cy, r.w, r.h}) {
+        EXPECT_GE(v, 0.0);
+        EXPECT_LE(v, 1.0);
+      }
+      for (int j = 0; j < kNumKeypoints; ++j) {
+        const YoloKeypoint& p = r.keypoints[j];
+        const KeypointLabel& kp = c.keypoints[j];
+        EXPECT_EQ(p.v, kp.vis);
+        if (kp.vis == kOutside) {
+          EXPECT_EQ(p.x, 0.0);
+          EXPECT_EQ(p.y, 0.0);
+        } else {
+          EXPECT_NEAR(p.x, (kp.uv.x() + 0.5) / w, 1e-6);
+          EXPECT_NEAR(p.y, (kp.uv.y() + 0.5) / h, 1e-6);
+          EXPECT_GE(p.x, 0.0);
+          EXPECT_LE(p.x, 1.0);
+          ++keypoints_checked;
+        }
+      }
+    }
+
+    // KITTI: the rectified camera's labels, one line per car in that view.
+    const FrameLabels kitti = FrameLabelsFromJson(ReadFile(out + "/kitti/gt/" + name + ".json"));
+    EXPECT_TRUE(kitti.camera.dist.empty() ||
+                std::all_of(kitti.camera.dist.begin(), kitti.camera.dist.end(),
+                            [](double d) { return d == 0.0; }));
+    int kitti_in_view = 0;
+    for (const CarLabel& c : kitti.cars) kitti_in_view += c.in_view ? 1 : 0;
+    EXPECT_EQ(ParseKittiLabelText(ReadFile(out + "/kitti/label_2/" + name + ".txt")).size(),
+              static_cast<std::size_t>(kitti_in_view));
+    EXPECT_TRUE(fs::exists(out + "/kitti/image_2/" + name + ".png"));
+    EXPECT_TRUE(fs::exists(out + "/kitti/calib/" + name + ".txt"));
+  }
+  EXPECT_GT(cars_in_view, 24);
+  EXPECT_GT(keypoints_checked, 24 * 9);
+
+  // COCO: one annotation per car in view, per split.
+  for (const auto& [split, n] : split_cars) {
+    const nlohmann::json coco =
+        nlohmann::json::parse(ReadFile(out + "/annotations/keypoints_" + split + ".json"));
+    EXPECT_EQ(coco.at("annotations").size(), static_cast<std::size_t>(n)) << split;
+    EXPECT_EQ(coco.at("categories").at(0).at("keypoints").size(), 9u);
+    for (const auto& image : coco.at("images")) {
+      EXPECT_TRUE(fs::exists(out + "/" + image.at("file_name").get<std::string>()));
+    }
+  }
+  // Manifest and data.yaml.
+  const nlohmann::json manifest = nlohmann::json::parse(ReadFile(out + "/manifest.json"));
+  EXPECT_EQ(manifest.at("frames").size(), 24u);
+  EXPECT_EQ(manifest.at("config").at("seed"), 5);
+  const std::string yaml = ReadFile(out + "/data.yaml");
+  EXPECT_NE(yaml.find("kpt_shape: [9, 3]"), std::string::npos);
+  EXPECT_NE(yaml.find("flip_idx: [1, 0, 3, 2, 4, 6, 5, 8, 7]"), std::string::npos);
+  EXPECT_NE(yaml.find("path: \"" + fs::absolute(out).lexically_normal().string() + "\""),
+            std::string::npos);
+}
+
+TEST(Dataset, ByteIdenticalForOneAndTwoThreads) {
+  std::map<std::string, std::string> trees[2];
+  for (int threads : {1, 2}) {
+    const std::string out = ScratchDir("threads" + std::to_string(threads));
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    DatasetOptions o = SmallOptions(out, 8);
+    o.overlay = true;
+    RunDataset(Source(), kConfig, kAsset, o);
+    trees[threads - 1] = Tree(out);
+    trees[threads - 1].erase("data.yaml");  // holds the (different) absolute path
+  }
+  ASSERT_EQ(trees[0].size(), trees[1].size());
+  EXPECT_GT(trees[0].size(), 60u);
+  for (const auto& [path, bytes] : trees[0]) {
+    ASSERT_TRUE(trees[1].count(path)) << path;
+    EXPECT_TRUE(trees[1].at(path) == bytes) << path << " differs between 1 and 2 threads";
+  }
+}
+
+TEST(Dataset, LabelsOnlyWritesTheSameLabelsWithoutImages) {
+  const std::string images = ScratchDir("with_images");
+  const std::string labels_only = ScratchDir("labels_only");
+  DatasetOptions o = SmallOptions(images, 6);
+  RunDataset(Source(), kConfig, kAsset, o);
+  o.out = labels_only;
+  o.labels_only = true;
+  RunDataset(Source(), kConfig, kAsset, o);
+  EXPECT_FALSE(fs::exists(labels_only + "/images"));
+  EXPECT_FALSE(fs::exists(labels_only + "/kitti/image_2"));
+  for (std::int64_t k = 0; k < 6; ++k) {
+    const std::string name = FrameName(k, 6);
+    const FrameLabels a = FrameLabelsFromJson(ReadFile(images + "/gt/" + name + ".json"));
+    const FrameLabels b = FrameLabelsFromJson(ReadFile(labels_only + "/gt/" + name + ".json"));
+    ASSERT_EQ(a.cars.size(), b.cars.size());
+    for (std::size_t i = 0; i < a.cars.size(); ++i) {
+      EXPECT_EQ(a.cars[i].box2d, b.cars[i].box2d);
+      for (int j = 0; j < kNumKeypoints; ++j) {
+        EXPECT_EQ(a.cars[i].keypoints[j].uv, b.cars[i].keypoints[j].uv);
+        EXPECT_EQ(a.cars[i].keypoints[j].vis, b.cars[i].keypoints[j].vis);
+      }
+    }
+    // The YOLO rows come from the amodal box and keypoints only: identical files.
+    EXPECT_EQ(ReadFile(images + "/labels/" + a.split + "/" + name + ".txt"),
+              ReadFile(labels_only + "/labels/" + b.split + "/" + name + ".txt"));
+  }
+}
+
+TEST(Dataset, RefusesNonEmptyOrForeignDirectories) {
+  const std::string out = ScratchDir("refuse");
+  DatasetOptions o = SmallOptions(out, 2);
+  o.labels_only = true;
+  RunDataset(Source(), kConfig, kAsset, o);
+  // Same configuration, no --resume: refused.
+  EXPECT_THROW(RunDataset(Source(), kConfig, kAsset, o), InputError);
+  // --resume with another seed: refused, naming dataset.json and the key.
+  o.existing = ExistingOutput::kResume;
+  o.seed = 6;
+  try {
+    RunDataset(Source(), kConfig, kAsset, o);
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), out + "/dataset.json");
+    EXPECT_EQ(e.key(), "seed");
+  }
+  // --resume with the same configuration: nothing to redo.
+  o.seed = 5;
+  const DatasetRunStats resumed = RunDataset(Source(), kConfig, kAsset, o);
+  EXPECT_EQ(resumed.frames_written, 0);
+  EXPECT_EQ(resumed.frames_skipped, 2);
+  // --force: starts again.
+  o.existing = ExistingOutput::kForce;
+  std::ofstream(out + "/stray.txt") << "x";
+  EXPECT_EQ(RunDataset(Source(), kConfig, kAsset, o).frames_written, 2);
+  EXPECT_FALSE(fs::exists(out + "/stray.txt"));
+  // A directory holding something else: refused without --force.
+  const std::string other = ScratchDir("other");
+  fs::create_directories(other);
+  std::ofstream(other + "/notes.txt") << "x";
+  o.out = other;
+  o.existing = ExistingOutput::kResume;
+  EXPECT_THROW(RunDataset(Source(), kConfig, kAsset, o), InputError);
+}
+
+TEST(Dataset, ShardAndFormatParsing) {
+  EXPECT_EQ(ParseShard("1/4").index, 1);
+  EXPECT_EQ(ParseShard("1/4").count, 4);
+  EXPECT_THROW(ParseShard("4/4"), std::invalid_argument);
+  EXPECT_THROW(ParseShard("1/"), std::invalid_argument);
+  EXPECT_THROW(ParseShard("a/2"), std::invalid_argument);
+  const Shard s{1, 3};
+  EXPECT_TRUE(s.Owns(4));
+  EXPECT_FALSE(s.Owns(5));
+  const DatasetFormats f = ParseDatasetFormats("kitti,yolo");
+  EXPECT_TRUE(f.yolo && f.kitti && !f.coco);
+  EXPECT_THROW(ParseDatasetFormats("yolo,voc"), std::invalid_argument);
+  EXPECT_EQ(FrameName(42, 100), "000042");
+  EXPECT_EQ(FrameName(42, 10000001), "00000042");
+}
+
+}  // namespace
+}  // namespace sparksim
