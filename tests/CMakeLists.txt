@@ -12,6 +12,7 @@ add_executable(sparksim_tests
   image_io_test.cc
   kitti_format_test.cc
   labeler_test.cc
+  labels_json_test.cc
   random_frames_test.cc
   render_label_consistency_test.cc
   renderer_test.cc
@@ -164,3 +165,12 @@ add_test(NAME cli_dataset_scenario_labels_only
           --scenario ${SPARKSIM_SOURCE_DIR}/scenarios/car_train.yaml --labels-only --force
           --format yolo,kitti,coco --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb
           --out ${CLI_OUT}/dataset_scenario)
+# `sparksim render --random R --seed S --frame K` renders exactly the dataset's image of frame K.
+add_test(NAME cli_render_random_frame_equals_dataset_image
+  COMMAND sh -c "\"$1\" dataset --random \"$2/scenarios/random_default.yaml\" --asset \"$3\" \
+--frames 3 --seed 4 --format yolo --resolution-scale 0.2 --force --out \"$4/ds\" && \
+\"$1\" render --random \"$2/scenarios/random_default.yaml\" --asset \"$3\" --seed 4 --frame 2 \
+--resolution-scale 0.2 --format jpg --out \"$4/render\" && \
+cmp \"$4/render/rgb.jpg\" \"$4\"/ds/images/*/000002.jpg"
+          sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR} ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb
+          ${CLI_OUT}/render_equals_dataset)

@@ -64,6 +64,7 @@ void RunRender(const RenderArgs& a) {
     const FrameSelection::Frame f = selection.Place(k);
     const Stage& stage = *f.stage;
     const Eigen::Isometry3d& world_from_cam = f.placed.world_from_cam;
+    options.seed = FrameRenderSeed(a.frame.seed, k);
     options.exposure = static_cast<float>(a.exposure ? *a.exposure : f.plan.exposure);
     try {
       options.Check();

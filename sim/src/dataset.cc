@@ -242,6 +242,10 @@ std::string FrameName(std::int64_t frame, std::int64_t num_frames) {
   return s;
 }
 
+std::uint64_t FrameRenderSeed(std::uint64_t seed, std::int64_t frame) {
+  return HashCombine(seed, static_cast<std::uint64_t>(frame));
+}
+
 CameraIntrinsics ScaleIntrinsics(const CameraIntrinsics& camera, double scale) {
   if (scale == 1.0) return camera;
   CameraIntrinsics in = camera;
@@ -321,7 +325,7 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
       labels.split = plan.split;
     };
     RenderOptions render = o.render;
-    render.seed = HashCombine(o.seed, static_cast<std::uint64_t>(k));
+    render.seed = FrameRenderSeed(o.seed, k);
     render.exposure = static_cast<float>(plan.exposure);
 
     FrameLabels labels = labeler.Label(world, cam, placed.world_from_cam);

@@ -99,6 +99,10 @@ std::int64_t MergeDataset(const std::string& out);
 // The zero-padded frame name (at least 6 digits; more when num_frames needs them).
 std::string FrameName(std::int64_t frame, std::int64_t num_frames);
 
+// The anti-aliasing jitter seed of frame `frame` (datasets and `sparksim render` alike, so a
+// rendered frame equals its dataset image).
+std::uint64_t FrameRenderSeed(std::uint64_t seed, std::int64_t frame);
+
 // The camera scaled by `scale` (image size and intrinsics; pixel-centre convention kept).
 CameraIntrinsics ScaleIntrinsics(const CameraIntrinsics& camera, double scale);
 
