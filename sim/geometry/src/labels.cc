@@ -1,8 +1,14 @@
 #include "sparksim/geometry/labels.h"
 
+#include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
+#include <string_view>
+#include <system_error>
 
 #include <nlohmann/json.hpp>
 
@@ -13,12 +19,575 @@ using Json = nlohmann::ordered_json;
 
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
-Json MatrixJson(const Eigen::Isometry3d& t) {
-  Json m = Json::array();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) m.push_back(t.matrix()(r, c));
-  return m;
+// heading_deg / azimuth_deg back to radians: the double nearest deg / kDeg that the writer
+// maps to exactly `deg` again (rad * kDeg == deg), so that writing parsed labels reproduces
+// the text. Degrees have fewer doubles than radians in some binades, so a few radians values
+// share their degrees value with a neighbour: the radians come back to within 1 ulp.
+double RadFromDeg(double deg) {
+  const double rad = deg / kDeg;
+  if (rad * kDeg == deg) return rad;
+  double up = rad, down = rad;
+  for (int i = 0; i < 4; ++i) {
+    up = std::nextafter(up, std::numeric_limits<double>::infinity());
+    if (up * kDeg == deg) return up;
+    down = std::nextafter(down, -std::numeric_limits<double>::infinity());
+    if (down * kDeg == deg) return down;
+  }
+  return rad;
 }
+
+// ---------------------------------------------------------------------------------------------
+// Writing. labels.json is written straight into a string, in the layout of nlohmann's
+// dump(1): one value per line, one space of indentation per level, `"key": value`, `[]` and
+// `{}` for empty containers, no trailing newline. Integers are decimal. Doubles are the
+// shortest text that reads back to the same double (std::to_chars), laid out like nlohmann
+// lays out its own shortest digits: a fraction or ".0" below 1e15 (`1371.0`, `0.35`,
+// `0.0001`), an exponent otherwise (`1e-05`, `1.5e+20`); non-finite values are written as
+// null, like nlohmann. The text is dump(1)'s byte for byte except where nlohmann's Grisu2
+// prints a longer (equally exact) form of a double, about one double in 2500.
+
+// RFC 3629 UTF-8 (what nlohmann accepts when it dumps or parses a string).
+bool IsValidUtf8(std::string_view s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    if (c < 0x80) {
+      ++i;
+      continue;
+    }
+    std::size_t len = 0;
+    unsigned char lo = 0x80, hi = 0xBF;  // range of the second byte
+    if (c >= 0xC2 && c <= 0xDF) {
+      len = 2;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      len = 3;
+      if (c == 0xE0) lo = 0xA0;  // no overlong forms
+      if (c == 0xED) hi = 0x9F;  // no surrogates
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      len = 4;
+      if (c == 0xF0) lo = 0x90;  // no overlong forms
+      if (c == 0xF4) hi = 0x8F;  // nothing above U+10FFFF
+    } else {
+      return false;
+    }
+    if (s.size() - i < len) return false;
+    const auto c1 = static_cast<unsigned char>(s[i + 1]);
+    if (c1 < lo || c1 > hi) return false;
+    for (std::size_t k = 2; k < len; ++k) {
+      const auto ck = static_cast<unsigned char>(s[i + k]);
+      if (ck < 0x80 || ck > 0xBF) return false;
+    }
+    i += len;
+  }
+  return true;
+}
+
+// Writes `v` at `p` and returns the end; `p` needs 40 characters of room. nlohmann writes its
+// shortest digits in fixed notation when the decimal point falls within the first 15 digits
+// (1e-4 <= |v| < 1e15, with ".0" for whole numbers) and in to_chars' scientific notation
+// otherwise. The range is decided on the value (the same, parsing being monotonic), and the
+// digits always come from to_chars' scientific notation, its cheapest.
+char* FormatDouble(char* p, double v) {
+  if (!std::isfinite(v)) {
+    std::memcpy(p, "null", 4);
+    return p + 4;
+  }
+  if (std::signbit(v)) {
+    *p++ = '-';
+    v = -v;
+  }
+  if (v < 1e15 && v == std::trunc(v)) {  // whole numbers, zero included: the integer and ".0"
+    p = std::to_chars(p, p + 16, static_cast<std::uint64_t>(v)).ptr;
+    *p++ = '.';
+    *p++ = '0';
+    return p;
+  }
+  if (!(v >= 1e-4 && v < 1e15))
+    return std::to_chars(p, p + 30, v, std::chars_format::scientific).ptr;
+  // d[.dddd]e(+|-)XX: n in [-3, 15] is the position of the decimal point after the first digit
+  // (an exponent of two digits); k > n digits, as v is not whole.
+  char sci[48] = {};
+  const char* const end = std::to_chars(sci, sci + 32, v, std::chars_format::scientific).ptr;
+  const int exp10 = 10 * (end[-2] - '0') + (end[-1] - '0');
+  const int n = (end[-3] == '-' ? -exp10 : exp10) + 1;
+  const int k = end - sci > 5 ? static_cast<int>(end - sci) - 5 : 1;
+  if (n <= 0) {  // 0.[000]digits
+    std::memcpy(p, "0.000000", 8);
+    p += 2 - n;
+    *p = sci[0];
+    std::memcpy(p + 1, sci + 2, 16);  // fixed-size copies, trimmed by the returned end
+    return p + k;
+  }
+  *p = sci[0];  // dig.its
+  std::memcpy(p + 1, sci + 2, 16);
+  p += n;
+  *p = '.';
+  std::memcpy(p + 1, sci + n + 1, 16);
+  return p + 1 + (k - n);
+}
+
+class JsonWriter {
+ public:
+  explicit JsonWriter(std::size_t capacity)
+      : text_(capacity, '\0'), p_(text_.data()), end_(p_ + text_.size()) {}
+
+  std::string Finish() && {
+    text_.resize(static_cast<std::size_t>(p_ - text_.data()));
+    return std::move(text_);
+  }
+
+  void BeginObject() { Open('{'); }
+  void EndObject() { Close('}'); }
+  void BeginArray() { Open('['); }
+  void EndArray() { Close(']'); }
+
+  // A key of the current object; `key` needs no escaping.
+  void Key(std::string_view key) {
+    Reserve(key.size() + 4);
+    Separate();
+    *p_++ = '"';
+    Put(key);
+    *p_++ = '"';
+    *p_++ = ':';
+    *p_++ = ' ';
+    after_key_ = true;
+  }
+
+  void Double(double v) {
+    BeginValue(kMaxNumber);
+    p_ = FormatDouble(p_, v);
+  }
+  template <typename Int>
+  void Integer(Int v) {
+    BeginValue(kMaxNumber);
+    p_ = std::to_chars(p_, p_ + kMaxNumber, v).ptr;
+  }
+  void Bool(bool v) {
+    BeginValue(5);
+    Put(v ? std::string_view("true") : std::string_view("false"));
+  }
+  void Null() {
+    BeginValue(4);
+    Put("null");
+  }
+  // A string that needs no escaping.
+  void PlainString(std::string_view s) {
+    BeginValue(s.size() + 2);
+    *p_++ = '"';
+    Put(s);
+    *p_++ = '"';
+  }
+  // Any valid UTF-8 string: escapes '"', '\' and the control characters, like nlohmann.
+  void String(std::string_view s) {
+    BeginValue(6 * s.size() + 2);
+    *p_++ = '"';
+    for (const char ch : s) {
+      const auto c = static_cast<unsigned char>(ch);
+      if (c >= 0x20 && c != '"' && c != '\\') {
+        *p_++ = ch;
+        continue;
+      }
+      *p_++ = '\\';
+      switch (c) {
+        case '"':
+          *p_++ = '"';
+          break;
+        case '\\':
+          *p_++ = '\\';
+          break;
+        case '\b':
+          *p_++ = 'b';
+          break;
+        case '\f':
+          *p_++ = 'f';
+          break;
+        case '\n':
+          *p_++ = 'n';
+          break;
+        case '\r':
+          *p_++ = 'r';
+          break;
+        case '\t':
+          *p_++ = 't';
+          break;
+        default:
+          *p_++ = 'u';
+          *p_++ = '0';
+          *p_++ = '0';
+          *p_++ = "0123456789abcdef"[c >> 4];
+          *p_++ = "0123456789abcdef"[c & 0xF];
+      }
+    }
+    *p_++ = '"';
+  }
+
+ private:
+  static constexpr std::size_t kMaxNumber = 40;
+
+  // Room for `n` characters after a separator and the indentation (and for the 16 spaces that
+  // Indent() copies at once).
+  void Reserve(std::size_t n) {
+    n += static_cast<std::size_t>(std::max(depth_, 16)) + 2;
+    if (static_cast<std::size_t>(end_ - p_) < n) Grow(n);
+  }
+  void Grow(std::size_t n) {
+    const auto used = static_cast<std::size_t>(p_ - text_.data());
+    text_.resize(std::max(2 * text_.size(), used + n));
+    p_ = text_.data() + used;
+    end_ = text_.data() + text_.size();
+  }
+  void Put(std::string_view s) {
+    std::memcpy(p_, s.data(), s.size());
+    p_ += s.size();
+  }
+  void Indent() {
+    if (depth_ <= 16) {
+      std::memcpy(p_, "                ", 16);  // one fixed-size store
+    } else {
+      std::memset(p_, ' ', static_cast<std::size_t>(depth_));
+    }
+    p_ += depth_;
+  }
+  // The line break and indentation before an element (none at the root, none after a key).
+  void Separate() {
+    if (depth_ == 0) return;
+    if (!first_) *p_++ = ',';
+    *p_++ = '\n';
+    first_ = false;
+    Indent();
+  }
+  void BeginValue(std::size_t n) {
+    Reserve(n);
+    if (after_key_) {
+      after_key_ = false;
+    } else {
+      Separate();
+    }
+  }
+  void Open(char c) {
+    BeginValue(1);
+    *p_++ = c;
+    ++depth_;
+    first_ = true;
+  }
+  void Close(char c) {
+    Reserve(1);
+    --depth_;
+    if (!first_) {  // an empty container stays on one line: [] or {}
+      *p_++ = '\n';
+      Indent();
+    }
+    *p_++ = c;
+    first_ = false;  // the enclosing container now has an element
+  }
+
+  std::string text_;
+  char* p_;
+  char* end_;
+  int depth_ = 0;
+  bool first_ = false;  // nothing written yet in the innermost open container
+  bool after_key_ = false;
+};
+
+void WriteMatrix(JsonWriter& w, const Eigen::Isometry3d& t) {
+  w.BeginArray();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) w.Double(t.matrix()(r, c));
+  w.EndArray();
+}
+
+void WriteBox(JsonWriter& w, const std::array<double, 4>& b) {
+  w.BeginArray();
+  for (const double x : b) w.Double(x);
+  w.EndArray();
+}
+
+void WriteOccluder(JsonWriter& w, const KeypointLabel& k) {
+  switch (k.occluder) {
+    case Occluder::kNone:
+      break;
+    case Occluder::kSelf:
+      w.PlainString("self");
+      return;
+    case Occluder::kCar: {
+      char buf[16] = {'c', 'a', 'r', ':'};
+      const char* end = std::to_chars(buf + 4, buf + sizeof(buf), k.occluder_id).ptr;
+      w.PlainString(std::string_view(buf, static_cast<std::size_t>(end - buf)));
+      return;
+    }
+    case Occluder::kTrack:
+      w.PlainString("track");
+      return;
+  }
+  w.PlainString("");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading. The fast path reads exactly what FrameLabelsToJson writes (keys in its order, any
+// JSON whitespace), numbers with std::from_chars (correctly rounded, like the strtod behind
+// nlohmann); it accepts only text that nlohmann would parse to the same labels and gives up
+// (returns false) on anything else. Other input (hand-edited files, reordered keys, integers
+// where doubles are expected, escapes in strings, errors) goes through nlohmann, which gives
+// the result and the error messages.
+
+class JsonReader {
+ public:
+  explicit JsonReader(std::string_view text) : p_(text.data()), end_(p_ + text.size()) {}
+
+  bool Begin(char c) {
+    if (!Comma() || p_ == end_ || *p_ != c) return false;
+    ++p_;
+    return true;  // need_comma_ stays false
+  }
+  bool End(char c) {
+    SkipWhitespace();
+    if (p_ == end_ || *p_ != c) return false;
+    ++p_;
+    need_comma_ = true;
+    return true;
+  }
+  bool TryEnd(char c) { return End(c); }  // false without consuming when `c` is not next
+  bool AtEnd() {
+    SkipWhitespace();
+    return p_ == end_;
+  }
+
+  bool Field(std::string_view key) {
+    if (!Comma() || !IsKey(key)) return false;
+    p_ += key.size() + 2;
+    SkipWhitespace();
+    if (p_ == end_ || *p_ != ':') return false;
+    ++p_;
+    return true;
+  }
+  // Whether the next key is `key` (consumes at most the separating comma).
+  bool NextFieldIs(std::string_view key) { return Comma() && IsKey(key); }
+
+  bool Double(double& v) {
+    const char *b, *e;
+    bool is_float;
+    if (!Number(b, e, is_float) || !is_float) return false;  // integers: nlohmann's rules
+    const auto r = std::from_chars(b, e, v);
+    return r.ec == std::errc() && r.ptr == e;
+  }
+  bool Doubles(double* v, int n) {
+    if (!Begin('[')) return false;
+    for (int i = 0; i < n; ++i)
+      if (!Double(v[i])) return false;
+    return End(']');
+  }
+  template <typename Int>
+  bool Integer(Int& v) {
+    const char *b, *e;
+    bool is_float;
+    if (!Number(b, e, is_float) || is_float) return false;
+    const auto r = std::from_chars(b, e, v);  // out of range: give up
+    return r.ec == std::errc() && r.ptr == e;
+  }
+  bool Bool(bool& v) {
+    if (Literal("true")) {
+      v = true;
+    } else if (Literal("false")) {
+      v = false;
+    } else {
+      return false;
+    }
+    return true;
+  }
+  bool Null() { return Literal("null"); }  // false without consuming the value
+  // Printable ASCII without escapes only.
+  bool String(std::string_view& s) {
+    if (!Comma() || p_ == end_ || *p_ != '"') return false;
+    const char* const b = ++p_;
+    while (p_ < end_ && *p_ != '"') {
+      const auto c = static_cast<unsigned char>(*p_);
+      if (c < 0x20 || c >= 0x80 || c == '\\') return false;
+      ++p_;
+    }
+    if (p_ == end_) return false;
+    s = std::string_view(b, static_cast<std::size_t>(p_ - b));
+    ++p_;
+    need_comma_ = true;
+    return true;
+  }
+
+ private:
+  void SkipWhitespace() {
+    while (p_ < end_ && (*p_ == ' ' || *p_ == '\n' || *p_ == '\r' || *p_ == '\t')) ++p_;
+  }
+  // Skips the comma before an element or key when one is due.
+  bool Comma() {
+    SkipWhitespace();
+    if (need_comma_) {
+      if (p_ == end_ || *p_ != ',') return false;
+      ++p_;
+      need_comma_ = false;
+      SkipWhitespace();
+    }
+    return true;
+  }
+  bool IsKey(std::string_view key) const {
+    return static_cast<std::size_t>(end_ - p_) >= key.size() + 2 && p_[0] == '"' &&
+           std::memcmp(p_ + 1, key.data(), key.size()) == 0 && p_[key.size() + 1] == '"';
+  }
+  bool Literal(std::string_view word) {
+    if (!Comma() || static_cast<std::size_t>(end_ - p_) < word.size() ||
+        std::memcmp(p_, word.data(), word.size()) != 0) {
+      return false;
+    }
+    p_ += word.size();
+    need_comma_ = true;
+    return true;
+  }
+  static bool IsDigit(char c) { return c >= '0' && c <= '9'; }
+  // A JSON number token; is_float when it has a fraction or an exponent.
+  bool Number(const char*& b, const char*& e, bool& is_float) {
+    if (!Comma()) return false;
+    const char* q = p_;
+    if (q < end_ && *q == '-') ++q;
+    if (q == end_ || !IsDigit(*q)) return false;
+    if (*q++ != '0')
+      while (q < end_ && IsDigit(*q)) ++q;
+    is_float = false;
+    if (q < end_ && *q == '.') {
+      ++q;
+      if (q == end_ || !IsDigit(*q)) return false;
+      while (q < end_ && IsDigit(*q)) ++q;
+      is_float = true;
+    }
+    if (q < end_ && (*q == 'e' || *q == 'E')) {
+      ++q;
+      if (q < end_ && (*q == '+' || *q == '-')) ++q;
+      if (q == end_ || !IsDigit(*q)) return false;
+      while (q < end_ && IsDigit(*q)) ++q;
+      is_float = true;
+    }
+    b = p_;
+    e = q;
+    p_ = q;
+    need_comma_ = true;
+    return true;
+  }
+
+  const char* p_;
+  const char* end_;
+  bool need_comma_ = false;  // a value was read in the current container
+};
+
+bool FastMatrix(JsonReader& r, Eigen::Isometry3d& t) {
+  double m[16];
+  if (!r.Doubles(m, 16)) return false;
+  t = Eigen::Isometry3d::Identity();
+  for (int row = 0; row < 3; ++row)
+    for (int c = 0; c < 4; ++c) t.matrix()(row, c) = m[4 * row + c];
+  return true;
+}
+
+bool FastBox(JsonReader& r, std::array<double, 4>& b) { return r.Doubles(b.data(), 4); }
+
+// "", "self", "track" or "car:<digits>".
+bool FastOccluder(std::string_view s, KeypointLabel& k) {
+  k.occluder_id = 0;
+  if (s.empty()) {
+    k.occluder = Occluder::kNone;
+  } else if (s == "self") {
+    k.occluder = Occluder::kSelf;
+  } else if (s == "track") {
+    k.occluder = Occluder::kTrack;
+  } else if (s.size() > 4 && s.substr(0, 4) == "car:" && s[4] >= '0' && s[4] <= '9') {
+    k.occluder = Occluder::kCar;
+    const auto r = std::from_chars(s.data() + 4, s.data() + s.size(), k.occluder_id);
+    return r.ec == std::errc() && r.ptr == s.data() + s.size();
+  } else {
+    return false;
+  }
+  return true;
+}
+
+bool FastCar(JsonReader& r, CarLabel& car) {
+  if (!(r.Begin('{') && r.Field("id") && r.Integer(car.id) && r.Field("cam_from_car") &&
+        FastMatrix(r, car.cam_from_car) && r.Field("world_from_car") &&
+        FastMatrix(r, car.world_from_car) && r.Field("dims") && r.Begin('{') && r.Field("l") &&
+        r.Double(car.length) && r.Field("w") && r.Double(car.width) && r.Field("h") &&
+        r.Double(car.height) && r.End('}') && r.Field("keypoints") && r.Begin('['))) {
+    return false;
+  }
+  for (KeypointLabel& kp : car.keypoints) {
+    if (!(r.Begin('[') && r.Double(kp.uv.x()) && r.Double(kp.uv.y()) && r.Integer(kp.vis) &&
+          r.End(']') && kp.vis >= 0 && kp.vis <= 2)) {
+      return false;
+    }
+  }
+  if (!(r.End(']') && r.Field("keypoint_depth_m") && r.Begin('['))) return false;
+  for (KeypointLabel& kp : car.keypoints)
+    if (!r.Double(kp.depth_m)) return false;
+  if (!(r.End(']') && r.Field("occluders") && r.Begin('['))) return false;
+  for (KeypointLabel& kp : car.keypoints) {
+    std::string_view name;
+    if (!(r.String(name) && FastOccluder(name, kp))) return false;
+  }
+  if (!(r.End(']') && r.Field("num_visible") && r.Integer(car.num_visible) &&
+        r.Field("num_in_image") && r.Integer(car.num_in_image) && r.Field("in_view") &&
+        r.Bool(car.in_view) && r.Field("box2d") && FastBox(r, car.box2d) &&
+        r.Field("box2d_visible"))) {
+    return false;
+  }
+  if (!r.Null() && !FastBox(r, car.box2d_visible.emplace())) return false;
+  double heading_deg, azimuth_deg;
+  if (!(r.Field("truncation") && r.Double(car.truncation) && r.Field("occlusion") &&
+        r.Double(car.occlusion) && r.Field("occlusion_from_pixels") &&
+        r.Bool(car.occlusion_from_pixels) && r.Field("kitti_occluded") &&
+        r.Integer(car.kitti_occluded) && r.Field("distance_m") && r.Double(car.distance_m) &&
+        r.Field("heading_deg") && r.Double(heading_deg) && r.Field("azimuth_deg") &&
+        r.Double(azimuth_deg) && r.Field("box3d_cam") && r.Begin('['))) {
+    return false;
+  }
+  car.heading = RadFromDeg(heading_deg);
+  car.azimuth = RadFromDeg(azimuth_deg);
+  for (int i = 0; i < 8; ++i) {
+    double corner[3];
+    if (!r.Doubles(corner, 3)) return false;
+  }
+  return r.End(']') && r.End('}');
+}
+
+bool FastFrameLabels(std::string_view text, FrameLabels& labels) {
+  JsonReader r(text);
+  std::string_view scene, split;
+  if (!(r.Begin('{') && r.Field("frame") && r.Integer(labels.frame) && r.Field("time_s") &&
+        r.Double(labels.time_s) && r.Field("seed") && r.Integer(labels.seed) && r.Field("scene") &&
+        r.String(scene))) {
+    return false;
+  }
+  if (r.NextFieldIs("split") && !(r.Field("split") && r.String(split))) return false;
+  labels.scene = scene;
+  labels.split = split;
+  CameraIntrinsics& cam = labels.camera;
+  double k[9];
+  if (!(r.Field("camera") && r.Begin('{') && r.Field("width") && r.Integer(cam.width) &&
+        r.Field("height") && r.Integer(cam.height) && r.Field("K") && r.Doubles(k, 9) &&
+        r.Field("dist") && r.Begin('['))) {
+    return false;
+  }
+  cam.fx = k[0];
+  cam.cx = k[2];
+  cam.fy = k[4];
+  cam.cy = k[5];
+  cam.dist.clear();
+  while (!r.TryEnd(']')) {
+    if (!r.Double(cam.dist.emplace_back())) return false;
+  }
+  if (!(r.End('}') && r.Field("world_from_cam") && FastMatrix(r, labels.world_from_cam) &&
+        r.Field("cars") && r.Begin('['))) {
+    return false;
+  }
+  while (!r.TryEnd(']')) {
+    if (!FastCar(r, labels.cars.emplace_back())) return false;
+  }
+  return r.End('}') && r.AtEnd();
+}
+
+// The general reader (nlohmann).
 
 const Json& At(const Json& j, const char* key) {
   if (!j.is_object() || !j.contains(key)) {
@@ -38,20 +607,6 @@ Eigen::Isometry3d MatrixFrom(const Json& j, const char* key) {
   return t;
 }
 
-std::string OccluderName(const KeypointLabel& k) {
-  switch (k.occluder) {
-    case Occluder::kNone:
-      return "";
-    case Occluder::kSelf:
-      return "self";
-    case Occluder::kCar:
-      return "car:" + std::to_string(k.occluder_id);
-    case Occluder::kTrack:
-      return "track";
-  }
-  return "";
-}
-
 void ParseOccluder(const std::string& s, KeypointLabel& k) {
   k.occluder_id = 0;
   if (s.empty()) {
@@ -62,13 +617,15 @@ void ParseOccluder(const std::string& s, KeypointLabel& k) {
     k.occluder = Occluder::kTrack;
   } else if (s.rfind("car:", 0) == 0) {
     k.occluder = Occluder::kCar;
-    k.occluder_id = std::stoi(s.substr(4));
+    try {
+      k.occluder_id = std::stoi(s.substr(4));
+    } catch (const std::logic_error&) {  // no number, or out of range
+      throw std::invalid_argument("labels.json: unknown occluder '" + s + "'");
+    }
   } else {
     throw std::invalid_argument("labels.json: unknown occluder '" + s + "'");
   }
 }
-
-Json Box(const std::array<double, 4>& b) { return Json::array({b[0], b[1], b[2], b[3]}); }
 
 std::array<double, 4> BoxFrom(const Json& j) {
   if (!j.is_array() || j.size() != 4)
@@ -76,82 +633,11 @@ std::array<double, 4> BoxFrom(const Json& j) {
   return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>(), j[3].get<double>()};
 }
 
-}  // namespace
-
-std::array<Eigen::Vector3d, 8> BoxCorners(double l, double w, double h) {
-  const double x = l / 2, y = w / 2;
-  return {Eigen::Vector3d(x, y, 0),   Eigen::Vector3d(-x, y, 0), Eigen::Vector3d(-x, -y, 0),
-          Eigen::Vector3d(x, -y, 0),  Eigen::Vector3d(x, y, h),  Eigen::Vector3d(-x, y, h),
-          Eigen::Vector3d(-x, -y, h), Eigen::Vector3d(x, -y, h)};
-}
-
-int KittiOccludedLevel(double occlusion) {
-  if (occlusion < 0.05) return 0;
-  if (occlusion < 0.5) return 1;
-  return 2;
-}
-
-std::string FrameLabelsToJson(const FrameLabels& labels) {
-  Json j;
-  j["frame"] = labels.frame;
-  j["time_s"] = labels.time_s;
-  j["seed"] = labels.seed;
-  j["scene"] = labels.scene;
-  if (!labels.split.empty()) j["split"] = labels.split;
-  const CameraIntrinsics& c = labels.camera;
-  Json k = Json::array();
-  const Eigen::Matrix3d km = c.K();
-  for (int r = 0; r < 3; ++r)
-    for (int col = 0; col < 3; ++col) k.push_back(km(r, col));
-  j["camera"] = {{"width", c.width}, {"height", c.height}, {"K", k}, {"dist", c.dist}};
-  j["world_from_cam"] = MatrixJson(labels.world_from_cam);
-  Json cars = Json::array();
-  for (const CarLabel& car : labels.cars) {
-    Json o;
-    o["id"] = car.id;
-    o["cam_from_car"] = MatrixJson(car.cam_from_car);
-    o["world_from_car"] = MatrixJson(car.world_from_car);
-    o["dims"] = {{"l", car.length}, {"w", car.width}, {"h", car.height}};
-    Json kps = Json::array();
-    Json depth = Json::array();
-    Json occluders = Json::array();
-    for (const KeypointLabel& kp : car.keypoints) {
-      kps.push_back({kp.uv.x(), kp.uv.y(), kp.vis});
-      depth.push_back(kp.depth_m);
-      occluders.push_back(OccluderName(kp));
-    }
-    o["keypoints"] = kps;
-    o["keypoint_depth_m"] = depth;
-    o["occluders"] = occluders;
-    o["num_visible"] = car.num_visible;
-    o["num_in_image"] = car.num_in_image;
-    o["in_view"] = car.in_view;
-    o["box2d"] = Box(car.box2d);
-    o["box2d_visible"] = car.box2d_visible ? Box(*car.box2d_visible) : Json(nullptr);
-    o["truncation"] = car.truncation;
-    o["occlusion"] = car.occlusion;
-    o["occlusion_from_pixels"] = car.occlusion_from_pixels;
-    o["kitti_occluded"] = car.kitti_occluded;
-    o["distance_m"] = car.distance_m;
-    o["heading_deg"] = car.heading * kDeg;
-    o["azimuth_deg"] = car.azimuth * kDeg;
-    Json corners = Json::array();
-    for (const Eigen::Vector3d& p : BoxCorners(car.length, car.width, car.height)) {
-      const Eigen::Vector3d q = car.cam_from_car * p;
-      corners.push_back({q.x(), q.y(), q.z()});
-    }
-    o["box3d_cam"] = corners;  // derived from cam_from_car and dims, for convenience
-    cars.push_back(o);
-  }
-  j["cars"] = cars;
-  return j.dump(1);
-}
-
-FrameLabels FrameLabelsFromJson(const std::string& text) {
+FrameLabels FrameLabelsFromNlohmann(const std::string& text) {
   Json j;
   try {
     j = Json::parse(text);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {  // parse_error, or out_of_range for a number like 1e999
     throw std::invalid_argument(std::string("labels.json: ") + e.what());
   }
   FrameLabels labels;
@@ -207,14 +693,159 @@ FrameLabels FrameLabelsFromJson(const std::string& text) {
       car.occlusion_from_pixels = At(o, "occlusion_from_pixels").get<bool>();
       car.kitti_occluded = At(o, "kitti_occluded").get<int>();
       car.distance_m = At(o, "distance_m").get<double>();
-      car.heading = At(o, "heading_deg").get<double>() / kDeg;
-      car.azimuth = At(o, "azimuth_deg").get<double>() / kDeg;
+      car.heading = RadFromDeg(At(o, "heading_deg").get<double>());
+      car.azimuth = RadFromDeg(At(o, "azimuth_deg").get<double>());
       labels.cars.push_back(car);
     }
   } catch (const Json::exception& e) {
     throw std::invalid_argument(std::string("labels.json: ") + e.what());
   }
   return labels;
+}
+
+}  // namespace
+
+std::array<Eigen::Vector3d, 8> BoxCorners(double l, double w, double h) {
+  const double x = l / 2, y = w / 2;
+  return {Eigen::Vector3d(x, y, 0),   Eigen::Vector3d(-x, y, 0), Eigen::Vector3d(-x, -y, 0),
+          Eigen::Vector3d(x, -y, 0),  Eigen::Vector3d(x, y, h),  Eigen::Vector3d(-x, y, h),
+          Eigen::Vector3d(-x, -y, h), Eigen::Vector3d(x, -y, h)};
+}
+
+int KittiOccludedLevel(double occlusion) {
+  if (occlusion < 0.05) return 0;
+  if (occlusion < 0.5) return 1;
+  return 2;
+}
+
+std::string FrameLabelsToJson(const FrameLabels& labels) {
+  if (!IsValidUtf8(labels.scene))
+    throw std::invalid_argument("labels.json: 'scene' is not valid UTF-8");
+  if (!IsValidUtf8(labels.split))
+    throw std::invalid_argument("labels.json: 'split' is not valid UTF-8");
+  const CameraIntrinsics& c = labels.camera;
+  // About 2.5 KB per car; the writer grows if needed.
+  JsonWriter w(1024 + 3072 * labels.cars.size() + 32 * c.dist.size() +
+               6 * (labels.scene.size() + labels.split.size()));
+  w.BeginObject();
+  w.Key("frame");
+  w.Integer(labels.frame);
+  w.Key("time_s");
+  w.Double(labels.time_s);
+  w.Key("seed");
+  w.Integer(labels.seed);
+  w.Key("scene");
+  w.String(labels.scene);
+  if (!labels.split.empty()) {
+    w.Key("split");
+    w.String(labels.split);
+  }
+  w.Key("camera");
+  w.BeginObject();
+  w.Key("width");
+  w.Integer(c.width);
+  w.Key("height");
+  w.Integer(c.height);
+  w.Key("K");
+  w.BeginArray();
+  const Eigen::Matrix3d km = c.K();
+  for (int r = 0; r < 3; ++r)
+    for (int col = 0; col < 3; ++col) w.Double(km(r, col));
+  w.EndArray();
+  w.Key("dist");
+  w.BeginArray();
+  for (const double d : c.dist) w.Double(d);
+  w.EndArray();
+  w.EndObject();
+  w.Key("world_from_cam");
+  WriteMatrix(w, labels.world_from_cam);
+  w.Key("cars");
+  w.BeginArray();
+  for (const CarLabel& car : labels.cars) {
+    w.BeginObject();
+    w.Key("id");
+    w.Integer(car.id);
+    w.Key("cam_from_car");
+    WriteMatrix(w, car.cam_from_car);
+    w.Key("world_from_car");
+    WriteMatrix(w, car.world_from_car);
+    w.Key("dims");
+    w.BeginObject();
+    w.Key("l");
+    w.Double(car.length);
+    w.Key("w");
+    w.Double(car.width);
+    w.Key("h");
+    w.Double(car.height);
+    w.EndObject();
+    w.Key("keypoints");
+    w.BeginArray();
+    for (const KeypointLabel& kp : car.keypoints) {
+      w.BeginArray();
+      w.Double(kp.uv.x());
+      w.Double(kp.uv.y());
+      w.Integer(kp.vis);
+      w.EndArray();
+    }
+    w.EndArray();
+    w.Key("keypoint_depth_m");
+    w.BeginArray();
+    for (const KeypointLabel& kp : car.keypoints) w.Double(kp.depth_m);
+    w.EndArray();
+    w.Key("occluders");
+    w.BeginArray();
+    for (const KeypointLabel& kp : car.keypoints) WriteOccluder(w, kp);
+    w.EndArray();
+    w.Key("num_visible");
+    w.Integer(car.num_visible);
+    w.Key("num_in_image");
+    w.Integer(car.num_in_image);
+    w.Key("in_view");
+    w.Bool(car.in_view);
+    w.Key("box2d");
+    WriteBox(w, car.box2d);
+    w.Key("box2d_visible");
+    if (car.box2d_visible) {
+      WriteBox(w, *car.box2d_visible);
+    } else {
+      w.Null();
+    }
+    w.Key("truncation");
+    w.Double(car.truncation);
+    w.Key("occlusion");
+    w.Double(car.occlusion);
+    w.Key("occlusion_from_pixels");
+    w.Bool(car.occlusion_from_pixels);
+    w.Key("kitti_occluded");
+    w.Integer(car.kitti_occluded);
+    w.Key("distance_m");
+    w.Double(car.distance_m);
+    w.Key("heading_deg");
+    w.Double(car.heading * kDeg);
+    w.Key("azimuth_deg");
+    w.Double(car.azimuth * kDeg);
+    w.Key("box3d_cam");  // derived from cam_from_car and dims, for convenience
+    w.BeginArray();
+    for (const Eigen::Vector3d& p : BoxCorners(car.length, car.width, car.height)) {
+      const Eigen::Vector3d q = car.cam_from_car * p;
+      w.BeginArray();
+      w.Double(q.x());
+      w.Double(q.y());
+      w.Double(q.z());
+      w.EndArray();
+    }
+    w.EndArray();
+    w.EndObject();
+  }
+  w.EndArray();
+  w.EndObject();
+  return std::move(w).Finish();
+}
+
+FrameLabels FrameLabelsFromJson(const std::string& text) {
+  FrameLabels labels;
+  if (FastFrameLabels(text, labels)) return labels;
+  return FrameLabelsFromNlohmann(text);
 }
 
 }  // namespace sparksim
