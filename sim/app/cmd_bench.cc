@@ -266,7 +266,7 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
       });
   add("dataset", "Dataset frames per second end to end: 1920x1080 JPEG q95 images, and labels only",
       [] {
-        benchmark::RegisterBenchmark("dataset/images_1080p_jpeg95", BM_Dataset, false, 40)
+        benchmark::RegisterBenchmark("dataset/images_1080p_jpeg95", BM_Dataset, false, 120)
             ->Unit(benchmark::kSecond)
             ->Iterations(1)
             ->UseRealTime();

@@ -1,11 +1,15 @@
 #include "sparksim/random_frames.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
+#include <memory>
 #include <numbers>
 #include <stdexcept>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -14,7 +18,6 @@
 #include "sparksim/random.h"
 
 namespace sparksim {
-long g_walk_f=0,g_root_f=0,g_accept=0,g_acc_view=0,g_acc_overlap=0,g_acc_road=0,g_ok=0,g_walks=0,g_cross=0;
 namespace {
 
 using Json = nlohmann::ordered_json;
@@ -28,6 +31,11 @@ constexpr double kSplitTolerance = 1e-9;
 // Root finding along the track: the smallest scan step and the root finder's final bracket.
 constexpr double kMinScanStep = 0.01;    // m
 constexpr double kRootTolerance = 1e-9;  // m of s
+// The walk's second-order skips keep f this far from zero (against the interpolation's error).
+constexpr double kSkipMargin = 1e-6;  // m
+// Footprint corners mapped to within this of the road edge by ProjectNear are mapped again with
+// Track::ProjectToTrack.
+constexpr double kRoadBand = 1e-7;  // m
 
 std::string Num(double v) {
   char buf[32];
@@ -118,15 +126,409 @@ View MakeView(const Eigen::Isometry3d& world_from_cam) {
   return v;
 }
 
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// The box centre along the track.
+
+namespace internal {
+
+// P(s, d) = A(s) + d Y(s) is the centre of the 3D box of a car at (s, d) on the track whatever
+// its yaw (the yaw turns the box about its own z axis): A is the centreline point raised by half
+// the box height along the surface normal and Y the track frame's y axis, both from
+// Track::WorldFromTrack; Z, its z axis, serves to map footprint corners to the track. A, Y and Z
+// are interpolated in cells of at most kCellLength that never straddle a segment join or a knot
+// of the bank and grade profiles (between two knots, a piece, the track frame is smooth), by
+// polynomials of degree kDegree through the Chebyshev-Lobatto points (so exact at the cell
+// ends). At load time every cell is compared with WorldFromTrack at kChecks points between
+// those; a cell that misses by more than kFitTolerance (a kink this code does not know of) is
+// not fitted and is evaluated with WorldFromTrack instead.
+struct CentrePath {
+  static constexpr int kDegree = 5;
+  static constexpr int kTerms = kDegree + 1;
+  static constexpr double kCellLength = 1.0;  // m
+  static constexpr double kBucket = 0.5;      // m, run lookup
+  static constexpr int kChecks = 10;
+  static constexpr double kFitTolerance = 1e-10;  // m for A, 1/10 of it for Y and Z
+
+  // Cell i is [s0, s1] of nodes[i], in piece `piece`; A and Y at s0 and their derivatives
+  // along s from the right (fitted cells; zero otherwise).
+  struct Node {
+    double s0 = 0.0, s1 = 0.0;
+    int piece = 0;
+    Eigen::Vector3d a, y;
+    Eigen::Vector3d da = Eigen::Vector3d::Zero(), dy = Eigen::Vector3d::Zero();
+  };
+  struct Fit {
+    double mid = 0.0, inv_half = 0.0;  // u = (s - mid) * inv_half lies in [-1, 1]
+    // Coefficients of u^k, k = 0 .. kDegree, of {A.x, A.y, A.z, Y.x, Y.y, Y.z} and of Z.
+    std::array<std::array<double, 6>, kTerms> coeffs{};
+    std::array<std::array<double, 3>, kTerms> z_coeffs{};
+    bool fitted = false;  // false: evaluated with Track::WorldFromTrack
+    // Bounds over the cell on |dA/ds| and |dY/ds| (of the polynomials; of the track, sampled
+    // with a safety factor, when not fitted), and on |d2A/ds2| and |d2Y/ds2| (infinite when not
+    // fitted).
+    double la = 0.0, ly = 0.0;
+    double ma = 0.0, my = 0.0;
+  };
+  // A stretch of track without kinks (knots where nothing changes merged): where it ends and
+  // the maxima of its cells' bounds.
+  struct Piece {
+    double end = 0.0;
+    double la = 0.0, ly = 0.0, ma = 0.0, my = 0.0;
+  };
+  // The cells between two knots, of equal length: cell first + i starts at CellStart(i).
+  struct Run {
+    double from = 0.0, to = 0.0;
+    int count = 0, first = 0;
+    double scale = 0.0;  // count / (to - from)
+    double CellStart(int i) const { return i == 0 ? from : from + (to - from) * i / count; }
+  };
+
+  // The cells cover [0, length]; nodes has one more entry, at length (on a closed track the
+  // limit from below; the next lap starts at nodes[0] again).
+  std::vector<Node> nodes;
+  std::vector<Fit> fits;  // per cell
+  std::vector<Piece> pieces;
+  std::vector<Run> runs;
+  std::vector<int> bucket;  // the run containing s = i * kBucket
+  double length = 0.0;
+  bool closed = false;
+  double raise = 0.0;         // half the box height, m
+  double la = 0.0, ly = 0.0;  // maxima of the cells' la and ly
+
+  int num_cells() const { return static_cast<int>(fits.size()); }
+
+  // The cell containing t in [0, length] (the later one on a boundary, the last one at length).
+  int CellAt(double t) const {
+    const int b = std::clamp(static_cast<int>(t / kBucket), 0, static_cast<int>(bucket.size()) - 1);
+    int r = bucket[b];
+    while (r + 1 < static_cast<int>(runs.size()) && runs[r].to <= t) ++r;
+    const Run& run = runs[r];
+    int i = run.first + std::clamp(static_cast<int>((t - run.from) * run.scale), 0, run.count - 1);
+    while (i > run.first && t < nodes[i].s0) --i;
+    while (i + 1 < run.first + run.count && t >= nodes[i].s1) ++i;
+    return i;
+  }
+
+  // P(t, d) for t in [s0, s1) of cell `cell` (and s1 for fitted cells).
+  Eigen::Vector3d Centre(const Track& track, int cell, double t, double d) const {
+    const Fit& fit = fits[cell];
+    if (!fit.fitted) {
+      return track.WorldFromTrack(track.WrapS(t), d) * Eigen::Vector3d(0, 0, raise);
+    }
+    const double u = (t - fit.mid) * fit.inv_half;
+    std::array<double, 6> v = fit.coeffs[kDegree];
+    for (int k = kDegree - 1; k >= 0; --k) {
+      for (int j = 0; j < 6; ++j) v[j] = v[j] * u + fit.coeffs[k][j];
+    }
+    return {v[0] + d * v[3], v[1] + d * v[4], v[2] + d * v[5]};
+  }
+  // P(t, d) and dP/ds at t in fitted cell `cell`.
+  void CentreAndSlope(int cell, double t, double d, Eigen::Vector3d* centre,
+                      Eigen::Vector3d* slope) const {
+    const Fit& fit = fits[cell];
+    const double u = (t - fit.mid) * fit.inv_half;
+    std::array<double, 6> v = fit.coeffs[kDegree], dv{};
+    for (int k = kDegree - 1; k >= 0; --k) {
+      for (int j = 0; j < 6; ++j) {
+        dv[j] = dv[j] * u + v[j];
+        v[j] = v[j] * u + fit.coeffs[k][j];
+      }
+    }
+    *centre = {v[0] + d * v[3], v[1] + d * v[4], v[2] + d * v[5]};
+    *slope =
+        Eigen::Vector3d(dv[0] + d * dv[3], dv[1] + d * dv[4], dv[2] + d * dv[5]) * fit.inv_half;
+  }
+  Eigen::Vector3d NodeCentre(int node, double d) const { return nodes[node].a + d * nodes[node].y; }
+
+  // {A, Y, Z} at t in fitted cell `cell` and their derivatives along s.
+  void Axes(int cell, double t, std::array<double, 9>* values,
+            std::array<double, 9>* derivatives) const {
+    const Fit& fit = fits[cell];
+    const double u = (t - fit.mid) * fit.inv_half;
+    std::array<double, 9>& v = *values;
+    std::array<double, 9>& dv = *derivatives;
+    for (int j = 0; j < 6; ++j) v[j] = fit.coeffs[kDegree][j];
+    for (int j = 0; j < 3; ++j) v[6 + j] = fit.z_coeffs[kDegree][j];
+    dv.fill(0.0);
+    for (int k = kDegree - 1; k >= 0; --k) {
+      for (int j = 0; j < 9; ++j) {
+        dv[j] = dv[j] * u + v[j];
+        v[j] = v[j] * u + (j < 6 ? fit.coeffs[k][j] : fit.z_coeffs[k][j - 6]);
+      }
+    }
+    for (double& x : dv) x *= fit.inv_half;
+  }
+};
+
+}  // namespace internal
+
+namespace {
+
+using internal::CentrePath;
+
+// A, Y and Z (CentrePath) from Track::WorldFromTrack; at the end of a closed track the limit
+// from below (WorldFromTrack wraps length() to 0).
+struct CentreAxes {
+  Eigen::Vector3d a, y, z;
+};
+CentreAxes ExactCentreAxes(const Track& track, double s, double raise) {
+  if (track.closed() && s >= track.length()) s = std::nextafter(track.length(), 0.0);
+  const Eigen::Isometry3d pose = track.WorldFromTrack(s);
+  return {pose * Eigen::Vector3d(0, 0, raise), pose.linear().col(1), pose.linear().col(2)};
+}
+
+// Where the track frame may not be smooth: the segment joins and the ends of the bank and
+// grade blends (track.h: over transition_m centred on each join, shortened to half of the
+// shorter neighbour; the join of a closed track blends too), sorted, from 0 to length.
+std::vector<double> TrackKnots(const Track& track) {
+  const std::vector<TrackSegment>& segments = track.segments();
+  const int n = static_cast<int>(segments.size());
+  const auto half_blend = [&](int a, int b) {
+    return std::min(
+        {0.5 * track.transition_m(), 0.5 * segments[a].length, 0.5 * segments[b].length});
+  };
+  std::vector<double> knots = {0.0, track.length()};
+  for (int j = 1; j < n; ++j) {
+    const double w = half_blend(j - 1, j);
+    knots.insert(knots.end(), {track.StartS(j) - w, track.StartS(j), track.StartS(j) + w});
+  }
+  if (track.closed()) {
+    const double w = half_blend(n - 1, 0);
+    knots.insert(knots.end(), {w, track.length() - w});
+  }
+  std::sort(knots.begin(), knots.end());
+  std::vector<double> out;
+  for (const double k : knots) {
+    if (k < 0.0 || k > track.length()) continue;
+    if (out.empty() || k - out.back() > 1e-9) out.push_back(k);
+  }
+  out.back() = track.length();
+  return out;
+}
+
+std::shared_ptr<const CentrePath> BuildCentrePath(const Track& track, double raise) {
+  using Path = CentrePath;
+  constexpr int kDeg = Path::kDegree;
+  auto path = std::make_shared<Path>();
+  path->length = track.length();
+  path->closed = track.closed();
+  path->raise = raise;
+
+  // Interpolation at the Chebyshev-Lobatto points u_k = -cos(pi k / kDeg): coefficients =
+  // inverse Vandermonde * values.
+  Eigen::Matrix<double, Path::kTerms, 1> nodes;
+  Eigen::Matrix<double, Path::kTerms, Path::kTerms> vandermonde;
+  for (int k = 0; k < Path::kTerms; ++k) {
+    nodes(k) = k == 0 ? -1.0 : k == kDeg ? 1.0 : -std::cos(kPi * k / kDeg);
+    for (int j = 0; j < Path::kTerms; ++j) vandermonde(k, j) = std::pow(nodes(k), j);
+  }
+  const Eigen::Matrix<double, Path::kTerms, Path::kTerms> inverse = vandermonde.inverse();
+
+  const std::vector<double> knots = TrackKnots(track);
+  for (std::size_t piece = 0; piece + 1 < knots.size(); ++piece) {
+    Path::Run run;
+    run.from = knots[piece];
+    run.to = knots[piece + 1];
+    run.count = std::max(1, static_cast<int>(std::ceil((run.to - run.from) / Path::kCellLength)));
+    run.first = path->num_cells();
+    run.scale = run.count / (run.to - run.from);
+    path->runs.push_back(run);
+    Path::Piece bounds;
+    bounds.end = run.to;
+    for (int i = 0; i < run.count; ++i) {
+      const double s0 = run.CellStart(i);
+      const double s1 = i + 1 == run.count ? run.to : run.CellStart(i + 1);
+      Path::Fit fit;
+      fit.mid = 0.5 * (s0 + s1);
+      const double half = 0.5 * (s1 - s0);
+      fit.inv_half = 1.0 / half;
+      const auto at = [&](double u) { return u <= -1.0 ? s0 : u >= 1.0 ? s1 : fit.mid + half * u; };
+      Eigen::Matrix<double, Path::kTerms, 9> values;
+      for (int k = 0; k < Path::kTerms; ++k) {
+        const CentreAxes e = ExactCentreAxes(track, at(nodes(k)), raise);
+        values.row(k) << e.a.transpose(), e.y.transpose(), e.z.transpose();
+      }
+      // A relative to its value at s0, for precision.
+      Eigen::Matrix<double, 1, 9> base = Eigen::Matrix<double, 1, 9>::Zero();
+      base.head<3>() = values.row(0).head<3>();
+      const Eigen::Matrix<double, 1, 6> start = values.row(0).head<6>();
+      values.rowwise() -= base;
+      Eigen::Matrix<double, Path::kTerms, 9> coeffs = inverse * values;
+      coeffs.row(0) += base;
+      for (int k = 0; k < Path::kTerms; ++k) {
+        for (int j = 0; j < 6; ++j) fit.coeffs[k][j] = coeffs(k, j);
+        for (int j = 0; j < 3; ++j) fit.z_coeffs[k][j] = coeffs(k, 6 + j);
+      }
+      fit.fitted = true;
+      path->fits.push_back(fit);
+      const int cell = path->num_cells() - 1;
+      bool fits = true;
+      for (int j = 0; j < Path::kChecks && fits; ++j) {
+        const double s = at(-1.0 + (2.0 * j + 1.0) / Path::kChecks);
+        const CentreAxes e = ExactCentreAxes(track, s, raise);
+        std::array<double, 9> v, unused;
+        path->Axes(cell, s, &v, &unused);
+        fits = (Eigen::Vector3d(v[0], v[1], v[2]) - e.a).norm() <= Path::kFitTolerance &&
+               (Eigen::Vector3d(v[3], v[4], v[5]) - e.y).norm() <= 0.1 * Path::kFitTolerance &&
+               (Eigen::Vector3d(v[6], v[7], v[8]) - e.z).norm() <= 0.1 * Path::kFitTolerance;
+      }
+      Path::Fit& f = path->fits.back();
+      Path::Node node;
+      node.s0 = s0;
+      node.s1 = s1;
+      node.piece = static_cast<int>(path->pieces.size());
+      node.a = start.head<3>().transpose();
+      node.y = start.tail<3>().transpose();
+      if (fits) {
+        // |d^n/ds^n sum c_k u^k| <= inv_half^n sum k!/(k-n)! |c_k| on |u| <= 1.
+        for (int k = 1; k < Path::kTerms; ++k) {
+          const Eigen::Map<const Eigen::Vector3d> ca(f.coeffs[k].data());
+          const Eigen::Map<const Eigen::Vector3d> cy(f.coeffs[k].data() + 3);
+          f.la += k * ca.norm() * f.inv_half;
+          f.ly += k * cy.norm() * f.inv_half;
+          f.ma += k * (k - 1) * ca.norm() * f.inv_half * f.inv_half;
+          f.my += k * (k - 1) * cy.norm() * f.inv_half * f.inv_half;
+          // The derivative at u = -1.
+          const double sign = k % 2 == 1 ? 1.0 : -1.0;
+          node.da += sign * k * f.inv_half * ca;
+          node.dy += sign * k * f.inv_half * cy;
+        }
+      } else {
+        // Sampled, with the safety factor of a plain estimate; no second-order bounds.
+        f.fitted = false;
+        constexpr int kSamples = 32;
+        CentreAxes prev = ExactCentreAxes(track, s0, raise);
+        double worst_a = 0.0, worst_y = 0.0;
+        for (int j = 1; j <= kSamples; ++j) {
+          const double step = (s1 - s0) / kSamples;
+          const CentreAxes e = ExactCentreAxes(track, s0 + step * j, raise);
+          worst_a = std::max(worst_a, (e.a - prev.a).norm() / step);
+          worst_y = std::max(worst_y, (e.y - prev.y).norm() / step);
+          prev = e;
+        }
+        f.la = 1.25 * worst_a + 0.05;
+        f.ly = 1.25 * worst_y + 0.01;
+        f.ma = f.my = std::numeric_limits<double>::infinity();
+      }
+      path->nodes.push_back(node);
+      path->la = std::max(path->la, f.la);
+      path->ly = std::max(path->ly, f.ly);
+      bounds.la = std::max(bounds.la, f.la);
+      bounds.ly = std::max(bounds.ly, f.ly);
+      bounds.ma = std::max(bounds.ma, f.ma);
+      bounds.my = std::max(bounds.my, f.my);
+    }
+    path->pieces.push_back(bounds);
+  }
+  // Merge pieces across knots where nothing changes (the derivatives of A and Y agree on both
+  // sides, e.g. between two straights): only kinks need to stop the walk's second-order skips.
+  std::vector<Path::Piece> merged;
+  std::vector<int> merged_index;
+  for (std::size_t piece = 0; piece < path->pieces.size(); ++piece) {
+    bool smooth = false;
+    if (piece > 0) {
+      const int cell = path->runs[piece].first;
+      const Path::Fit& left = path->fits[cell - 1];
+      if (left.fitted && path->fits[cell].fitted) {
+        Eigen::Vector3d da = Eigen::Vector3d::Zero(), dy = Eigen::Vector3d::Zero();
+        for (int k = 1; k < Path::kTerms; ++k) {
+          da += k * left.inv_half * Eigen::Map<const Eigen::Vector3d>(left.coeffs[k].data());
+          dy += k * left.inv_half * Eigen::Map<const Eigen::Vector3d>(left.coeffs[k].data() + 3);
+        }
+        smooth = (da - path->nodes[cell].da).norm() <= 1e-10 &&
+                 (dy - path->nodes[cell].dy).norm() <= 1e-11;
+      }
+    }
+    const Path::Piece& p = path->pieces[piece];
+    if (smooth) {
+      Path::Piece& m = merged.back();
+      m.end = p.end;
+      m.la = std::max(m.la, p.la);
+      m.ly = std::max(m.ly, p.ly);
+      m.ma = std::max(m.ma, p.ma);
+      m.my = std::max(m.my, p.my);
+    } else {
+      merged.push_back(p);
+    }
+    merged_index.push_back(static_cast<int>(merged.size()) - 1);
+  }
+  path->pieces = merged;
+  for (Path::Node& node : path->nodes) node.piece = merged_index[node.piece];
+
+  const CentreAxes end = ExactCentreAxes(track, track.length(), raise);
+  Path::Node last;
+  last.s0 = last.s1 = track.length();
+  last.piece = path->nodes.back().piece;
+  last.a = end.a;
+  last.y = end.y;
+  path->nodes.push_back(last);
+  const int buckets = static_cast<int>(track.length() / Path::kBucket) + 1;
+  path->bucket.resize(buckets);
+  int r = 0;
+  for (int b = 0; b < buckets; ++b) {
+    while (r + 1 < static_cast<int>(path->runs.size()) && path->runs[r].to <= b * Path::kBucket) {
+      ++r;
+    }
+    path->bucket[b] = r;
+  }
+  return path;
+}
+
+// The track coordinates (s, d) of `point`, by Newton's method on point = A(s) + d Y(s) + h Z(s)
+// (CentrePath) from (s, d, h) = guess; nullopt when it leaves the fitted cells (or an open
+// track) or does not converge.
+std::optional<Eigen::Vector2d> ProjectNear(const CentrePath& path, const Eigen::Vector3d& point,
+                                           Eigen::Vector3d guess) {
+  for (int iteration = 0; iteration < 10; ++iteration) {
+    double& s = guess.x();
+    if (path.closed) {
+      s = std::fmod(s, path.length);
+      if (s < 0.0) s += path.length;
+    } else if (!(s >= 0.0 && s <= path.length)) {
+      return std::nullopt;
+    }
+    const int cell = path.CellAt(s);
+    if (!path.fits[cell].fitted) return std::nullopt;
+    std::array<double, 9> v, dv;
+    path.Axes(cell, s, &v, &dv);
+    const double d = guess.y(), h = guess.z();
+    Eigen::Matrix3d jacobian;
+    Eigen::Vector3d residual;
+    for (int j = 0; j < 3; ++j) {
+      residual(j) = v[j] + d * v[3 + j] + h * v[6 + j] - point(j);
+      jacobian(j, 0) = dv[j] + d * dv[3 + j] + h * dv[6 + j];
+      jacobian(j, 1) = v[3 + j];
+      jacobian(j, 2) = v[6 + j];
+    }
+    if (residual.norm() < 1e-11) return guess.head<2>();
+    // Cramer's rule.
+    const Eigen::Vector3d yz = jacobian.col(1).cross(jacobian.col(2));
+    const double det = jacobian.col(0).dot(yz);
+    const Eigen::Vector3d step =
+        Eigen::Vector3d(residual.dot(yz), jacobian.col(0).dot(residual.cross(jacobian.col(2))),
+                        jacobian.col(0).dot(jacobian.col(1).cross(residual))) /
+        det;
+    if (!step.allFinite()) return std::nullopt;
+    guess -= step;
+    // Quadratic convergence: after a step this short the error is far below 1e-12 m.
+    if (step.norm() < 1e-7) return guess.head<2>();
+  }
+  return std::nullopt;
+}
+
 // Everything the placement of one car needs.
 struct PlaceContext {
   const Track* track;
+  const CentrePath* path;
   const Camera* lens;
   const View* view;
-  const std::vector<Eigen::Isometry3d>* placed;  // ego first, then the placed cars
-  double length, width, height;                  // car box, m
+  const Eigen::Isometry3d* placed;  // ego first, then the placed cars
+  int num_placed;
+  double length, width, height;  // car box, m
   double min_gap, image_margin;
-  double lipschitz, edge_margin;
+  double edge_margin;
 };
 
 // The yaw relative to the track at (s, d) that gives relative heading `heading`.
@@ -141,47 +543,89 @@ double SolveYaw(const PlaceContext& c, const Eigen::Matrix3d& world_from_track, 
   return std::remainder(yaw, kTwoPi);
 }
 
-// Checks a candidate at (s, d): view, overlap, road. Sets `pose` when accepted.
-bool Accept(const PlaceContext& c, double s, double d, double heading, CarOnTrack* pose) {
-  const Track& track = *c.track;
-  ++g_accept;
-  const Eigen::Isometry3d world_from_track = track.WorldFromTrack(s, d);
-  const double yaw = SolveYaw(c, world_from_track.linear(), heading);
-  Eigen::Isometry3d world_from_car = world_from_track;
-  world_from_car.linear() = world_from_track.linear() *
-                            Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-
-  // In view: the box centre in front, inside the lens model and the (grown) image.
-  const Eigen::Vector3d centre = world_from_car * Eigen::Vector3d(0, 0, 0.5 * c.height);
-  const Projection proj = c.lens->Project(c.view->cam_from_world * centre);
-  ++g_acc_view;
+// Whether a point is in front of the camera, inside the lens model and projects inside the
+// image grown by the margin.
+bool InView(const PlaceContext& c, const Eigen::Vector3d& point_in_world) {
+  const Projection proj = c.lens->Project(c.view->cam_from_world * point_in_world);
   if (!proj.in_front || !proj.in_model) return false;
   const double m = c.image_margin;
-  if (proj.uv.x() < -0.5 - m || proj.uv.x() >= c.lens->width() - 0.5 + m ||
-      proj.uv.y() < -0.5 - m || proj.uv.y() >= c.lens->height() - 0.5 + m) {
-    return false;
-  }
-  --g_acc_view; ++g_acc_overlap;
-  // Clear of the ego and the cars placed so far.
-  for (const Eigen::Isometry3d& other : *c.placed) {
-    if (FootprintsOverlap(world_from_car, other, c.length, c.width, 0.5 * c.min_gap)) {
-      return false;
+  return proj.uv.x() >= -0.5 - m && proj.uv.x() < c.lens->width() - 0.5 + m &&
+         proj.uv.y() >= -0.5 - m && proj.uv.y() < c.lens->height() - 0.5 + m;
+}
+
+// The pose of a car on the track frame `world_from_track` with relative heading `heading`, and
+// its yaw relative to the track.
+Eigen::Isometry3d CarPose(const PlaceContext& c, const Eigen::Isometry3d& world_from_track,
+                          double heading, double* yaw) {
+  *yaw = SolveYaw(c, world_from_track.linear(), heading);
+  Eigen::Isometry3d world_from_car = world_from_track;
+  world_from_car.linear() = world_from_track.linear() *
+                            Eigen::AngleAxisd(*yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return world_from_car;
+}
+
+// Whether the footprint comes closer than min_gap to the ego's or a placed car's.
+bool Overlaps(const PlaceContext& c, const Eigen::Isometry3d& world_from_car) {
+  for (int i = 0; i < c.num_placed; ++i) {
+    if (FootprintsOverlap(world_from_car, c.placed[i], c.length, c.width, 0.5 * c.min_gap)) {
+      return true;
     }
   }
-  --g_acc_overlap; ++g_acc_road;
-  // On the road: a quick bound, then every corner of the footprint.
-  const double half = track.half_width();
-  const double across =
-      0.5 * c.length * std::abs(std::sin(yaw)) + 0.5 * c.width * std::abs(std::cos(yaw));
+  return false;
+}
+
+// Whether the whole footprint of the car at (s, d) with yaw `yaw` lies on the road: a quick
+// bound, then every corner, mapped to the track near the car (ProjectNear) and, unless that
+// finds it clearly on the road, with Track::ProjectToTrack.
+bool OnRoad(const PlaceContext& c, double s, double d, double yaw,
+            const Eigen::Isometry3d& world_from_car) {
+  const double half = c.track->half_width();
+  const double cos_yaw = std::cos(yaw), sin_yaw = std::sin(yaw);
+  const double across = 0.5 * c.length * std::abs(sin_yaw) + 0.5 * c.width * std::abs(cos_yaw);
   if (std::abs(d) + across > half + 0.5) return false;
   for (const double x : {-0.5 * c.length, 0.5 * c.length}) {
     for (const double y : {-0.5 * c.width, 0.5 * c.width}) {
-      const TrackCoordinates tc = track.ProjectToTrack(world_from_car * Eigen::Vector3d(x, y, 0));
-      if (!(std::abs(tc.d) <= half)) return false;
+      const Eigen::Vector3d corner = world_from_car * Eigen::Vector3d(x, y, 0);
+      const Eigen::Vector3d guess(s + x * cos_yaw - y * sin_yaw, d + x * sin_yaw + y * cos_yaw,
+                                  -c.path->raise);
+      const std::optional<Eigen::Vector2d> near = ProjectNear(*c.path, corner, guess);
+      if (near && std::abs(near->y()) <= half - kRoadBand) continue;
+      if (!(std::abs(c.track->ProjectToTrack(corner).d) <= half)) return false;
     }
   }
-  --g_acc_road; ++g_ok;
-  *pose = {track.WrapS(s), d, yaw};
+  return true;
+}
+
+// Checks a candidate at (s, d) whose box centre is `centre` (CentrePath): range, view, overlap,
+// road. Sets `pose` when accepted.
+bool Accept(const PlaceContext& c, double s, double d, double heading, double range,
+            const Eigen::Vector3d& centre, CarOnTrack* pose) {
+  // First on the interpolated track frame, which rejects most candidates: in view, clear of the
+  // other cars, on the road.
+  if (!InView(c, centre)) return false;
+  const CentrePath& path = *c.path;
+  const int cell = path.CellAt(s);
+  const bool fitted = path.fits[cell].fitted;
+  double yaw = 0.0;
+  if (fitted) {
+    std::array<double, 9> v, unused;
+    path.Axes(cell, s, &v, &unused);
+    const Eigen::Vector3d y(v[3], v[4], v[5]), z(v[6], v[7], v[8]);
+    Eigen::Isometry3d world_from_track = Eigen::Isometry3d::Identity();
+    world_from_track.linear() << y.cross(z), y, z;
+    world_from_track.translation() = Eigen::Vector3d(v[0], v[1], v[2]) + d * y - path.raise * z;
+    const Eigen::Isometry3d world_from_car = CarPose(c, world_from_track, heading, &yaw);
+    if (Overlaps(c, world_from_car) || !OnRoad(c, s, d, yaw, world_from_car)) return false;
+  }
+  // Then on the exact pose: at the range, in view, clear of the other cars and, when the
+  // interpolation did not check it (it is within 1e-10 m of the exact pose, well inside
+  // kRoadBand), on the road.
+  const Eigen::Isometry3d world_from_car = CarPose(c, c.track->WorldFromTrack(s, d), heading, &yaw);
+  const Eigen::Vector3d exact_centre = world_from_car * Eigen::Vector3d(0, 0, 0.5 * c.height);
+  if (!(std::abs((exact_centre - c.view->eye).norm() - range) < 1e-6)) return false;
+  if (!InView(c, exact_centre) || Overlaps(c, world_from_car)) return false;
+  if (!fitted && !OnRoad(c, s, d, yaw, world_from_car)) return false;
+  *pose = {c.track->WrapS(s), d, yaw};
   return true;
 }
 
@@ -195,7 +639,6 @@ double FindRoot(const F& f, double a, double fa, double b, double fb) {
     double x = (a * fb - b * fa) / (fb - fa);
     if (!(x > a && x < b)) x = 0.5 * (a + b);
     const double fx = f(x);
-    ++g_root_f; --g_walk_f;
     if (std::abs(fx) < 1e-12) return x;
     if ((fx < 0.0) == (fa < 0.0)) {
       a = x;
@@ -212,6 +655,220 @@ double FindRoot(const F& f, double a, double fa, double b, double fb) {
   return std::abs(fa) < std::abs(fb) ? a : b;
 }
 
+// The crossings, in order of s, of f(s) = |P(s, d) - eye| - range (P: CentrePath) on
+// [s_begin, s_end] (s_begin in [0, length); s_end < s_begin + length on closed tracks, which
+// wrap), each passed to `visit(s, P(s, d))` until it returns true.
+//
+// With Q = P - eye: |f'| <= |Q'| <= L, the cells' la + |d| ly (over the whole track, or over
+// the piece of smooth track, CentrePath::Piece, p lies in); on a piece, f'' >= -|Q''| (also
+// where Q = 0: a convex kink) and f'' <= |Q'|^2 / |Q| + |Q''|, with |Q''| <= M, the cells'
+// ma + |d| my. From a point p the walk skips to p + |f(p)| / L (no crossing can come sooner)
+// or, from a cell boundary, as far as the second-order bound (f(p) + f'(p) t - M t^2 / 2 > 0
+// when f(p) > 0; f(p) + f'(p) t + K t^2 / 2 < 0 when f(p) < 0, K = 2 L^2 / |Q(p)| + M while
+// |Q| >= |Q(p)| / 2), with a margin of kSkipMargin, keeps the sign of f(p), not beyond the
+// piece. A cell it cannot skip is examined: a stretch [a, b] of it has no crossing when f(a)
+// and f(b) have the same sign and |f(a)| + |f(b)| > L (b - a), or the second-order bound keeps
+// the sign (min(|f(a)|, |f(b)|) > M (b - a)^2 / 8, with K for negative ends), and exactly one
+// when the signs differ and |f(b) - f(a)| > K (b - a)^2 (f is monotonic), solved by NewtonRoot
+// (FindRoot in cells that are not fitted). Other stretches are halved, down to kMinScanStep:
+// one that short is taken to hold one crossing when the signs differ and none otherwise.
+template <typename Visit>
+class CrossingWalk {
+ public:
+  CrossingWalk(const Track& track, const CentrePath& path, const Eigen::Vector3d& eye, double d,
+               double range, const Visit& visit)
+      : track_(track),
+        path_(path),
+        eye_(eye),
+        d_(d),
+        abs_d_(std::abs(d)),
+        range_(range),
+        visit_(visit) {}
+
+  // True when `visit` accepted a crossing.
+  bool Run(double s_begin, double s_end) const {
+    const int n = path_.num_cells();
+    const double inv_lipschitz = 1.0 / (path_.la + abs_d_ * path_.ly);
+    int ci = path_.CellAt(s_begin);
+    double offset = 0.0;  // s of the walk minus s on the track (closed tracks: lap * length)
+    double p = s_begin;
+    Eigen::Vector3d centre = path_.Centre(track_, ci, s_begin, d_);
+    double fp = F(centre);
+    bool at_node = false;  // p is the start of cell ci
+    PieceBounds piece;
+    while (true) {
+      const CentrePath::Node& node = path_.nodes[ci];
+      const double cell_end = node.s1 + offset;
+      const bool last = cell_end >= s_end;
+      const double q = last ? s_end : cell_end;
+      if (node.piece != piece.index) piece = Bounds(node.piece);
+      double reach = std::max(p + std::abs(fp) * inv_lipschitz,
+                              std::min(p + std::abs(fp) * piece.inv_lipschitz, piece.end + offset));
+      if (reach < q && at_node) {
+        reach = std::max(reach, p + SignKept(node, piece, fp, centre));
+      }
+      if (reach >= q) {
+        // No crossing before `reach`: go on at the start of the cell that contains it.
+        if (last) return false;
+        const double target = std::min(reach, s_end);
+        int next = 0;
+        double next_offset = offset;
+        if (ci + 1 == n || target - offset >= path_.length) {
+          if (!path_.closed) return false;
+          next_offset = offset + path_.length;  // the next lap (beyond the closure gap)
+        } else {
+          next = std::max(ci + 1, path_.CellAt(target - offset));  // ahead despite rounding
+        }
+        const double next_p = path_.nodes[next].s0 + next_offset;
+        const Eigen::Vector3d next_centre = path_.NodeCentre(next, d_);
+        const double next_f = F(next_centre);
+        // Only when next_p == reach and f(next_p) == 0 (within rounding): a crossing there.
+        if ((fp < 0.0) != (next_f < 0.0) && visit_(next_p, next_centre)) return true;
+        ci = next;
+        offset = next_offset;
+        p = next_p;
+        centre = next_centre;
+        fp = next_f;
+        at_node = true;
+        continue;
+      }
+      const double fq = q < cell_end ? F(path_.Centre(track_, ci, q - offset, d_))
+                                     : F(path_.NodeCentre(ci + 1, d_));
+      if (Examine(ci, offset, p, fp, q, fq)) return true;
+      if (last) return false;
+      if (ci + 1 < n) {
+        ++ci;
+      } else {
+        if (!path_.closed) return false;
+        ci = 0;  // the next lap; a jump across the closure gap is no crossing
+        offset += path_.length;
+      }
+      p = path_.nodes[ci].s0 + offset;
+      centre = path_.NodeCentre(ci, d_);
+      fp = F(centre);
+      at_node = true;
+    }
+  }
+
+ private:
+  double F(const Eigen::Vector3d& centre) const { return (centre - eye_).norm() - range_; }
+
+  // A piece's bounds at this d.
+  struct PieceBounds {
+    int index = -1;
+    double end = 0.0;        // where the piece ends, track s
+    double lipschitz = 0.0;  // >= |Q'|
+    double inv_lipschitz = 0.0;
+    double second = 0.0;  // >= |Q''|
+  };
+  PieceBounds Bounds(int index) const {
+    const CentrePath::Piece& piece = path_.pieces[index];
+    PieceBounds b;
+    b.index = index;
+    b.end = piece.end;
+    b.lipschitz = piece.la + abs_d_ * piece.ly;
+    b.inv_lipschitz = 1.0 / b.lipschitz;
+    b.second = piece.ma + abs_d_ * piece.my;
+    return b;
+  }
+
+  // How far from the start of cell `node` (f = fp, P = centre) f keeps its sign by the
+  // second-order bound, within the piece; 0 when not at all.
+  double SignKept(const CentrePath::Node& node, const PieceBounds& piece, double fp,
+                  const Eigen::Vector3d& centre) const {
+    const double margin = std::abs(fp) - kSkipMargin;
+    if (!(margin > 0.0)) return 0.0;
+    const double distance = fp + range_;  // |Q|
+    const double inv_distance = 1.0 / distance;
+    const double slope = (centre - eye_).dot(node.da + d_ * node.dy) * inv_distance;  // f'
+    double room = piece.end - node.s0;
+    double curvature = piece.second;  // f'' >= -|Q''|
+    if (fp < 0.0) {
+      // Up to where |Q| >= distance / 2.
+      room = std::min(room, 0.5 * distance * piece.inv_lipschitz);
+      curvature += 2.0 * piece.lipschitz * piece.lipschitz * inv_distance;
+    }
+    // The first t > 0 with margin + away t - curvature t^2 / 2 = 0, `away` the slope away from
+    // zero.
+    const double away = fp >= 0.0 ? slope : -slope;
+    const double t = curvature > 0.0
+                         ? (away + std::sqrt(away * away + 2.0 * curvature * margin)) / curvature
+                     : away >= 0.0 ? std::numeric_limits<double>::infinity()
+                                   : margin / -away;
+    return t > 0.0 ? std::min(t, room) : 0.0;
+  }
+
+  // A root of f in [a, b] of fitted cell `cell`, f(a) and f(b) of opposite signs: Newton's
+  // method from the secant, kept inside the bracket (bisection when a step leaves it); stops
+  // when |f| < 1e-12, a step is below kRootTolerance / 10 or the bracket below kRootTolerance.
+  // Sets `centre` to P there.
+  double NewtonRoot(int cell, double offset, double a, double fa, double b, double fb,
+                    Eigen::Vector3d* centre) const {
+    double x = (a * fb - b * fa) / (fb - fa);
+    if (!(x > a && x < b)) x = 0.5 * (a + b);
+    Eigen::Vector3d slope;
+    for (int iteration = 0;; ++iteration) {
+      path_.CentreAndSlope(cell, x - offset, d_, centre, &slope);
+      const Eigen::Vector3d q = *centre - eye_;
+      const double distance = q.norm();
+      const double fx = distance - range_;
+      if (std::abs(fx) < 1e-12 || iteration == 100) return x;
+      if ((fx < 0.0) == (fa < 0.0)) {
+        a = x;
+        fa = fx;
+      } else {
+        b = x;
+        fb = fx;
+      }
+      if (b - a <= kRootTolerance) return x;
+      double next = x - fx * distance / q.dot(slope);
+      if (!(next > a && next < b)) next = 0.5 * (a + b);
+      if (std::abs(next - x) < 0.1 * kRootTolerance) {
+        *centre = path_.Centre(track_, cell, next - offset, d_);
+        return next;
+      }
+      x = next;
+    }
+  }
+
+  // Visits the crossings in (a, b] of cell `cell` (walk s = track s + offset).
+  bool Examine(int cell, double offset, double a, double fa, double b, double fb) const {
+    const CentrePath::Fit& fit = path_.fits[cell];
+    const double length = b - a;
+    const bool change = (fa < 0.0) != (fb < 0.0);
+    const double lipschitz = fit.la + abs_d_ * fit.ly;
+    // Bounds on -f'' (`second`) and on |f''|.
+    const double second = fit.ma + abs_d_ * fit.my;
+    double curvature = std::numeric_limits<double>::infinity();
+    const double nearest = range_ + std::min(fa, fb) - 0.5 * lipschitz * length;  // <= |Q|
+    if (fit.fitted && nearest > 0.0) curvature = lipschitz * lipschitz / nearest + second;
+    if (!change) {
+      if (std::abs(fa) + std::abs(fb) > lipschitz * length) return false;
+      const double bend = fa >= 0.0 ? second : curvature;
+      if (std::min(std::abs(fa), std::abs(fb)) > 0.125 * bend * length * length) return false;
+      if (length < kMinScanStep) return false;
+    } else if (length < kMinScanStep || std::abs(fb - fa) > curvature * length * length) {
+      if (!fit.fitted) {
+        const auto f = [&](double s) { return F(path_.Centre(track_, cell, s - offset, d_)); };
+        const double root = FindRoot(f, a, fa, b, fb);
+        return visit_(root, path_.Centre(track_, cell, root - offset, d_));
+      }
+      Eigen::Vector3d centre;
+      const double root = NewtonRoot(cell, offset, a, fa, b, fb, &centre);
+      return visit_(root, centre);
+    }
+    const double m = 0.5 * (a + b);
+    const double fm = F(path_.Centre(track_, cell, m - offset, d_));
+    return Examine(cell, offset, a, fa, m, fm) || Examine(cell, offset, m, fm, b, fb);
+  }
+
+  const Track& track_;
+  const CentrePath& path_;
+  const Eigen::Vector3d eye_;
+  const double d_, abs_d_, range_;
+  const Visit& visit_;
+};
+
 // Walks forward from the ego's s at lateral offset d and tries every crossing of the range in
 // order. Returns the first accepted pose.
 std::optional<CarOnTrack> PlaceCar(const PlaceContext& c, double ego_s, double range,
@@ -220,46 +877,14 @@ std::optional<CarOnTrack> PlaceCar(const PlaceContext& c, double ego_s, double r
   const double window = 2.0 * range + c.length;
   const double s_end = track.closed() ? ego_s + std::min(window, track.length())
                                       : std::min(ego_s + window, track.length() - c.edge_margin);
-  const Eigen::Vector3d raise(0, 0, 0.5 * c.height);
-  ++g_walks;
-  auto f = [&](double s) {
-    ++g_walk_f;
-    return (track.WorldFromTrack(track.WrapS(s), d) * raise - c.view->eye).norm() - range;
-  };
-  double s = ego_s;
-  double fs = f(s);
+  if (!(s_end > ego_s)) return std::nullopt;
   CarOnTrack pose;
-  while (s < s_end) {
-    const double s_next = std::min(s + std::max(std::abs(fs) / c.lipschitz, kMinScanStep), s_end);
-    const double f_next = f(s_next);
-    if ((fs < 0.0) != (f_next < 0.0)) {
-      ++g_cross;
-      const double root = FindRoot(f, s, fs, s_next, f_next);
-      if (std::abs(f(root)) < 1e-6 && Accept(c, track.WrapS(root), d, heading, &pose)) {
-        return pose;
-      }
-    }
-    s = s_next;
-    fs = f_next;
-  }
+  const auto visit = [&](double s, const Eigen::Vector3d& centre) {
+    return Accept(c, track.WrapS(s), d, heading, range, centre, &pose);
+  };
+  const CrossingWalk walk(track, *c.path, c.view->eye, d, range, visit);
+  if (walk.Run(ego_s, s_end)) return pose;
   return std::nullopt;
-}
-
-// Largest |d/ds| of the box centre's position over the track and the road band, sampled every
-// 0.5 m, with a safety factor (the scan steps by |distance - range| / this).
-double EstimateLipschitz(const Track& track, double height) {
-  const double step = 0.5;
-  const Eigen::Vector3d raise(0, 0, 0.5 * height);
-  double worst = 1.0;
-  for (const double d : {-track.half_width(), 0.0, track.half_width()}) {
-    Eigen::Vector3d prev = track.WorldFromTrack(0.0, d) * raise;
-    for (double s = step; s <= track.length(); s += step) {
-      const Eigen::Vector3d p = track.WorldFromTrack(s, d) * raise;
-      worst = std::max(worst, (p - prev).norm() / step);
-      prev = p;
-    }
-  }
-  return std::min(1.25 * worst + 0.05, 50.0);
 }
 
 }  // namespace
@@ -402,7 +1027,7 @@ std::unique_ptr<RandomFrames> RandomFrames::FromYaml(YamlFile& file,
                                        " m ahead of the ego");
       }
     }
-    b.lipschitz = EstimateLipschitz(track, options.car_height);
+    b.path = BuildCentrePath(track, 0.5 * options.car_height);
     out->bounds_.push_back(b);
     total_weight += entry.weight;
     out->cumulative_weight_.push_back(total_weight);
@@ -452,6 +1077,9 @@ RandomFrame RandomFrames::Sample(std::int64_t frame, std::uint64_t seed) const {
   // (the earliest among equals).
   CounterRng ego_rng(seed, k, "ego");
   int best_placed = -1;
+  std::vector<SampledCar> cars;  // of the current attempt
+  std::vector<PlannedCar> planned;
+  planned.reserve(n);
   for (int a = 0; a < c.ego_max_attempts && best_placed < n; ++a) {
     CarOnTrack ego;
     ego.s = track.WrapS(ego_rng.Uniform(b.ego_s.min, b.ego_s.max));
@@ -459,20 +1087,22 @@ RandomFrame RandomFrames::Sample(std::int64_t frame, std::uint64_t seed) const {
     ego.yaw = 0.0;
     const Eigen::Isometry3d world_from_ego = WorldFromCarOnTrack(track, ego.s, ego.d, ego.yaw);
     const View view = MakeView(world_from_ego * camera_.vehicle_from_cam);
-    std::vector<Eigen::Isometry3d> placed = {world_from_ego};
-    const PlaceContext context{&track,
-                               &*lens_,
-                               &view,
-                               &placed,
-                               options_.car_length,
-                               options_.car_width,
-                               options_.car_height,
-                               c.min_gap_m,
-                               c.image_margin_px,
-                               b.lipschitz,
-                               b.edge_margin};
-    std::vector<SampledCar> cars = targets;
-    std::vector<PlannedCar> planned;
+    std::array<Eigen::Isometry3d, kMaxCars + 1> placed;
+    placed[0] = world_from_ego;
+    PlaceContext context{&track,
+                         b.path.get(),
+                         &*lens_,
+                         &view,
+                         placed.data(),
+                         1,
+                         options_.car_length,
+                         options_.car_width,
+                         options_.car_height,
+                         c.min_gap_m,
+                         c.image_margin_px,
+                         b.edge_margin};
+    cars = targets;
+    planned.clear();
     bool abandoned = false;
     for (int i = 0; i < n; ++i) {
       if (static_cast<int>(planned.size()) + (n - i) <= best_placed) {
@@ -490,7 +1120,7 @@ RandomFrame RandomFrames::Sample(std::int64_t frame, std::uint64_t seed) const {
                 PlaceCar(context, ego.s, car.range_m, car.heading, car.lateral_m)) {
           car.plan_index = static_cast<int>(planned.size());
           planned.push_back({*pose, liveries[i]});
-          placed.push_back(WorldFromCarOnTrack(track, pose->s, pose->d, pose->yaw));
+          placed[context.num_placed++] = WorldFromCarOnTrack(track, pose->s, pose->d, pose->yaw);
           break;
         }
       }
@@ -498,8 +1128,8 @@ RandomFrame RandomFrames::Sample(std::int64_t frame, std::uint64_t seed) const {
     if (abandoned || static_cast<int>(planned.size()) <= best_placed) continue;
     best_placed = static_cast<int>(planned.size());
     plan.ego = ego;
-    plan.cars = std::move(planned);
-    out.cars = std::move(cars);
+    plan.cars = planned;
+    out.cars = cars;
     out.ego_attempt = a + 1;
   }
 

@@ -78,17 +78,29 @@
 // Placing car i (in order, under one ego draw), attempt by attempt (up to max_attempts): draw
 // d; walk forward along the track from the ego's s at that d (at most 2 r + car_length, never a
 // full lap, never past the end of an open track) and find, in order, every s where the
-// camera-to-box-centre distance crosses r (steps bounded by the distance's Lipschitz constant
-// along s, so no crossing is skipped, then regula falsi to 1e-9 m of s). At each crossing the
-// yaw relative to the track is solved in closed form so that the relative heading is h exactly
-// (banking and grade included), and the candidate is accepted when
+// camera-to-box-centre distance crosses r. The walk runs on the box centre interpolated along
+// s, computed once per scene at load time (polynomials of degree 5 in cells of at most 1 m that
+// never straddle a segment join or a bank or grade knot, checked against Track::WorldFromTrack
+// to 1e-10 m; a cell that fails the check is evaluated with WorldFromTrack). It skips only
+// stretches that bounds on the distance's first and second derivatives along s prove free of
+// crossings, and halves the cells it cannot skip down to 1 cm, so that no crossing is skipped
+// unless it lies within 1 cm of another one (a 1 cm piece whose ends are on the same side of r
+// is taken to hold none, one whose ends are on opposite sides one); each crossing is solved by
+// Newton's method to 1e-10 m of s, and the exact distance there (WorldFromTrack) must be within
+// 1e-6 m of r. At each crossing the yaw relative to the track is solved in closed form so that
+// the relative heading is h exactly (banking and grade included), and the candidate is
+// accepted when
 //   - its box centre is in front of the camera, inside the lens model's valid region and
 //     projects inside the image grown by image_margin_px;
 //   - its footprint does not come closer than min_gap_m to the ego's or an already placed
 //     car's (FootprintsOverlap with margin min_gap_m / 2 on each);
 //   - its whole footprint (length x width, yawed) lies on the road: every corner's |d| <=
-//     width / 2 (corners mapped with Track::ProjectToTrack);
-// otherwise the next crossing is tried, then the next d. A car not placed after max_attempts
+//     width / 2 (corners mapped to track coordinates near the car by Newton's method on the
+//     interpolated surface, and with Track::ProjectToTrack unless that puts them more than
+//     1e-7 m inside the edge);
+// the checks are made on the interpolated track frame first, to reject, and on the exact pose
+// (Track::WorldFromTrack) to accept (the road check, done within 1e-10 m of it, excepted).
+// Otherwise the next crossing is tried, then the next d. A car not placed after max_attempts
 // leaves the ego attempt incomplete: the ego is re-drawn (the targets stay) until one ego
 // attempt places every car, up to ego.max_attempts; failing that, the attempt that placed the
 // most cars (the earliest among equals) is kept and its unplaced cars are dropped (the frame
@@ -114,6 +126,10 @@
 #include "sparksim/yaml_reader.h"
 
 namespace sparksim {
+
+namespace internal {
+struct CentrePath;  // random_frames.cc
+}
 
 struct RandomFramesLoadOptions {
   double car_length = 5.233;  // m, footprint (EAV24)
@@ -205,8 +221,10 @@ class RandomFrames : public FrameSource {
     UniformRange ego_s;      // m
     UniformRange ego_d;      // m, ego.d_m within the road band
     UniformRange lateral;    // m, lateral_m within the road band
-    double lipschitz = 1.0;  // bound on |d/ds| of the box centre's position, at any d on the road
     double edge_margin = 0;  // m, half diagonal of the footprint (open-track ends)
+    // The box centre along the track as piecewise polynomials in s (immutable, shared by
+    // copies).
+    std::shared_ptr<const internal::CentrePath> path;
   };
 
   RandomFrames() = default;
