@@ -60,16 +60,6 @@ DatasetOptions SmallOptions(const std::string& out, std::int64_t frames) {
   return o;
 }
 
-std::vector<std::string> Lines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::stringstream ss(text);
-  std::string line;
-  while (std::getline(ss, line)) {
-    if (!line.empty()) lines.push_back(line);
-  }
-  return lines;
-}
-
 // Every regular file below `dir`, relative path -> contents.
 std::map<std::string, std::string> Tree(const std::string& dir) {
   std::map<std::string, std::string> files;
