@@ -1,10 +1,9 @@
-// `sparksim render`: one frame of a scene with cars placed in track coordinates.
+// `sparksim render`: frames of a scenario or random configuration, or one frame of a scene
+// with cars placed in track coordinates.
 #include <tbb/global_control.h>
 
 #include <filesystem>
 #include <iostream>
-
-#include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "frame_args.h"
@@ -59,6 +58,7 @@ void RunRender(const RenderArgs& a) {
   const bool many = selection.frames().size() > 1;
   const std::int64_t num_frames =
       std::max<std::int64_t>(selection.source().num_frames(), selection.frames().back() + 1);
+  const Labeler labeler(selection.car());  // every frame's stage holds this car
   RenderResult r;
   for (const std::int64_t k : selection.frames()) {
     const FrameSelection::Frame f = selection.Place(k);
@@ -72,7 +72,6 @@ void RunRender(const RenderArgs& a) {
       throw InputError("", 0, "--exposure", e.what());
     }
     // Labels first: the boxes of distant cars are supersampled whole.
-    const Labeler labeler(stage.car());
     FrameLabels labels = labeler.Label(stage.world(), camera, world_from_cam);
     options.supersample_boxes = SupersampleBoxes(labels);
     RenderInto(stage.world(), rays, world_from_cam, stage.shading(), f.placed.lighting, options, r);
@@ -84,17 +83,9 @@ void RunRender(const RenderArgs& a) {
 
     const std::string dir = many ? a.out + "/" + FrameName(k, num_frames) : a.out;
     std::filesystem::create_directories(dir);
-    nlohmann::ordered_json meta;
-    meta["scene"] = stage.scene().name;
-    meta["seed"] = a.frame.seed;
-    meta["frame"] = k;
-    meta["camera"] = {{"width", cam.intrinsics.width}, {"height", cam.intrinsics.height},
-                      {"fx", cam.intrinsics.fx},       {"fy", cam.intrinsics.fy},
-                      {"cx", cam.intrinsics.cx},       {"cy", cam.intrinsics.cy},
-                      {"dist", cam.intrinsics.dist}};
     ImageWriteOptions write;
     write.jpeg_quality = a.jpeg_quality;
-    write.description = meta.dump();
+    write.description = FrameImageDescription(labels.scene, a.frame.seed, k, cam.intrinsics);
     const std::string ext = "." + a.format;
     WriteImage(dir + "/rgb" + ext, r.rgb, write);
     WriteImage(dir + "/depth.exr", r.depth, write);

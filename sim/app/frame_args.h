@@ -52,6 +52,7 @@ class FrameSelection {
   const std::string& source_file() const { return source_file_; }
   const std::vector<std::int64_t>& frames() const { return frames_; }
   std::uint64_t seed() const { return seed_; }
+  const CarAsset& car() const { return car_; }
   // The frame's plan, its stage with the cars set, and the placed poses. Throws InputError
   // for a car off an open track.
   struct Frame {

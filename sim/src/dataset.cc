@@ -161,17 +161,6 @@ struct Workspace {
   RenderResult kitti_image;
 };
 
-std::string ImageDescription(const FramePlan& plan, const std::string& scene, std::uint64_t seed,
-                             const CameraIntrinsics& c) {
-  Json meta;
-  meta["scene"] = scene;
-  meta["seed"] = seed;
-  meta["frame"] = plan.frame;
-  meta["camera"] = {{"width", c.width}, {"height", c.height}, {"fx", c.fx},    {"fy", c.fy},
-                    {"cx", c.cx},       {"cy", c.cy},         {"dist", c.dist}};
-  return meta.dump();
-}
-
 }  // namespace
 
 DatasetFormats ParseDatasetFormats(const std::string& text) {
@@ -240,6 +229,17 @@ std::string FrameName(std::int64_t frame, std::int64_t num_frames) {
   std::string s = std::to_string(frame);
   if (static_cast<int>(s.size()) < digits) s.insert(0, digits - s.size(), '0');
   return s;
+}
+
+std::string FrameImageDescription(const std::string& scene, std::uint64_t seed, std::int64_t frame,
+                                  const CameraIntrinsics& c) {
+  Json meta;
+  meta["scene"] = scene;
+  meta["seed"] = seed;
+  meta["frame"] = frame;
+  meta["camera"] = {{"width", c.width}, {"height", c.height}, {"fx", c.fx},    {"fy", c.fy},
+                    {"cx", c.cx},       {"cy", c.cy},         {"dist", c.dist}};
+  return meta.dump();
 }
 
 std::uint64_t FrameRenderSeed(std::uint64_t seed, std::int64_t frame) {
@@ -337,7 +337,7 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
       labeler.AddImageMeasurements(world, *rays, placed.world_from_cam, ws.image.ids, labels);
       ImageWriteOptions write;
       write.jpeg_quality = o.jpeg_quality;
-      write.description = ImageDescription(plan, labels.scene, o.seed, camera.intrinsics);
+      write.description = FrameImageDescription(labels.scene, o.seed, k, camera.intrinsics);
       if (o.formats.yolo || o.formats.coco) {
         WriteImage(Join(o.out, "images/" + plan.split + "/" + name + ".jpg"), ws.image.rgb, write);
       }
@@ -360,7 +360,7 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
         labeler.AddImageMeasurements(world, *kitti_rays, placed.world_from_cam, ws.kitti_image.ids,
                                      kitti);
         ImageWriteOptions write;
-        write.description = ImageDescription(plan, kitti.scene, o.seed, kitti_intrinsics);
+        write.description = FrameImageDescription(kitti.scene, o.seed, k, kitti_intrinsics);
         WriteImage(Join(o.out, "kitti/image_2/" + name + ".png"), ws.kitti_image.rgb, write);
       }
       WriteTextAtomically(Join(o.out, "kitti/label_2/" + name + ".txt"),

@@ -103,6 +103,11 @@ std::string FrameName(std::int64_t frame, std::int64_t num_frames);
 // rendered frame equals its dataset image).
 std::uint64_t FrameRenderSeed(std::uint64_t seed, std::int64_t frame);
 
+// The metadata (ImageDescription) of a frame's images: scene, seed, frame, camera intrinsics
+// as JSON text; datasets and `sparksim render` alike.
+std::string FrameImageDescription(const std::string& scene, std::uint64_t seed, std::int64_t frame,
+                                  const CameraIntrinsics& camera);
+
 // The camera scaled by `scale` (image size and intrinsics; pixel-centre convention kept).
 CameraIntrinsics ScaleIntrinsics(const CameraIntrinsics& camera, double scale);
 
