@@ -5,6 +5,7 @@ add_library(sparksim_detector
   src/detection3d.cc
   src/evaluation.cc
   src/eval_input.cc
+  src/keypoint_accuracy.cc
   src/kitti_io.cc
   src/onnx_yolo_pose.cc
   src/oracle_keypoints.cc

@@ -75,6 +75,7 @@ add_executable(sparksim
   app/cmd_run.cc
   app/cmd_sweep.cc
   app/detector_args.cc
+  app/eval_report.cc
   app/cmd_export_scene.cc
   app/frame_args.cc
 )

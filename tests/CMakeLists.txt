@@ -132,6 +132,12 @@ foreach(fault distortion visibility keypoint-order)
             --out ${CLI_OUT}/run_fault_${fault})
   set_tests_properties(scenario_run_fault_${fault} PROPERTIES TIMEOUT 600)
 endforeach()
+# The shipped keypoint network handed BGR instead of RGB fails its scenario.
+add_test(NAME scenario_run_network_fault_channel_order
+  COMMAND ${EXPECT} 1 "FAIL" ${SPARKSIM_EXE} run ${SPARKSIM_SOURCE_DIR}/scenarios/network_near.yaml
+          --inject-fault channel-order --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb
+          --out ${CLI_OUT}/run_network_fault_channel_order)
+set_tests_properties(scenario_run_network_fault_channel_order PROPERTIES TIMEOUT 600)
 add_test(NAME cli_detect
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/detect_cli.sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR}
           ${CLI_OUT}/detect)

@@ -220,5 +220,41 @@ TEST(DetectorPipeline, BadDetectorInputNamesFileLineAndKey) {
   }
 }
 
+TEST(DetectorPipeline, ANetworkTakesItsInputAndThresholdsFromTheSidecarUnlessGiven) {
+  const fs::path dir = fs::temp_directory_path() / ("sparksim_sidecar_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string model = (dir / "m.onnx").string();
+  // No sidecar: Ultralytics' defaults.
+  YoloPoseOptions o = ResolveNetworkOptions(model, {}, "--input-size");
+  EXPECT_EQ(o.input_width, 640);
+  EXPECT_EQ(o.input_height, 640);
+  EXPECT_DOUBLE_EQ(o.confidence, 0.25);
+  WriteTextAtomically((dir / "m.yaml").string(),
+                      "# sidecar\ninput_width: 512\ninput_height: 288\nconfidence: 0.35\n");
+  o = ResolveNetworkOptions(model, {}, "--input-size");
+  EXPECT_EQ(o.input_width, 512);
+  EXPECT_EQ(o.input_height, 288);
+  EXPECT_DOUBLE_EQ(o.confidence, 0.35);
+  EXPECT_DOUBLE_EQ(o.nms_iou, 0.7);  // not in the sidecar
+  // The command line wins, field by field.
+  o = ResolveNetworkOptions(model, {"640x384", std::nullopt, 0.5}, "--input-size");
+  EXPECT_EQ(o.input_width, 640);
+  EXPECT_EQ(o.input_height, 384);
+  EXPECT_DOUBLE_EQ(o.confidence, 0.35);
+  EXPECT_DOUBLE_EQ(o.nms_iou, 0.5);
+  EXPECT_EQ(ResolveNetworkOptions(model, {"320"}, "--input-size").input_height, 320);
+  ExpectInputError([&] { ResolveNetworkOptions(model, {"512by288"}, "--input-size"); }, "", 0,
+                   "--input-size", "WxH");
+  // A bad sidecar names its file, line and key.
+  WriteTextAtomically((dir / "m.yaml").string(),
+                      "input_width: 512\ninput_height: 288\nconfidense: 0.3\n");
+  ExpectInputError([&] { ResolveNetworkOptions(model, {}, "--input-size"); },
+                   (dir / "m.yaml").string(), 3, "confidense");
+  WriteTextAtomically((dir / "m.yaml").string(), "input_width: 500\ninput_height: 288\n");
+  ExpectInputError([&] { ResolveNetworkOptions(model, {}, "--input-size"); },
+                   (dir / "m.yaml").string(), 1, "input_width", "multiple of 32");
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace sparksim

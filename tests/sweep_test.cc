@@ -115,6 +115,30 @@ TEST(Sweep, BadKeysNameFileLineAndKey) {
   ExpectInputError([&] { LoadSweep(method); }, method, 3, "pnp", "dlt");
 }
 
+TEST(Sweep, TheShippedNetworkOnRenderedCells) {
+  // Side views at 10 and 15 m: the network finds the car and PnP lifts it within the
+  // sweep file's figures (docs/results.md: about 1 m at these ranges).
+  const SweepConfig c = LoadSweep(WriteSweep(
+      "network", "detector: onnx:" + kSource +
+                     "/assets/models/spark_tiny.onnx\nrange_m: [10, 15]\nheading_deg: [90]\n"
+                     "repeats: 1\nedge_spp: 4\n"));
+  EXPECT_EQ(c.network_options.input_width, 512);  // from the model's sidecar
+  EXPECT_EQ(c.network_options.input_height, 288);
+  const SweepResult r = RunSweep(c, Options());
+  ASSERT_EQ(r.cells.size(), 2u);
+  for (const SweepCell& cell : r.cells) {
+    SCOPED_TRACE(cell.range_m);
+    EXPECT_EQ(cell.detected, 1);
+    EXPECT_LT(cell.translation_median, 2.5);
+    EXPECT_LT(cell.yaw_median_deg, 15.0);
+  }
+  // The network makes its own errors: an oracle's noise axis is refused.
+  const std::string noise =
+      WriteSweep("network_noise",
+                 "detector: onnx:" + kSource + "/assets/models/spark_tiny.onnx\nnoise_px: [1]\n");
+  ExpectInputError([&] { LoadSweep(noise); }, noise, 4, "noise_px", "network");
+}
+
 TEST(Ablation, RowNamesAreUniquePlainDirectoryNames) {
   const fs::path dir =
       fs::temp_directory_path() / ("sparksim_sweep_test." + std::to_string(::getpid()));

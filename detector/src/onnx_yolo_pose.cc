@@ -112,10 +112,15 @@ std::array<double, 4> ImageBox(const Letterbox& lb, double cx, double cy, double
 }  // namespace
 
 void YoloPoseOptions::Check() const {
-  if (input_size < 32 || input_size % 32 != 0) {
+  if (input_width < 32 || input_width % 32 != 0) {
     throw std::invalid_argument(
-        "YoloPoseOptions::input_size must be a positive multiple of 32, got " +
-        std::to_string(input_size));
+        "YoloPoseOptions::input_width must be a positive multiple of 32, got " +
+        std::to_string(input_width));
+  }
+  if (input_height < 32 || input_height % 32 != 0) {
+    throw std::invalid_argument(
+        "YoloPoseOptions::input_height must be a positive multiple of 32, got " +
+        std::to_string(input_height));
   }
   if (!(confidence >= 0.0 && confidence <= 1.0)) {
     throw std::invalid_argument("YoloPoseOptions::confidence must be in [0, 1], got " +
@@ -135,26 +140,28 @@ void YoloPoseOptions::Check() const {
   }
 }
 
-Letterbox ComputeLetterbox(int image_width, int image_height, int input_size) {
-  if (image_width <= 0 || image_height <= 0 || input_size <= 0) {
+Letterbox ComputeLetterbox(int image_width, int image_height, int input_width, int input_height) {
+  if (image_width <= 0 || image_height <= 0 || input_width <= 0 || input_height <= 0) {
     throw std::invalid_argument("ComputeLetterbox: sizes must be positive, got image " +
                                 std::to_string(image_width) + " x " + std::to_string(image_height) +
-                                ", input " + std::to_string(input_size));
+                                ", input " + std::to_string(input_width) + " x " +
+                                std::to_string(input_height));
   }
   Letterbox lb;
-  lb.input_size = input_size;
+  lb.input_width = input_width;
+  lb.input_height = input_height;
   lb.image_width = image_width;
   lb.image_height = image_height;
-  const double s = input_size;
-  lb.gain = std::min(s / image_height, s / image_width);
+  lb.gain = std::min(static_cast<double>(input_height) / image_height,
+                     static_cast<double>(input_width) / image_width);
   // Python's round() rounds half to even, as std::nearbyint in the default rounding mode (e.g.
   // 1280 x 721 at 640: 721 * 0.5 = 360.5 -> 360). At least 1 px for extreme aspect ratios.
   lb.resized_width =
-      std::clamp(static_cast<int>(std::nearbyint(image_width * lb.gain)), 1, input_size);
+      std::clamp(static_cast<int>(std::nearbyint(image_width * lb.gain)), 1, input_width);
   lb.resized_height =
-      std::clamp(static_cast<int>(std::nearbyint(image_height * lb.gain)), 1, input_size);
-  const double dw = (input_size - lb.resized_width) / 2.0;
-  const double dh = (input_size - lb.resized_height) / 2.0;
+      std::clamp(static_cast<int>(std::nearbyint(image_height * lb.gain)), 1, input_height);
+  const double dw = (input_width - lb.resized_width) / 2.0;
+  const double dh = (input_height - lb.resized_height) / 2.0;
   lb.pad_left = static_cast<int>(std::nearbyint(dw - 0.1));
   lb.pad_top = static_cast<int>(std::nearbyint(dh - 0.1));
   return lb;
@@ -180,10 +187,10 @@ cv::Mat LetterboxImage(const cv::Mat& image_rgb, const Letterbox& letterbox) {
   } else {
     cv::resize(image_rgb, resized, size, 0, 0, cv::INTER_LINEAR);
   }
-  const int s = letterbox.input_size;
   cv::Mat padded;
-  cv::copyMakeBorder(resized, padded, letterbox.pad_top, s - letterbox.pad_top - size.height,
-                     letterbox.pad_left, s - letterbox.pad_left - size.width, cv::BORDER_CONSTANT,
+  cv::copyMakeBorder(resized, padded, letterbox.pad_top,
+                     letterbox.input_height - letterbox.pad_top - size.height, letterbox.pad_left,
+                     letterbox.input_width - letterbox.pad_left - size.width, cv::BORDER_CONSTANT,
                      cv::Scalar::all(kPadValue));
   return padded;
 }
@@ -306,7 +313,8 @@ std::vector<KeypointDetection> OnnxYoloPose::Detect(const cv::Mat& image_rgb) {
         "OnnxYoloPose::Detect: expected an 8-bit 3-channel RGB image (CV_8UC3), got " +
         cv::typeToString(image_rgb.type()));
   }
-  const Letterbox letterbox = ComputeLetterbox(image_rgb.cols, image_rgb.rows, options_.input_size);
+  const Letterbox letterbox =
+      ComputeLetterbox(image_rgb.cols, image_rgb.rows, options_.input_width, options_.input_height);
   const cv::Mat padded = LetterboxImage(image_rgb, letterbox);
   // 0..1 float32 NCHW, channels as they are (RGB).
   const cv::Mat blob = cv::dnn::blobFromImage(padded, 1.0 / 255.0, cv::Size(), cv::Scalar(),
@@ -320,7 +328,9 @@ std::vector<KeypointDetection> OnnxYoloPose::Detect(const cv::Mat& image_rgb) {
     output = net_.forward();
   } catch (const cv::Exception& e) {
     throw std::runtime_error("OnnxYoloPose: forward pass of '" + model_path_ + "' at input size " +
-                             std::to_string(options_.input_size) + " failed: " + OpenCvMessage(e));
+                             std::to_string(options_.input_width) + " x " +
+                             std::to_string(options_.input_height) +
+                             " failed: " + OpenCvMessage(e));
   }
   const Clock::time_point t2 = Clock::now();
 

@@ -1,5 +1,5 @@
 // PnP latency per detection (ours beside a bare cv::solvePnP on the same keypoints) and the
-// ONNX keypoint source's latency at 640 px input.
+// ONNX keypoint source's latency at 640 px input (the fixture) and of the shipped model.
 //
 // bench pnp: 2,304 detections of the EAV24 on a grid (range 5..120 m in 5 m steps, heading
 // 0..345 deg in 15 deg steps, 4 lateral offsets), projected through the default camera (mild
@@ -26,6 +26,7 @@
 #include "sparksim/detector/sqpnp.h"
 #include "sparksim/detector_config.h"
 #include "sparksim/geometry/random.h"
+#include "sparksim/image_io.h"
 
 namespace sparksim {
 namespace {
@@ -155,10 +156,8 @@ void BM_PnpThroughput(benchmark::State& state, std::string source_dir) {
       static_cast<double>(d.detections.size() * state.iterations()), benchmark::Counter::kIsRate);
 }
 
-void BM_OnnxFixture(benchmark::State& state, std::string source_dir) {
-  OnnxYoloPose net(source_dir + "/tests/fixtures/onnx/yolo_pose_fixture.onnx");
-  cv::Mat image(1080, 1920, CV_8UC3, cv::Scalar(200, 60, 40));
-  cv::randu(image, cv::Scalar(0, 0, 0), cv::Scalar(255, 255, 255));
+// `net` on `image` (1920 x 1080 RGB): per-stage times as counters.
+void TimeNetwork(benchmark::State& state, OnnxYoloPose& net, const cv::Mat& image) {
   double pre = 0, network = 0, decode = 0;
   for (auto _ : state) {
     std::vector<KeypointDetection> d = net.Detect(image);
@@ -171,6 +170,30 @@ void BM_OnnxFixture(benchmark::State& state, std::string source_dir) {
   state.counters["preprocess_ms"] = pre / n;
   state.counters["network_ms"] = network / n;
   state.counters["decode_nms_ms"] = decode / n;
+}
+
+void BM_OnnxFixture(benchmark::State& state, std::string source_dir) {
+  OnnxYoloPose net(source_dir + "/tests/fixtures/onnx/yolo_pose_fixture.onnx");
+  cv::Mat image(1080, 1920, CV_8UC3, cv::Scalar(200, 60, 40));
+  cv::randu(image, cv::Scalar(0, 0, 0), cv::Scalar(255, 255, 255));
+  TimeNetwork(state, net, image);
+}
+
+// The shipped model (512 x 288 input, its sidecar's thresholds) on a rendered frame scaled to
+// 1920 x 1080, the camera's size.
+void BM_ShippedModel(benchmark::State& state, std::string source_dir) {
+  YoloPoseOptions options;
+  options.input_width = 512;
+  options.input_height = 288;
+  options.confidence = 0.35;
+  options.nms_iou = 0.4;
+  OnnxYoloPose net(source_dir + "/assets/models/spark_tiny.onnx", options);
+  Image<std::uint8_t> frame =
+      ReadImageU8(source_dir + "/tests/fixtures/onnx/spark_tiny_input.png");  // RGB
+  const cv::Mat small(frame.height, frame.width, CV_8UC3, frame.data.data());
+  cv::Mat image;
+  cv::resize(small, image, cv::Size(1920, 1080), 0, 0, cv::INTER_LINEAR);
+  TimeNetwork(state, net, image);
 }
 
 }  // namespace
@@ -199,6 +222,10 @@ void RegisterPnpBenchmarks(const std::string& source_dir) {
 
 void RegisterDetectorBenchmarks(const std::string& source_dir) {
   benchmark::RegisterBenchmark("detector/onnx_fixture_640", BM_OnnxFixture, source_dir)
+      ->Unit(benchmark::kMillisecond)
+      ->MinTime(2.0)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark("detector/spark_tiny_512x288", BM_ShippedModel, source_dir)
       ->Unit(benchmark::kMillisecond)
       ->MinTime(2.0)
       ->UseRealTime();

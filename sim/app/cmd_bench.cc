@@ -297,7 +297,9 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
       });
   add("pnp", "PnP latency per detection (median, p99) beside a bare cv::solvePnP",
       [] { RegisterPnpBenchmarks(Data().source_dir); });
-  add("detector", "ONNX keypoint source at 640 px input: preprocess, network, decode + NMS",
+  add("detector",
+      "ONNX keypoint sources (fixture at 640, shipped model at 512x288): preprocess, network, "
+      "decode + NMS",
       [] { RegisterDetectorBenchmarks(Data().source_dir); });
   add("sweep",
       "Sweep pose evaluations per second, labels only (scenarios/sweep_range_heading.yaml)", [] {

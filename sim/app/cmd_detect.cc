@@ -3,13 +3,18 @@
 // scores (DetectFrames, sparksim/detector_pipeline.h):
 //   OUT/detections/NAME.json   DetectionsToJson (sparksim/detector/detection3d.h)
 //   OUT/kitti/NAME.txt         label_2 lines with a 16th score column
-//   OUT/summary.json           counts, the detector and PnP settings, mean timings
+//   OUT/summary.json           counts, the detector and PnP settings, mean timings, the
+//                              keypoints' 2D accuracy against the labels by range
+// With --eval, also the 3D metrics against the frames' labels (as `sparksim eval`):
+//   OUT/metrics.json, OUT/metrics.md
+#include <algorithm>
 #include <iostream>
 #include <memory>
 #include <optional>
 
 #include "commands.h"
 #include "detector_args.h"
+#include "eval_report.h"
 
 namespace sparksim {
 namespace {
@@ -19,6 +24,7 @@ struct DetectArgs {
   std::string out;
   std::optional<std::uint64_t> seed;
   bool force = false;
+  bool eval = false;
   int threads = 0;
   DetectorArgs detector;
 };
@@ -31,12 +37,21 @@ void RunDetect(const DetectArgs& a) {
   run.seed = a.seed;
   run.threads = a.threads;
   run.force = a.force;
+  run.keep_results = a.eval;
   const DetectRunResult r = DetectFrames(options, run);
   std::cerr << "detect: " << r.frames << " frames, " << r.keypoint_detections
             << " keypoint detections -> " << r.detections << " 3D detections ("
             << r.discarded.too_few_points << " with too few points, "
             << r.discarded.solver_failed + r.discarded.behind_camera + r.discarded.below_road
             << " implausible) -> " << a.out << "\n";
+  if (!a.eval) return;
+  const double frames = std::max<double>(1.0, static_cast<double>(r.frames));
+  nlohmann::ordered_json extra;
+  extra["detector"] = options.detector.Describe();
+  extra["latency"] = {{"keypoints_ms_per_frame", r.keypoint_ms / frames},
+                      {"pnp_us_per_detection", r.pnp_us_per_detection()}};
+  extra["keypoints"] = nlohmann::ordered_json::parse(r.keypoint_accuracy.ToJson());
+  WriteEvalReport(EvalFramesOf(r), a.out, extra, r.keypoint_accuracy.ToMarkdown(), {});
 }
 
 }  // namespace
@@ -51,6 +66,8 @@ void RegisterDetectCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--seed", a->seed, "Seed of the oracle's noise (default: each frame's seed)");
   AddDetectorOptions(*cmd, a->detector);
   cmd->add_flag("--force", a->force, "Replace the detections of an earlier run in --out");
+  cmd->add_flag("--eval", a->eval,
+                "Also score the detections against the frames' labels (OUT/metrics.json, .md)");
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
   cmd->callback([a, &exit_code] {
     RunDetect(*a);

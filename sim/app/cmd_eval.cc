@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "eval_report.h"
 #include "sparksim/detector/eval_input.h"
 #include "sparksim/detector/evaluation.h"
 #include "sparksim/detector/kitti_io.h"
@@ -68,38 +69,8 @@ void RunEval(const EvalArgs& a) {
     }
     frames.push_back(std::move(f));
   }
-  const EvalMetrics overall = Evaluate(frames);
-  Json j;
-  j["frames"] = frames.size();
-  j["frames_with_detection_files"] = detection_files;
-  j["overall"] = EvalMetricsJson(overall);
-  Json bins = Json::array();
-  std::string md =
-      "| bin | GT | KITTI AP% | nuScenes AP% | ATE m | AOE rad | det. rate |\n"
-      "|---|---|---|---|---|---|---|\n";
-  const auto row = [&md](const std::string& name, const EvalMetrics& m) {
-    char line[200];
-    std::snprintf(line, sizeof(line), "| %s | %d | %.1f | %.1f | %.3f | %.3f | %.2f |\n",
-                  name.c_str(), m.num_ground_truth, m.kitti_bev_ap_r40, m.nuscenes_ap, m.ate_m,
-                  m.aoe_rad, m.detection_rate);
-    md += line;
-  };
-  row("overall", overall);
-  for (const EvalBin& b : EvaluateBinned(frames)) {
-    if (b.dimension == "visible_keypoints") continue;  // unknown in KITTI files
-    bins.push_back(EvalBinJson(b));
-    char name[64];
-    std::snprintf(name, sizeof(name), "%s %g-%g", b.dimension.c_str(), b.lo, b.hi);
-    row(name, b.metrics);
-  }
-  j["bins"] = bins;
-  WriteTextAtomically((fs::path(a.out) / "metrics.json").string(), j.dump(1) + "\n");
-  WriteTextAtomically((fs::path(a.out) / "metrics.md").string(), md);
-  std::printf(
-      "%zu frames, %d ground truths, %d detections: KITTI BEV AP R40 %.1f %%, nuScenes AP "
-      "%.1f %%, ATE %.3f m, AOE %.4f rad -> %s/metrics.json\n",
-      frames.size(), overall.num_ground_truth, overall.num_detections, overall.kitti_bev_ap_r40,
-      overall.nuscenes_ap, overall.ate_m, overall.aoe_rad, a.out.c_str());
+  WriteEvalReport(frames, a.out, {{"frames_with_detection_files", detection_files}}, "",
+                  {"visible_keypoints"});  // unknown in KITTI files
 }
 
 }  // namespace

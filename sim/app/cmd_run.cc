@@ -80,7 +80,8 @@ void RegisterRunCommand(CLI::App& app, int& exit_code) {
       "run", "Scenario regression: label/render, detect, evaluate, check the expect: block");
   cmd->add_option("scenario", a->input, "A scenario YAML, or a directory of them")->required();
   cmd->add_option("--out", a->out, "Output directory")->required();
-  cmd->add_flag("--labels-only", a->labels_only, "No images: the oracle detector on the labels");
+  cmd->add_flag("--labels-only", a->labels_only,
+                "No images (except for a network detector, which needs them)");
   cmd->add_option("--resolution-scale", a->resolution_scale, "Rendered frames: image scale")
       ->capture_default_str();
   cmd->add_option("--spp", a->spp, "Rendered frames: samples per pixel")->capture_default_str();

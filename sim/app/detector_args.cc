@@ -38,14 +38,16 @@ void AddDetectorOptions(CLI::App& cmd, DetectorArgs& a) {
       ->capture_default_str();
   cmd.add_option("--ransac-confidence", a.ransac_confidence, "RANSAC confidence")
       ->capture_default_str();
-  cmd.add_option("--input-size", a.input_size, "ONNX: network input size, px")
-      ->capture_default_str();
-  cmd.add_option("--confidence", a.confidence, "ONNX: minimum detection score")
-      ->capture_default_str();
-  cmd.add_option("--nms-iou", a.nms_iou, "ONNX: NMS IoU threshold")->capture_default_str();
-  cmd.add_option("--inject-fault", a.fault,
-                 "Test the tests: none, distortion (PnP ignores it), visibility (filter "
-                 "inverted), keypoint-order (left/right swapped)")
+  cmd.add_option("--input-size", a.input_size,
+                 "ONNX: network input, S or WxH px (default: MODEL.yaml beside the model, else "
+                 "640)");
+  cmd.add_option("--confidence", a.confidence,
+                 "ONNX: minimum detection score (default: MODEL.yaml, else 0.25)");
+  cmd.add_option("--nms-iou", a.nms_iou, "ONNX: NMS IoU threshold (default: MODEL.yaml, else 0.7)");
+  cmd.add_option(
+         "--inject-fault", a.fault,
+         "Test the tests: none, distortion (PnP ignores it), visibility (filter "
+         "inverted), keypoint-order (left/right swapped), channel-order (BGR to the network)")
       ->capture_default_str();
 }
 
@@ -67,13 +69,15 @@ DetectorPipelineOptions DetectorOptionsFromArgs(const DetectorArgs& a) {
   o.pnp.ransac_iterations = a.ransac_iterations;
   o.pnp.ransac_confidence = a.ransac_confidence;
   AsInput("--pnp options", [&] { o.pnp.Check(); });
-  o.network.input_size = a.input_size;
-  o.network.confidence = a.confidence;
-  o.network.nms_iou = a.nms_iou;
+  if (o.detector.kind == DetectorSpec::Kind::kOnnx) {
+    o.network = ResolveNetworkOptions(o.detector.argument, {a.input_size, a.confidence, a.nms_iou},
+                                      "--input-size");
+  }
   AsInput("--input-size/--confidence/--nms-iou", [&] { o.network.Check(); });
   const std::optional<DetectorFault> fault = ParseDetectorFault(a.fault);
   CheckInput(fault.has_value(), "", 0, "--inject-fault",
-             "'" + a.fault + "' is not one of none, distortion, visibility, keypoint-order");
+             "'" + a.fault +
+                 "' is not one of none, distortion, visibility, keypoint-order, channel-order");
   o.fault = *fault;
   o.car = CarModelFromAsset(LoadCarAsset(a.asset));
   return o;

@@ -3,10 +3,11 @@
 //   --detector oracle[:PRESET|:FILE.yaml] | onnx:MODEL.onnx   --asset CAR
 //   --pnp METHOD --t-vis T --subset all|paper|NAMES --min-points N --refine-lm
 //   --ransac-px PX --ransac-iterations N --ransac-confidence C
-//   --input-size S --confidence C --nms-iou IOU                (ONNX)
+//   --input-size S|WxH --confidence C --nms-iou IOU            (ONNX)
 //   --inject-fault none|distortion|visibility|keypoint-order   (regression tests of the suite)
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -26,9 +27,9 @@ struct DetectorArgs {
   double ransac_px = 8.0;
   int ransac_iterations = 100;
   double ransac_confidence = 0.99;
-  int input_size = 640;
-  double confidence = 0.25;
-  double nms_iou = 0.7;
+  std::string input_size;            // empty: the model's sidecar, else 640
+  std::optional<double> confidence;  // unset: the model's sidecar, else 0.25
+  std::optional<double> nms_iou;     // unset: the model's sidecar, else 0.7
   std::string fault = "none";
 };
 

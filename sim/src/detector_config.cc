@@ -34,6 +34,48 @@ DetectorSpec ParseDetectorSpec(const std::string& text, const std::string& key) 
   return spec;
 }
 
+std::string NetworkSidecarPath(const std::string& model_path) {
+  return std::filesystem::path(model_path).replace_extension(".yaml").string();
+}
+
+YoloPoseOptions ResolveNetworkOptions(const std::string& model_path,
+                                      const NetworkOverrides& overrides, const std::string& key) {
+  YoloPoseOptions o;
+  const std::string sidecar = NetworkSidecarPath(model_path);
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(sidecar, ec)) {
+    YamlFile file = YamlFile::Load(sidecar);
+    YamlMap map = file.Root();
+    o.input_width = map.Require<int>("input_width");
+    o.input_height = map.Require<int>("input_height");
+    o.confidence = map.Get<double>("confidence", o.confidence);
+    o.nms_iou = map.Get<double>("nms_iou", o.nms_iou);
+    map.Check(o.input_width >= 32 && o.input_width % 32 == 0, "input_width",
+              "must be a positive multiple of 32");
+    map.Check(o.input_height >= 32 && o.input_height % 32 == 0, "input_height",
+              "must be a positive multiple of 32");
+    map.Check(o.confidence >= 0.0 && o.confidence <= 1.0, "confidence", "must be in [0, 1]");
+    map.Check(o.nms_iou >= 0.0 && o.nms_iou <= 1.0, "nms_iou", "must be in [0, 1]");
+    file.Finish();
+  }
+  const std::string& text = overrides.input_size;
+  if (!text.empty()) {
+    // "S" or "WxH", positive integers.
+    const std::size_t x = text.find('x');
+    auto number = [&](const std::string& part) {
+      CheckInput(!part.empty() && part.find_first_not_of("0123456789") == std::string::npos &&
+                     part.size() <= 6,
+                 "", 0, key, "'" + text + "' is not S or WxH (pixels, e.g. 640 or 512x288)");
+      return std::stoi(part);
+    };
+    o.input_width = number(text.substr(0, x));
+    o.input_height = x == std::string::npos ? o.input_width : number(text.substr(x + 1));
+  }
+  if (overrides.confidence) o.confidence = *overrides.confidence;
+  if (overrides.nms_iou) o.nms_iou = *overrides.nms_iou;
+  return o;
+}
+
 std::vector<std::string> OraclePresetNames() {
   std::vector<std::string> names;
   for (const auto& [name, text] : kOraclePresets) names.emplace_back(name);

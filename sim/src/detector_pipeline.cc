@@ -58,6 +58,7 @@ std::optional<DetectorFault> ParseDetectorFault(const std::string& name) {
   if (name == "distortion") return DetectorFault::kIgnoreDistortion;
   if (name == "visibility") return DetectorFault::kInvertedVisibility;
   if (name == "keypoint-order") return DetectorFault::kMirroredKeypoints;
+  if (name == "channel-order") return DetectorFault::kSwappedChannels;
   return std::nullopt;
 }
 
@@ -93,7 +94,13 @@ FrameDetections DetectorPipeline::Detect(const FrameLabels& labels, const cv::Ma
     if (image_rgb == nullptr || image_rgb->empty()) {
       throw std::invalid_argument("the ONNX detector needs the frame's image (labels-only frame?)");
     }
-    keypoints = network_->Detect(*image_rgb);
+    if (options_.fault == DetectorFault::kSwappedChannels) {
+      cv::Mat bgr;
+      cv::cvtColor(*image_rgb, bgr, cv::COLOR_RGB2BGR);
+      keypoints = network_->Detect(bgr);
+    } else {
+      keypoints = network_->Detect(*image_rgb);
+    }
   }
   keypoint_ms_ = MsSince(start);
   for (KeypointDetection& k : keypoints) {
@@ -108,6 +115,7 @@ FrameDetections DetectorPipeline::Detect(const FrameLabels& labels, const cv::Ma
   const auto pnp_start = std::chrono::steady_clock::now();
   FrameDetections out = estimator.EstimateAll(keypoints);
   pnp_ms_ = MsSince(pnp_start);
+  keypoints_ = std::move(keypoints);
   out.frame = labels.frame;
   out.seed = seed;
   out.detector = options_.detector.Describe();
@@ -153,12 +161,17 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
     int detections = 0;
     DiscardCounts discarded;
     double keypoint_ms = 0.0, pnp_ms = 0.0;
+    KeypointAccuracy accuracy;
   };
-  std::vector<PerFrame> per_frame(frames.size());
+  KeypointAccuracyOptions accuracy_options;
+  accuracy_options.t_vis = options.pnp.t_vis;
+  std::vector<PerFrame> per_frame(frames.size(),
+                                  PerFrame{.accuracy = KeypointAccuracy(accuracy_options)});
   DetectRunResult result;
   if (run.keep_results) {
     result.labels.resize(frames.size());
     result.frame_results.resize(frames.size());
+    result.keypoints.resize(frames.size());
   }
   tbb::parallel_for(std::size_t{0}, frames.size(), [&](std::size_t i) {
     std::unique_ptr<DetectorPipeline>& pipeline = pipelines.local();
@@ -197,14 +210,18 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
     r.keypoint_detections = r.detections + d.discarded.discarded();
     r.keypoint_ms = pipeline->last_keypoint_ms();
     r.pnp_ms = pipeline->last_pnp_ms();
+    r.accuracy.Add(labels, pipeline->last_keypoints());
     if (run.keep_results) {
       result.labels[i] = std::move(labels);
       result.frame_results[i] = std::move(d);
+      result.keypoints[i] = pipeline->last_keypoints();
     }
   });
 
   result.frames = static_cast<std::int64_t>(frames.size());
+  result.keypoint_accuracy = KeypointAccuracy(accuracy_options);
   for (const PerFrame& r : per_frame) {
+    result.keypoint_accuracy.Merge(r.accuracy);
     result.keypoint_detections += r.keypoint_detections;
     result.detections += r.detections;
     result.discarded += r.discarded;
@@ -225,6 +242,7 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
   const double n = std::max<double>(1.0, static_cast<double>(frames.size()));
   s["mean_keypoint_ms_per_frame"] = result.keypoint_ms / n;
   s["mean_pnp_ms_per_frame"] = result.pnp_ms / n;
+  s["keypoints"] = nlohmann::ordered_json::parse(result.keypoint_accuracy.ToJson());
   WriteTextAtomically((out / "summary.json").string(), s.dump(1) + "\n");
   return result;
 }

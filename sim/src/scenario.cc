@@ -114,6 +114,8 @@ nlohmann::ordered_json LimitsJson(const Limits& limits) {
   if (limits.min_recall) out["min_recall"] = *limits.min_recall;
   if (limits.max_ate_m) out["max_ate_m"] = *limits.max_ate_m;
   if (limits.max_aoe) out["max_aoe"] = *limits.max_aoe;
+  if (limits.min_found_2d) out["min_found_2d"] = *limits.min_found_2d;
+  if (limits.max_keypoint_error_px) out["max_keypoint_error_px"] = *limits.max_keypoint_error_px;
   return out;
 }
 
@@ -441,6 +443,16 @@ class ScenarioParser {
       map.Check(*aoe_deg > 0.0 && *aoe_deg <= 180.0, "max_aoe_deg",
                 "must be within (0, 180], got " + Num(*aoe_deg));
       limits.max_aoe = *aoe_deg * kDeg;
+    }
+    limits.min_found_2d = map.GetOptional<double>("min_found_2d");
+    if (limits.min_found_2d) {
+      map.Check(*limits.min_found_2d >= 0.0 && *limits.min_found_2d <= 1.0, "min_found_2d",
+                "must be within [0, 1], got " + Num(*limits.min_found_2d));
+    }
+    limits.max_keypoint_error_px = map.GetOptional<double>("max_keypoint_error_px");
+    if (limits.max_keypoint_error_px) {
+      map.Check(*limits.max_keypoint_error_px > 0.0, "max_keypoint_error_px",
+                "must be positive, got " + Num(*limits.max_keypoint_error_px));
     }
     return limits;
   }

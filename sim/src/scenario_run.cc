@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sparksim/asset.h"
+#include "sparksim/camera_io.h"
 #include "sparksim/dataset.h"
 #include "sparksim/detector/eval_input.h"
 #include "sparksim/error.h"
@@ -58,6 +59,33 @@ void AddChecks(const Limits& limits, const std::string& bin, const EvalMetrics& 
     checks.push_back({"AOE", bin, *limits.max_aoe * kDeg, m.aoe_rad * kDeg, has_truth,
                       !has_truth || (measured && m.aoe_rad <= *limits.max_aoe), "deg"});
   }
+}
+
+// The keypoint source's 2D limits. A bin without a car in view is not checked; the keypoint
+// error fails when no car was found.
+void AddKeypointChecks(const Limits& limits, const std::string& bin, const KeypointAccuracyBin& k,
+                       std::vector<ExpectationCheck>& checks) {
+  const bool has_truth = k.cars > 0;
+  if (limits.min_found_2d) {
+    checks.push_back({"found 2D", bin, *limits.min_found_2d, k.recall(), has_truth,
+                      !has_truth || k.recall() >= *limits.min_found_2d, ""});
+  }
+  if (limits.max_keypoint_error_px) {
+    const double median = k.ErrorQuantile(0.5);
+    checks.push_back(
+        {"keypoint error", bin, *limits.max_keypoint_error_px, median, has_truth,
+         !has_truth || (std::isfinite(median) && median <= *limits.max_keypoint_error_px), "px"});
+  }
+}
+
+// The keypoint source's accuracy over the cars whose range is in [lo, hi).
+KeypointAccuracyBin KeypointBin(const DetectRunResult& run, double lo, double hi, double t_vis) {
+  KeypointAccuracyOptions o;
+  o.t_vis = t_vis;
+  o.bins = {{lo, hi}};
+  KeypointAccuracy accuracy(o);
+  for (std::size_t i = 0; i < run.labels.size(); ++i) accuracy.Add(run.labels[i], run.keypoints[i]);
+  return accuracy.bins.front();
 }
 
 std::string MetricsRow(const std::string& label, const EvalMetrics& m) {
@@ -122,6 +150,9 @@ ScenarioReport RunScenario(const std::string& path, const ScenarioRunOptions& op
       if (detector.detector.kind == DetectorSpec::Kind::kOracle) {
         detector.detector.argument = ResolveOraclePreset(detector.detector.argument, path);
         detector.oracle = LoadOracleOptions(detector.detector.argument);
+      } else {
+        detector.detector.argument = ResolveRelativeTo(path, detector.detector.argument);
+        detector.network = ResolveNetworkOptions(detector.detector.argument, {}, "expect.detector");
       }
     } catch (const InputError& e) {
       if (e.line() > 0) throw;  // an error inside the oracle file names that file
@@ -136,7 +167,8 @@ ScenarioReport RunScenario(const std::string& path, const ScenarioRunOptions& op
   frames.num_frames = scenario->num_frames();
   frames.seed = options.seed;
   frames.formats.yolo = true;
-  frames.labels_only = options.labels_only;
+  // A network needs the images: its scenarios are rendered even in a labels-only suite.
+  frames.labels_only = options.labels_only && detector.detector.kind != DetectorSpec::Kind::kOnnx;
   frames.resolution_scale = options.resolution_scale;
   frames.render = options.render;
   frames.existing = ExistingOutput::kForce;
@@ -161,15 +193,21 @@ ScenarioReport RunScenario(const std::string& path, const ScenarioRunOptions& op
   report.overall = Evaluate(eval);
   report.bins = EvaluateBinned(eval);
   report.discarded = detections.discarded;
+  report.keypoints = detections.keypoint_accuracy;
   report.keypoint_ms_per_frame = detections.keypoint_ms / std::max<double>(1.0, report.frames);
   report.pnp_us_per_detection = detections.pnp_us_per_detection();
   if (scenario->expectations()) {
     const Expectations& e = *scenario->expectations();
+    const double t_vis = detector.pnp.t_vis;
     AddChecks(e.overall, "overall", report.overall, report.checks);
+    AddKeypointChecks(e.overall, "overall", report.keypoints.overall, report.checks);
     for (const RangeLimits& bin : e.range_bins) {
       const EvalMetrics m = Evaluate(RangeSubset(eval, bin.min_m, bin.max_m));
       report.expect_bins.emplace_back(bin, m);
-      AddChecks(bin.limits, BinName(bin.min_m, bin.max_m), m, report.checks);
+      const std::string name = BinName(bin.min_m, bin.max_m);
+      AddChecks(bin.limits, name, m, report.checks);
+      AddKeypointChecks(bin.limits, name, KeypointBin(detections, bin.min_m, bin.max_m, t_vis),
+                        report.checks);
     }
   }
   for (const ExpectationCheck& c : report.checks) report.passed = report.passed && c.passed;
@@ -214,6 +252,7 @@ std::string ScenarioReportJson(const ScenarioReport& r) {
   j["latency"] = {{"keypoints_ms_per_frame", r.keypoint_ms_per_frame},
                   {"pnp_us_per_detection", r.pnp_us_per_detection}};
   j["discarded"] = Json::parse(DiscardCountsToJson(r.discarded));
+  j["keypoints"] = Json::parse(r.keypoints.ToJson());
   Json bins = Json::array();
   for (const EvalBin& b : r.bins) bins.push_back(EvalBinJson(b));
   j["bins"] = bins;
@@ -262,6 +301,7 @@ std::string ScenarioReportMarkdown(const ScenarioReport& r) {
       md << MetricsRow(Format("%g", b.lo) + "-" + Format("%g", b.hi) + " deg", b.metrics);
     }
   }
+  md << "\n## The keypoint source in 2D, by range\n" << r.keypoints.ToMarkdown();
   md << "\n## By visible keypoints\n\n" << header;
   for (const EvalBin& b : r.bins) {
     if (b.dimension == "visible_keypoints") md << MetricsRow(Format("%g", b.lo), b.metrics);
@@ -269,7 +309,7 @@ std::string ScenarioReportMarkdown(const ScenarioReport& r) {
   if (!r.checks.empty()) {
     md << "\n## Expectations\n\n| check | bin | limit | value | result |\n|---|---|---|---|---|\n";
     for (const ExpectationCheck& c : r.checks) {
-      md << "| " << c.what << " | " << c.bin << " | " << (c.what == "recall" ? ">= " : "<= ")
+      md << "| " << c.what << " | " << c.bin << " | " << (c.at_least() ? ">= " : "<= ")
          << CheckValue(c, c.limit) << " | " << (c.checked ? CheckValue(c, c.value) : "n/a") << " | "
          << (c.checked ? (c.passed ? "pass" : "**FAIL**") : "not checked") << " |\n";
     }
@@ -286,9 +326,9 @@ std::string ScenarioReportTable(const ScenarioReport& r) {
     << Format("%.3f", r.overall.detection_rate) << "\n";
   for (const ExpectationCheck& c : r.checks) {
     char line[160];
-    std::snprintf(line, sizeof(line), "  %-4s  %-7s %-10s %s %-12s %-12s\n",
+    std::snprintf(line, sizeof(line), "  %-4s  %-14s %-10s %s %-12s %-12s\n",
                   c.checked ? (c.passed ? "ok" : "FAIL") : "--", c.what.c_str(), c.bin.c_str(),
-                  c.what == "recall" ? ">=" : "<=", CheckValue(c, c.limit).c_str(),
+                  c.at_least() ? ">=" : "<=", CheckValue(c, c.limit).c_str(),
                   c.checked ? CheckValue(c, c.value).c_str() : "n/a");
     t << line;
   }

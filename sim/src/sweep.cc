@@ -14,6 +14,7 @@
 
 #include "sparksim/asset.h"
 #include "sparksim/camera_io.h"
+#include "sparksim/detector/keypoint_accuracy.h"
 #include "sparksim/detector_config.h"
 #include "sparksim/error.h"
 #include "sparksim/geometry/random.h"
@@ -98,11 +99,25 @@ SweepConfig LoadSweep(const std::string& path) {
   c.lateral_m = Axis(root, "lateral_m", {2.0});
   const std::string detector = root.Get<std::string>("detector", "exact");
   try {
-    c.base = LoadOracleOptions(ResolveOraclePreset(detector, path));
+    if (detector.rfind("onnx:", 0) == 0) {
+      c.network = ResolveRelativeTo(path, ParseDetectorSpec(detector, "detector").argument);
+      c.network_options = ResolveNetworkOptions(c.network, {}, "detector");
+      c.render.spp = root.Get<int>("spp", c.render.spp);
+      c.render.edge_spp = root.Get<int>("edge_spp", c.render.edge_spp);
+      try {
+        c.render.Check();
+      } catch (const std::invalid_argument& e) {
+        root.Fail("edge_spp", e.what());
+      }
+    } else {
+      c.base = LoadOracleOptions(ResolveOraclePreset(detector, path));
+    }
   } catch (const InputError& e) {
     if (e.line() > 0) throw;  // an error inside the oracle file names that file
     root.Fail("detector", e.what());
   }
+  root.Check(c.network.empty() || !root.Has("noise_px"), "noise_px",
+             "a network makes its own keypoint errors: noise_px is for an oracle detector");
   c.noise_px = Axis(root, "noise_px", {});
   for (double n : c.noise_px) root.Check(n >= 0.0, "noise_px", "noise must be >= 0");
   c.t_vis = Axis(root, "t_vis", {0.5});
@@ -175,6 +190,13 @@ SweepResult RunSweep(const SweepConfig& c, const SweepOptions& options) {
     limit.emplace(tbb::global_control::max_allowed_parallelism, options.threads);
   }
   tbb::enumerable_thread_specific<std::unique_ptr<Stage>> stages;
+  tbb::enumerable_thread_specific<std::unique_ptr<OnnxYoloPose>> networks;
+  std::unique_ptr<RayTable> rays;
+  if (!c.network.empty()) {
+    // Fail on a bad model before any cell runs.
+    networks.local() = std::make_unique<OnnxYoloPose>(c.network, c.network_options);
+    rays = std::make_unique<RayTable>(cam);
+  }
   const Labeler labeler(car);
   const Eigen::Vector3d mount = camera.vehicle_from_cam.translation();
   tbb::parallel_for(std::size_t{0}, geometry.size(), [&](std::size_t g) {
@@ -195,6 +217,20 @@ SweepResult RunSweep(const SweepConfig& c, const SweepOptions& options) {
     const CarLabel& truth = labels.cars.at(0);
     const Eigen::Isometry3d ego_from_car = camera.vehicle_from_cam * truth.cam_from_car;
     const double true_yaw = std::atan2(ego_from_car.linear()(1, 0), ego_from_car.linear()(0, 0));
+    // A network's keypoints: one render and one forward pass per repeat, shared by the variants.
+    std::vector<std::vector<KeypointDetection>> rendered(c.network.empty() ? 0 : c.repeats);
+    for (int r = 0; r < static_cast<int>(rendered.size()); ++r) {
+      std::unique_ptr<OnnxYoloPose>& net = networks.local();
+      if (!net) net = std::make_unique<OnnxYoloPose>(c.network, c.network_options);
+      RenderOptions ro = c.render;
+      ro.seed = HashCombine(c.seed, HashCombine(g, static_cast<std::uint64_t>(r)));
+      RenderResult image =
+          Render(stage->world(), *rays, world_from_cam, stage->shading(), stage->lighting(), ro);
+      const cv::Mat rgb(image.rgb.height, image.rgb.width, CV_8UC3, image.rgb.data.data());
+      for (KeypointDetection& k : net->Detect(rgb)) {
+        if (BoxIou(k.box, truth.box2d) >= 0.5) rendered[r].push_back(k);
+      }
+    }
     for (std::size_t v = 0; v < variants.size(); ++v) {
       SweepCell& cell = result.cells[g * variants.size() + v];
       cell.range_m = geo.range;
@@ -210,10 +246,11 @@ SweepResult RunSweep(const SweepConfig& c, const SweepOptions& options) {
       std::vector<double> t, depth, lateral, yaw;
       for (int r = 0; r < c.repeats; ++r) {
         const std::uint64_t seed = HashCombine(c.seed, static_cast<std::uint64_t>(r));
-        const std::vector<KeypointDetection> keypoints = oracles[v].Detect(labels, seed);
+        const std::vector<KeypointDetection> keypoints =
+            c.network.empty() ? oracles[v].Detect(labels, seed) : rendered[r];
         std::optional<Detection3D> best;
         for (const KeypointDetection& k : keypoints) {
-          if (k.source_id != truth.id) continue;
+          if (c.network.empty() && k.source_id != truth.id) continue;
           const PoseEstimate e = estimators[v].Estimate(k);
           if (e.status == PoseStatus::kOk && (!best || e.detection.score > best->score)) {
             best = e.detection;

@@ -2,12 +2,14 @@
 include(GoogleTest)
 add_executable(sparksim_detector_tests
   evaluation_test.cc
+  keypoint_accuracy_test.cc
   onnx_yolo_pose_test.cc
   oracle_keypoints_test.cc
   pnp_test.cc
+  spark_tiny_test.cc
   sqpnp_test.cc
 )
-target_link_libraries(sparksim_detector_tests PRIVATE sparksim_detector GTest::gtest_main)
+target_link_libraries(sparksim_detector_tests PRIVATE sparksim_detector opencv_imgcodecs GTest::gtest_main)
 target_compile_definitions(sparksim_detector_tests PRIVATE
   SPARKSIM_SOURCE_DIR="${SPARKSIM_SOURCE_DIR}")
 gtest_discover_tests(sparksim_detector_tests DISCOVERY_TIMEOUT 60)

@@ -47,17 +47,18 @@ std::string InvalidArgumentMessage(F&& f) {
 // Letterbox geometry and the pixel mapping.
 
 TEST(OnnxYoloPose, LetterboxOf1920x1080At640And960) {
-  const Letterbox a = ComputeLetterbox(1920, 1080, 640);
+  const Letterbox a = ComputeLetterbox(1920, 1080, 640, 640);
   EXPECT_DOUBLE_EQ(a.gain, 1.0 / 3.0);
   EXPECT_EQ(a.resized_width, 640);
   EXPECT_EQ(a.resized_height, 360);
   EXPECT_EQ(a.pad_left, 0);
   EXPECT_EQ(a.pad_top, 140);
-  EXPECT_EQ(a.input_size, 640);
+  EXPECT_EQ(a.input_width, 640);
+  EXPECT_EQ(a.input_height, 640);
   EXPECT_EQ(a.image_width, 1920);
   EXPECT_EQ(a.image_height, 1080);
 
-  const Letterbox b = ComputeLetterbox(1920, 1080, 960);
+  const Letterbox b = ComputeLetterbox(1920, 1080, 960, 960);
   EXPECT_DOUBLE_EQ(b.gain, 0.5);
   EXPECT_EQ(b.resized_width, 960);
   EXPECT_EQ(b.resized_height, 540);
@@ -65,8 +66,39 @@ TEST(OnnxYoloPose, LetterboxOf1920x1080At640And960) {
   EXPECT_EQ(b.pad_top, 210);
 }
 
+TEST(OnnxYoloPose, LetterboxOfARectangularInput) {
+  // imgsz=[288, 512]: a 16:9 image fills it exactly; the gain is the smaller axis ratio.
+  const Letterbox exact = ComputeLetterbox(1920, 1080, 512, 288);
+  EXPECT_DOUBLE_EQ(exact.gain, 288.0 / 1080.0);
+  EXPECT_EQ(exact.resized_width, 512);
+  EXPECT_EQ(exact.resized_height, 288);
+  EXPECT_EQ(exact.pad_left, 0);
+  EXPECT_EQ(exact.pad_top, 0);
+  EXPECT_EQ(exact.input_width, 512);
+  EXPECT_EQ(exact.input_height, 288);
+  // 4:3 into 16:9: height-bound, padded left and right.
+  const Letterbox narrow = ComputeLetterbox(1440, 1080, 512, 288);
+  EXPECT_EQ(narrow.resized_width, 384);
+  EXPECT_EQ(narrow.resized_height, 288);
+  EXPECT_EQ(narrow.pad_left, 64);
+  EXPECT_EQ(narrow.pad_top, 0);
+  // Wider than the input: width-bound, padded above and below (2:1 at 512 -> 256 rows).
+  const Letterbox wide = ComputeLetterbox(2048, 1024, 512, 288);
+  EXPECT_DOUBLE_EQ(wide.gain, 0.25);
+  EXPECT_EQ(wide.resized_height, 256);
+  EXPECT_EQ(wide.pad_top, 16);
+  const cv::Mat padded = LetterboxImage(cv::Mat(1024, 2048, CV_8UC3, cv::Scalar(10, 20, 30)), wide);
+  EXPECT_EQ(padded.cols, 512);
+  EXPECT_EQ(padded.rows, 288);
+  EXPECT_EQ(padded.at<cv::Vec3b>(0, 0), cv::Vec3b(114, 114, 114));
+  EXPECT_EQ(padded.at<cv::Vec3b>(16, 0), cv::Vec3b(10, 20, 30));
+  EXPECT_EQ(padded.at<cv::Vec3b>(271, 511), cv::Vec3b(10, 20, 30));
+  EXPECT_EQ(padded.at<cv::Vec3b>(272, 511), cv::Vec3b(114, 114, 114));
+  EXPECT_THROW(ComputeLetterbox(1920, 1080, 512, 0), std::invalid_argument);
+}
+
 TEST(OnnxYoloPose, LetterboxOfPortraitOddAndSmallImages) {
-  const Letterbox portrait = ComputeLetterbox(1080, 1920, 640);
+  const Letterbox portrait = ComputeLetterbox(1080, 1920, 640, 640);
   EXPECT_DOUBLE_EQ(portrait.gain, 1.0 / 3.0);
   EXPECT_EQ(portrait.resized_width, 360);
   EXPECT_EQ(portrait.resized_height, 640);
@@ -74,35 +106,35 @@ TEST(OnnxYoloPose, LetterboxOfPortraitOddAndSmallImages) {
   EXPECT_EQ(portrait.pad_top, 0);
 
   // Odd padding: 1 px; round(0.5 - 0.1) = 0 above, the remaining 1 below.
-  const Letterbox odd = ComputeLetterbox(1000, 999, 640);
+  const Letterbox odd = ComputeLetterbox(1000, 999, 640, 640);
   EXPECT_EQ(odd.resized_width, 640);
   EXPECT_EQ(odd.resized_height, 639);  // round(639.36)
   EXPECT_EQ(odd.pad_top, 0);
   // 3 px of padding: round(1.5 - 0.1) = 1 above, 2 below.
-  const Letterbox odd3 = ComputeLetterbox(640, 637, 640);
+  const Letterbox odd3 = ComputeLetterbox(640, 637, 640, 640);
   EXPECT_EQ(odd3.resized_height, 637);
   EXPECT_EQ(odd3.pad_top, 1);
 
   // Python's round() rounds half to even: 721 * 0.5 = 360.5 -> 360 (not 361).
-  const Letterbox half = ComputeLetterbox(1280, 721, 640);
+  const Letterbox half = ComputeLetterbox(1280, 721, 640, 640);
   EXPECT_DOUBLE_EQ(half.gain, 0.5);
   EXPECT_EQ(half.resized_height, 360);
   EXPECT_EQ(half.pad_top, 140);
 
   // scaleup=True: a small image is enlarged.
-  const Letterbox small = ComputeLetterbox(320, 180, 640);
+  const Letterbox small = ComputeLetterbox(320, 180, 640, 640);
   EXPECT_DOUBLE_EQ(small.gain, 2.0);
   EXPECT_EQ(small.resized_width, 640);
   EXPECT_EQ(small.resized_height, 360);
   EXPECT_EQ(small.pad_top, 140);
 
-  EXPECT_THROW(ComputeLetterbox(0, 1080, 640), std::invalid_argument);
-  EXPECT_THROW(ComputeLetterbox(1920, 1080, 0), std::invalid_argument);
+  EXPECT_THROW(ComputeLetterbox(0, 1080, 640, 640), std::invalid_argument);
+  EXPECT_THROW(ComputeLetterbox(1920, 1080, 0, 0), std::invalid_argument);
 }
 
 TEST(OnnxYoloPose, LetterboxImagePadsWith114) {
   const cv::Mat image(1080, 1920, CV_8UC3, cv::Scalar(200, 10, 50));
-  const Letterbox lb = ComputeLetterbox(1920, 1080, 640);
+  const Letterbox lb = ComputeLetterbox(1920, 1080, 640, 640);
   const cv::Mat padded = LetterboxImage(image, lb);
   ASSERT_EQ(padded.type(), CV_8UC3);
   ASSERT_EQ(padded.rows, 640);
@@ -122,7 +154,7 @@ TEST(OnnxYoloPose, LetterboxImagePadsWith114) {
 TEST(OnnxYoloPose, ImageFromNetworkInvertsTheResizePerAxis) {
   // 1920 x 1080: the content spans network [0, 640] x [140, 500] (corners), i.e. our image
   // [-0.5, 1919.5] x [-0.5, 1079.5].
-  const Letterbox lb = ComputeLetterbox(1920, 1080, 640);
+  const Letterbox lb = ComputeLetterbox(1920, 1080, 640, 640);
   EXPECT_TRUE(ImageFromNetwork(lb, {0, 140}).isApprox(Eigen::Vector2d(-0.5, -0.5)));
   EXPECT_TRUE(ImageFromNetwork(lb, {640, 500}).isApprox(Eigen::Vector2d(1919.5, 1079.5)));
   // The centre of network pixel (0, 140) (corner-based (0.5, 140.5)) is the centre of the
@@ -130,7 +162,7 @@ TEST(OnnxYoloPose, ImageFromNetworkInvertsTheResizePerAxis) {
   EXPECT_TRUE(ImageFromNetwork(lb, {0.5, 140.5}).isApprox(Eigen::Vector2d(1.0, 1.0)));
 
   // 1280 x 721 -> 640 x 360: the vertical scale is 721/360, not 1/gain = 2.
-  const Letterbox half = ComputeLetterbox(1280, 721, 640);
+  const Letterbox half = ComputeLetterbox(1280, 721, 640, 640);
   const Eigen::Vector2d p = ImageFromNetwork(half, {100.0, 500.0});
   EXPECT_DOUBLE_EQ(p.x(), 100.0 * 2.0 - 0.5);
   EXPECT_DOUBLE_EQ(p.y(), 360.0 * 721.0 / 360.0 - 0.5);  // the bottom edge: 720.5
@@ -173,7 +205,8 @@ TEST(OnnxYoloPose, DecodesAHandBuiltTensorWithTheHandFormula) {
   lb.pad_top = 140;
   lb.resized_width = 640;
   lb.resized_height = 360;
-  lb.input_size = 640;
+  lb.input_width = 640;
+  lb.input_height = 640;
   lb.image_width = 1280;
   lb.image_height = 721;
   auto u = [](double x) { return x * 2.0 - 0.5; };
@@ -221,7 +254,7 @@ TEST(OnnxYoloPose, DecodesAHandBuiltTensorWithTheHandFormula) {
 }
 
 TEST(OnnxYoloPose, NmsMergesDuplicatesAndMaxDetectionsAppliesAfterIt) {
-  const Letterbox lb = ComputeLetterbox(640, 640, 640);
+  const Letterbox lb = ComputeLetterbox(640, 640, 640, 640);
   const std::vector<std::vector<float>> rows = {
       Row(100.0f, 100.0f, 50.0f, 50.0f, {0.75f}),
       Row(102.0f, 101.0f, 50.0f, 50.0f, {0.875f}),  // IoU 0.89 with anchor 0, higher score
@@ -256,7 +289,7 @@ TEST(OnnxYoloPose, NmsMergesDuplicatesAndMaxDetectionsAppliesAfterIt) {
 TEST(OnnxYoloPose, EqualScoresKeepTheAnchorOrder) {
   // 60 disjoint boxes, all scoring 0.5 but every fifth (0.625): many ties, enough to leave
   // std::sort's insertion-sort range.
-  const Letterbox lb = ComputeLetterbox(640, 640, 640);
+  const Letterbox lb = ComputeLetterbox(640, 640, 640, 640);
   std::vector<std::vector<float>> rows;
   for (int i = 0; i < 60; ++i) {
     rows.push_back(Row(20.0f + 40.0f * (i % 15), 20.0f + 40.0f * (i / 15), 30.0f, 30.0f,
@@ -278,7 +311,7 @@ TEST(OnnxYoloPose, EqualScoresKeepTheAnchorOrder) {
 }
 
 TEST(OnnxYoloPose, SkipsAnchorsWithNonFiniteValues) {
-  const Letterbox lb = ComputeLetterbox(1920, 1080, 640);
+  const Letterbox lb = ComputeLetterbox(1920, 1080, 640, 640);
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
   std::vector<std::vector<float>> rows;
@@ -306,7 +339,7 @@ TEST(OnnxYoloPose, SkipsAnchorsWithNonFiniteValues) {
 }
 
 TEST(OnnxYoloPose, DecodeRefusesMalformedTensors) {
-  const Letterbox lb = ComputeLetterbox(1920, 1080, 640);
+  const Letterbox lb = ComputeLetterbox(1920, 1080, 640, 640);
   const YoloPoseOptions options;
   EXPECT_TRUE(
       Contains(InvalidArgumentMessage([&] { DecodeYoloPose(cv::Mat(), lb, options); }), "empty"));
@@ -361,8 +394,9 @@ TEST(OnnxYoloPose, OptionsCheckNamesTheField) {
     edit(o);
     return InvalidArgumentMessage([&] { o.Check(); });
   };
-  EXPECT_TRUE(Contains(message([](YoloPoseOptions& o) { o.input_size = 650; }), "input_size"));
-  EXPECT_TRUE(Contains(message([](YoloPoseOptions& o) { o.input_size = 0; }), "input_size"));
+  EXPECT_TRUE(Contains(message([](YoloPoseOptions& o) { o.input_width = 650; }), "input_width"));
+  EXPECT_TRUE(Contains(message([](YoloPoseOptions& o) { o.input_width = 0; }), "input_width"));
+  EXPECT_TRUE(Contains(message([](YoloPoseOptions& o) { o.input_height = 300; }), "input_height"));
   EXPECT_TRUE(Contains(message([](YoloPoseOptions& o) { o.confidence = 1.5; }), "confidence"));
   EXPECT_TRUE(
       Contains(message([](YoloPoseOptions& o) { o.confidence = std::nan(""); }), "confidence"));
@@ -371,10 +405,10 @@ TEST(OnnxYoloPose, OptionsCheckNamesTheField) {
       Contains(message([](YoloPoseOptions& o) { o.max_detections = 0; }), "max_detections"));
   EXPECT_TRUE(Contains(message([](YoloPoseOptions& o) { o.num_classes = 0; }), "num_classes"));
   YoloPoseOptions o;
-  o.input_size = 100;
+  o.input_height = 100;
   EXPECT_TRUE(Contains(
       InvalidArgumentMessage([&] { OnnxYoloPose model(FixturePath("yolo_pose_fixture.onnx"), o); }),
-      "input_size"));
+      "input_height"));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -487,7 +521,8 @@ TEST(OnnxYoloPose, DetectsTheFixtureInBothLayouts) {
   for (const char* file : kFixtures) {
     SCOPED_TRACE(file);
     OnnxYoloPose model(FixturePath(file));
-    EXPECT_EQ(model.options().input_size, 640);
+    EXPECT_EQ(model.options().input_width, 640);
+    EXPECT_EQ(model.options().input_height, 640);
     const std::vector<KeypointDetection> dets = model.Detect(grey);
     ExpectDetections(dets, expected);
     // Exactly one survivor of the duplicated box: the higher score (0.875, not 0.8125).

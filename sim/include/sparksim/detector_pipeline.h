@@ -13,6 +13,7 @@
 
 #include "sparksim/detector/detection3d.h"
 #include "sparksim/detector/evaluation.h"
+#include "sparksim/detector/keypoint_accuracy.h"
 #include "sparksim/detector/onnx_yolo_pose.h"
 #include "sparksim/detector/oracle_keypoints.h"
 #include "sparksim/detector/pnp.h"
@@ -24,9 +25,16 @@ namespace sparksim {
 // Deliberate detector bugs, for regression tests that must show the scenario suite catches
 // them (`sparksim run --inject-fault`): PnP ignoring the lens distortion, a visibility filter
 // that keeps the keypoints it should drop, and left/right keypoints swapped (a wrong keypoint
-// order: every keypoint replaced by its mirror image, kKeypointFlipIndex).
-enum class DetectorFault { kNone, kIgnoreDistortion, kInvertedVisibility, kMirroredKeypoints };
-// "none" | "distortion" | "visibility" | "keypoint-order"; nullopt otherwise.
+// order: every keypoint replaced by its mirror image, kKeypointFlipIndex), and for a network the
+// image handed over in BGR instead of RGB order.
+enum class DetectorFault {
+  kNone,
+  kIgnoreDistortion,
+  kInvertedVisibility,
+  kMirroredKeypoints,
+  kSwappedChannels,
+};
+// "none" | "distortion" | "visibility" | "keypoint-order" | "channel-order"; nullopt otherwise.
 std::optional<DetectorFault> ParseDetectorFault(const std::string& name);
 
 struct DetectorPipelineOptions {
@@ -53,6 +61,8 @@ class DetectorPipeline {
   FrameDetections Detect(const FrameLabels& labels, const cv::Mat* image_rgb, std::uint64_t seed);
 
   double last_keypoint_ms() const { return keypoint_ms_; }
+  // The keypoint detections of the last call as PnP received them (after any injected fault).
+  const std::vector<KeypointDetection>& last_keypoints() const { return keypoints_; }
   double last_pnp_ms() const { return pnp_ms_; }
 
  private:
@@ -65,11 +75,13 @@ class DetectorPipeline {
   CameraIntrinsics estimator_camera_;
   Eigen::Isometry3d estimator_mount_ = Eigen::Isometry3d::Identity();
   double keypoint_ms_ = 0.0, pnp_ms_ = 0.0;
+  std::vector<KeypointDetection> keypoints_;
 };
 
 // The detector over a directory of frames (sparksim/frame_dir.h), as `sparksim detect` runs
 // it: per frame OUT/detections/NAME.json and OUT/kitti/NAME.txt, then OUT/summary.json (counts,
-// settings, mean timings). Frames run in parallel for the oracle, one at a time for a network.
+// settings, mean timings, and the keypoints' 2D accuracy by range: KeypointAccuracy at the
+// pipeline's t_vis). Frames run in parallel for the oracle, one at a time for a network.
 // Per-frame files are pure functions of the frames and the seed. Throws InputError on bad
 // input (unreadable labels, a missing image for the network, an earlier run's detections in
 // `out` without `force`).
@@ -87,10 +99,12 @@ struct DetectRunResult {
   int keypoint_detections = 0;
   int detections = 0;
   DiscardCounts discarded;
-  double keypoint_ms = 0.0;                    // summed over frames
-  double pnp_ms = 0.0;                         // summed over frames
-  std::vector<FrameLabels> labels;             // keep_results only, in frame order
-  std::vector<FrameDetections> frame_results;  // keep_results only
+  double keypoint_ms = 0.0;                               // summed over frames
+  double pnp_ms = 0.0;                                    // summed over frames
+  KeypointAccuracy keypoint_accuracy;                     // the keypoint source against the labels
+  std::vector<FrameLabels> labels;                        // keep_results only, in frame order
+  std::vector<FrameDetections> frame_results;             // keep_results only
+  std::vector<std::vector<KeypointDetection>> keypoints;  // keep_results only: PnP's input
 
   // Mean PnP time per keypoint detection, us.
   double pnp_us_per_detection() const { return 1e3 * pnp_ms / std::max(1, keypoint_detections); }

@@ -59,10 +59,15 @@
 //     max_ate_m:   m                overall ATE, nuScenes-style at 2 m (> 0) default: no limit
 //     max_aoe_deg: deg              overall AOE, nuScenes-style at 2 m (> 0, <= 180)
 //                                                                      default: no limit
+//     min_found_2d: -               fraction of the cars in view the keypoint source finds
+//                                   (2D IoU >= 0.5 with the amodal box), 0 to 1
+//                                                                      default: no limit
+//     max_keypoint_error_px: px     median error of the found cars' visible keypoints (> 0)
+//                                                                      default: no limit
 //     range_bins:  list             limits per range bin, each:
 //       range_m:   [min, max], m, required   0 <= min < max; the cars whose range lies in
 //                                   [min, max) and their detections (scenario_run.h)
-//       min_recall, max_ate_m, max_aoe_deg: as above
+//       min_recall, max_ate_m, max_aoe_deg, min_found_2d, max_keypoint_error_px: as above
 //
 // Interpolation: each coordinate (s, d, yaw) of a keyframed motion is a piecewise cubic
 // Hermite curve through the keyframes with monotone slopes (PCHIP: Fritsch-Carlson with the
@@ -128,8 +133,14 @@ struct Limits {
   std::optional<double> min_recall;  // 0..1
   std::optional<double> max_ate_m;   // m
   std::optional<double> max_aoe;     // rad
+  // The keypoint source in 2D (sparksim/detector/keypoint_accuracy.h): the fraction of cars in
+  // view it finds (2D IoU >= 0.5), and the median error of their visible keypoints, px.
+  std::optional<double> min_found_2d;           // 0..1
+  std::optional<double> max_keypoint_error_px;  // px
 
-  bool empty() const { return !min_recall && !max_ate_m && !max_aoe; }
+  bool empty() const {
+    return !min_recall && !max_ate_m && !max_aoe && !min_found_2d && !max_keypoint_error_px;
+  }
 };
 
 struct RangeLimits {

@@ -25,6 +25,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sparksim/detector/evaluation.h"
+#include "sparksim/detector/keypoint_accuracy.h"
 #include "sparksim/detector_pipeline.h"
 #include "sparksim/renderer.h"
 #include "sparksim/scenario.h"
@@ -38,7 +39,7 @@ struct ScenarioRunOptions {
   // detector.detector (and its oracle preset).
   DetectorPipelineOptions detector;
   bool detector_from_scenario = true;
-  bool labels_only = false;
+  bool labels_only = false;       // no images, except for a network detector (it needs them)
   double resolution_scale = 1.0;  // rendered frames
   RenderOptions render;
   std::uint64_t seed = 0;
@@ -48,13 +49,15 @@ struct ScenarioRunOptions {
 };
 
 struct ExpectationCheck {
-  std::string what;  // "recall", "ATE", "AOE"
+  std::string what;  // "recall", "ATE", "AOE", "found 2D", "keypoint error"
   std::string bin;   // "overall" or "20-40 m"
   double limit = 0.0;
   double value = 0.0;
   bool checked = false;  // false: no ground truth in the bin
   bool passed = true;
-  std::string unit;  // "", "m", "deg"
+  std::string unit;  // "", "m", "deg", "px"
+  // A lower limit (recall, found 2D) rather than an upper one.
+  bool at_least() const { return what == "recall" || what == "found 2D"; }
 };
 
 struct ScenarioReport {
@@ -66,6 +69,7 @@ struct ScenarioReport {
   std::vector<std::pair<RangeLimits, EvalMetrics>> expect_bins;  // the expect: block's bins
   std::vector<ExpectationCheck> checks;
   DiscardCounts discarded;
+  KeypointAccuracy keypoints;          // the keypoint source in 2D, by range
   double keypoint_ms_per_frame = 0.0;  // mean
   double pnp_us_per_detection = 0.0;   // mean
   bool passed = true;

@@ -18,7 +18,8 @@
 //   range_m:            axis, m      camera to the box centre          default [5, 120, 5]
 //   heading_deg:        axis, deg    relative heading                  default [0, 345, 15]
 //   lateral_m:          axis, m      offset of the opponent's line     default [2]
-//   detector:           oracle preset or YAML (the base noise model)   default "exact"
+//   detector:           oracle preset or YAML (the base noise model), or onnx:MODEL.onnx (a
+//                       keypoint network on rendered cells, below)      default "exact"
 //   noise_px:           axis, px     replaces the base's pixel_sigma_px default: the base's
 //   t_vis:              axis                                          default [0.5]
 //   pnp:                list of methods (sqpnp, epnp, iterative, ransac) default [sqpnp]
@@ -27,6 +28,13 @@
 //   repeats:            int >= 1                                       default 4
 //   seed:               int                                            default 1
 // An axis is a list of values, or {from: a, to: b, step: s} (inclusive of b within 1e-9).
+//
+// With `detector: onnx:MODEL.onnx` (relative to this file; its sidecar gives the input size
+// and thresholds, docs/detector.md) every geometry cell is rendered at the camera's size, once
+// per repeat (each repeat with its own anti-aliasing seed, so repeats differ by sampling only),
+// and the network runs on the image; `noise_px` is refused (the network makes its own errors).
+// The car's detection is the highest-scored one whose 2D box overlaps its amodal box by
+// IoU >= 0.5. Extra keys: `edge_spp` (int, default 16) and `spp` (default 1) of the render.
 //
 // Output: DIR/sweep.csv, one row per cell (columns in SweepCsvHeader()), then DIR/plots/*.png
 // from tools/plot_sweep.py when Debian's python3-matplotlib is present.
@@ -41,8 +49,10 @@
 #include <vector>
 
 #include "sparksim/camera_io.h"
+#include "sparksim/detector/onnx_yolo_pose.h"
 #include "sparksim/detector/oracle_keypoints.h"
 #include "sparksim/detector/pnp.h"
+#include "sparksim/renderer.h"
 
 namespace sparksim {
 
@@ -53,6 +63,9 @@ struct SweepConfig {
   double ego_s = 100.0, ego_d = 0.0;
   std::vector<double> range_m, heading_deg, lateral_m;
   OracleOptions base;
+  std::string network;  // ONNX model path; empty: the oracle `base`
+  YoloPoseOptions network_options;
+  RenderOptions render;          // for a network
   std::vector<double> noise_px;  // empty: the base's
   std::vector<double> t_vis;
   std::vector<PnpMethod> pnp;

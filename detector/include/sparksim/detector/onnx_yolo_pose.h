@@ -2,9 +2,10 @@
 // turns an RGB image into KeypointDetection (sparksim/detector/keypoint_detection.h).
 //
 // Model. An Ultralytics pose export without NMS (e.g. `yolo export format=onnx opset=12`)
-// trained on the 9-keypoint labels (kpt_shape [9, 3]): input `images` float32 (1, 3, S, S),
-// RGB, 0..1; one output (1, C, N) with C = 4 + nc + 9 * 3 channels per anchor and N anchors
-// (8400 at S = 640, 18900 at S = 960). Per anchor the channels are
+// trained on the 9-keypoint labels (kpt_shape [9, 3]): input `images` float32 (1, 3, H_in,
+// W_in), RGB, 0..1 (square S x S for a default export, W_in x H_in for `imgsz=[H_in, W_in]`);
+// one output (1, C, N) with C = 4 + nc + 9 * 3 channels per anchor and N anchors (8400 at
+// S = 640, 18900 at S = 960, 3024 at 512 x 288). Per anchor the channels are
 //   cx cy w h               box centre and size in network-input pixels
 //   score_0 .. score_nc-1   class scores, already sigmoid-activated by the export
 //   (x y vis) x 9           keypoints in network-input pixels, vis already sigmoid-activated
@@ -17,10 +18,11 @@
 // model (C = 56 = 4 + 1 + 17 * 3) would be taken for a 25-class 9-keypoint one.
 //
 // Pre-processing, as Ultralytics' predictor for an exported model (LetterBox with auto=False,
-// center=True, scaleup=True in ultralytics/data/augment.py): scale by r = min(S/h, S/w) to
-// round(w*r) x round(h*r) (round half to even, as Python's round) with cv::resize INTER_LINEAR,
-// pad to S x S with 114 (left = round(dw - 0.1), top = round(dh - 0.1) for dw = (S - new_w)/2,
-// dh = (S - new_h)/2; the remainder right and bottom), divide by 255, NCHW. The harness's images
+// center=True, scaleup=True in ultralytics/data/augment.py): scale by r = min(H_in/h, W_in/w)
+// to round(w*r) x round(h*r) (round half to even, as Python's round) with cv::resize
+// INTER_LINEAR, pad to W_in x H_in with 114 (left = round(dw - 0.1), top = round(dh - 0.1) for
+// dw = (W_in - new_w)/2, dh = (H_in - new_h)/2; the remainder right and bottom), divide by 255,
+// NCHW. An image of the input's own size passes unchanged. The harness's images
 // are RGB already, so the channels are not swapped.
 //
 // Pixel conventions. Ours (docs/camera.md): pixel (0,0) is the CENTRE of the top-left pixel, the
@@ -61,7 +63,8 @@
 namespace sparksim {
 
 struct YoloPoseOptions {
-  int input_size = 640;      // S: square network input (letterbox target), px, multiple of 32
+  int input_width = 640;     // W_in: network input width (letterbox target), px, multiple of 32
+  int input_height = 640;    // H_in: network input height, px, multiple of 32
   double confidence = 0.25;  // minimum class score kept, [0, 1]
   double nms_iou = 0.7;      // class-agnostic NMS IoU threshold, [0, 1] (Ultralytics default)
   int max_detections = 300;  // most detections returned per image, >= 1
@@ -72,20 +75,20 @@ struct YoloPoseOptions {
 
 // Letterbox geometry of one image size and network input (see the header comment).
 struct Letterbox {
-  double gain = 1.0;                          // r = min(S / h, S / w)
+  double gain = 1.0;                          // r = min(H_in / h, W_in / w)
   int pad_left = 0, pad_top = 0;              // px of 114 left of and above the image
   int resized_width = 0, resized_height = 0;  // round(w * r), round(h * r), each >= 1
-  int input_size = 0;                         // S
+  int input_width = 0, input_height = 0;      // W_in, H_in
   int image_width = 0, image_height = 0;      // W, H of the full image
 };
 
-// Ultralytics' LetterBox(auto=False, center=True, scaleup=True) for a W x H image and an S x S
-// input. Throws std::invalid_argument for a non-positive size.
-Letterbox ComputeLetterbox(int image_width, int image_height, int input_size);
+// Ultralytics' LetterBox(auto=False, center=True, scaleup=True) for a W x H image and a
+// W_in x H_in input. Throws std::invalid_argument for a non-positive size.
+Letterbox ComputeLetterbox(int image_width, int image_height, int input_width, int input_height);
 
-// The S x S CV_8UC3 network input before scaling to 0..1: `image_rgb` (CV_8UC3, the letterbox's
-// size) resized with INTER_LINEAR and padded with 114. Throws std::invalid_argument for an
-// image that is empty, not CV_8UC3 or not the letterbox's size.
+// The W_in x H_in CV_8UC3 network input before scaling to 0..1: `image_rgb` (CV_8UC3, the
+// letterbox's size) resized with INTER_LINEAR and padded with 114. Throws std::invalid_argument for
+// an image that is empty, not CV_8UC3 or not the letterbox's size.
 cv::Mat LetterboxImage(const cv::Mat& image_rgb, const Letterbox& letterbox);
 
 // A network-input point (corner-based) -> full-image pixels in our convention:
@@ -117,7 +120,7 @@ class OnnxYoloPose {
   // Detects cars in `image_rgb` (CV_8UC3, RGB channel order, any size): letterbox, 0..1, NCHW,
   // forward, DecodeYoloPose. Throws std::invalid_argument for an empty or non-CV_8UC3 image
   // and for a wrong output shape (from the decoder); std::runtime_error naming the model when
-  // OpenCV's forward pass fails (e.g. a fixed-size model run at another input_size).
+  // OpenCV's forward pass fails (e.g. a fixed-size model run at another input size).
   std::vector<KeypointDetection> Detect(const cv::Mat& image_rgb);
 
   // Wall time of the last Detect, ms: letterbox and blob (preprocess), forward (network),
