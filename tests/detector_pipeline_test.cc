@@ -242,9 +242,14 @@ TEST(DetectorPipeline, ANetworkTakesItsInputAndThresholdsFromTheSidecarUnlessGiv
   EXPECT_EQ(o.input_height, 384);
   EXPECT_DOUBLE_EQ(o.confidence, 0.35);
   EXPECT_DOUBLE_EQ(o.nms_iou, 0.5);
-  EXPECT_EQ(ResolveNetworkOptions(model, {"320"}, "--input-size").input_height, 320);
-  ExpectInputError([&] { ResolveNetworkOptions(model, {"512by288"}, "--input-size"); }, "", 0,
-                   "--input-size", "WxH");
+  EXPECT_EQ(ResolveNetworkOptions(model, {"320", std::nullopt, std::nullopt}, "--input-size")
+                .input_height,
+            320);
+  ExpectInputError(
+      [&] {
+        ResolveNetworkOptions(model, {"512by288", std::nullopt, std::nullopt}, "--input-size");
+      },
+      "", 0, "--input-size", "WxH");
   // A bad sidecar names its file, line and key.
   WriteTextAtomically((dir / "m.yaml").string(),
                       "input_width: 512\ninput_height: 288\nconfidense: 0.3\n");

@@ -165,8 +165,9 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
   };
   KeypointAccuracyOptions accuracy_options;
   accuracy_options.t_vis = options.pnp.t_vis;
-  std::vector<PerFrame> per_frame(frames.size(),
-                                  PerFrame{.accuracy = KeypointAccuracy(accuracy_options)});
+  PerFrame empty;
+  empty.accuracy = KeypointAccuracy(accuracy_options);
+  std::vector<PerFrame> per_frame(frames.size(), empty);
   DetectRunResult result;
   if (run.keep_results) {
     result.labels.resize(frames.size());
