@@ -46,4 +46,16 @@ done
 "$S" dataset --random scenarios/random_default.yaml --frames 4 --seed 3 --format yolo \
   --overlay --resolution-scale 0.5 --jpeg-quality 85 --out "$TMP/dataset" 2>/dev/null
 cp "$(ls "$TMP"/dataset/overlays/*/000002.jpg)" "$OUT/dataset_overlay.jpg"
+# The shipped keypoint network on two frames of the rendered test set of docs/results.md
+# (random_default, seed 2026): frame 17 (cars at 10 and 19 m), frame 29 (two cars side by side).
+for k in 17 29; do
+  "$S" render --random scenarios/random_default.yaml --seed 2026 --frame "$k" --format jpg \
+    --out "$TMP/net_$k" 2>/dev/null
+  "$S" detect --frames "$TMP/net_$k" --detector onnx:assets/models/spark_tiny.onnx \
+    --out "$TMP/net_det_$k" 2>/dev/null
+done
+/usr/bin/python3 tools/draw_detections.py "$TMP/net_17/rgb.jpg" "$TMP/net_17/labels.json" \
+  "$TMP/net_det_17/detections/frame.json" "$OUT/network_detections_near.jpg"
+/usr/bin/python3 tools/draw_detections.py "$TMP/net_29/rgb.jpg" "$TMP/net_29/labels.json" \
+  "$TMP/net_det_29/detections/frame.json" "$OUT/network_detections_pair.jpg"
 echo "wrote $OUT/"
