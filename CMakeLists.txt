@@ -20,7 +20,7 @@ option(SPARKSIM_DETECTOR_ONLY "Build only the geometry and detector libraries an
 
 # Third-party packages (all from Debian 12; ./run installs them).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core calib3d imgproc dnn)
+find_package(OpenCV REQUIRED COMPONENTS core calib3d imgproc imgcodecs dnn)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(GTest REQUIRED)
 
