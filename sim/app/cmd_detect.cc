@@ -7,7 +7,6 @@
 //                              keypoints' 2D accuracy against the labels by range
 // With --eval, also the 3D metrics against the frames' labels (as `sparksim eval`):
 //   OUT/metrics.json, OUT/metrics.md
-#include <algorithm>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -45,10 +44,9 @@ void RunDetect(const DetectArgs& a) {
             << r.discarded.solver_failed + r.discarded.behind_camera + r.discarded.below_road
             << " implausible) -> " << a.out << "\n";
   if (!a.eval) return;
-  const double frames = std::max<double>(1.0, static_cast<double>(r.frames));
   nlohmann::ordered_json extra;
   extra["detector"] = options.detector.Describe();
-  extra["latency"] = {{"keypoints_ms_per_frame", r.keypoint_ms / frames},
+  extra["latency"] = {{"keypoints_ms_per_frame", r.keypoint_ms_per_frame()},
                       {"pnp_us_per_detection", r.pnp_us_per_detection()}};
   extra["keypoints"] = nlohmann::ordered_json::parse(r.keypoint_accuracy.ToJson());
   WriteEvalReport(EvalFramesOf(r), a.out, extra, r.keypoint_accuracy.ToMarkdown(), {});

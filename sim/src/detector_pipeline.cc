@@ -241,7 +241,7 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
   s["detections"] = result.detections;
   s["discarded"] = nlohmann::ordered_json::parse(DiscardCountsToJson(result.discarded));
   const double n = std::max<double>(1.0, static_cast<double>(frames.size()));
-  s["mean_keypoint_ms_per_frame"] = result.keypoint_ms / n;
+  s["mean_keypoint_ms_per_frame"] = result.keypoint_ms_per_frame();
   s["mean_pnp_ms_per_frame"] = result.pnp_ms / n;
   s["keypoints"] = nlohmann::ordered_json::parse(result.keypoint_accuracy.ToJson());
   WriteTextAtomically((out / "summary.json").string(), s.dump(1) + "\n");

@@ -194,7 +194,7 @@ ScenarioReport RunScenario(const std::string& path, const ScenarioRunOptions& op
   report.bins = EvaluateBinned(eval);
   report.discarded = detections.discarded;
   report.keypoints = detections.keypoint_accuracy;
-  report.keypoint_ms_per_frame = detections.keypoint_ms / std::max<double>(1.0, report.frames);
+  report.keypoint_ms_per_frame = detections.keypoint_ms_per_frame();
   report.pnp_us_per_detection = detections.pnp_us_per_detection();
   if (scenario->expectations()) {
     const Expectations& e = *scenario->expectations();

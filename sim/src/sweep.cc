@@ -198,6 +198,8 @@ SweepResult RunSweep(const SweepConfig& c, const SweepOptions& options) {
     rays = std::make_unique<RayTable>(cam);
   }
   const Labeler labeler(car);
+  // A network's detection is the car's when it finds it as KeypointAccuracy counts it.
+  const double found_iou = KeypointAccuracyOptions{}.min_iou;
   const Eigen::Vector3d mount = camera.vehicle_from_cam.translation();
   tbb::parallel_for(std::size_t{0}, geometry.size(), [&](std::size_t g) {
     std::unique_ptr<Stage>& stage = stages.local();
@@ -228,7 +230,7 @@ SweepResult RunSweep(const SweepConfig& c, const SweepOptions& options) {
           Render(stage->world(), *rays, world_from_cam, stage->shading(), stage->lighting(), ro);
       const cv::Mat rgb(image.rgb.height, image.rgb.width, CV_8UC3, image.rgb.data.data());
       for (KeypointDetection& k : net->Detect(rgb)) {
-        if (BoxIou(k.box, truth.box2d) >= 0.5) rendered[r].push_back(k);
+        if (BoxIou(k.box, truth.box2d) >= found_iou) rendered[r].push_back(k);
       }
     }
     for (std::size_t v = 0; v < variants.size(); ++v) {

@@ -108,6 +108,10 @@ struct DetectRunResult {
 
   // Mean PnP time per keypoint detection, us.
   double pnp_us_per_detection() const { return 1e3 * pnp_ms / std::max(1, keypoint_detections); }
+  // Mean keypoint time (network or oracle) per frame, ms.
+  double keypoint_ms_per_frame() const {
+    return keypoint_ms / std::max(1.0, static_cast<double>(frames));
+  }
 };
 
 // The evaluator's frames of a run made with keep_results (EvalFrameFromLabels), named by
