@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "sparksim/geometry/keypoints.h"
 
 namespace sparksim {
@@ -143,6 +145,26 @@ TEST(CocoFormatTest, OutputIsDeterministicWithAFixedKeyOrder) {
   writer.AddImage(1, "a.png", TwoCarsAndOneOutOfView());
   writer.AddImage(2, "b.png", TwoCarsAndOneOutOfView());
   EXPECT_EQ(Json::parse(writer.ToJson(2)), Json::parse(text));  // indentation only
+  // The text is nlohmann's own layout of the same tree, compact and indented.
+  using Ordered = nlohmann::ordered_json;
+  EXPECT_EQ(Ordered::parse(text).dump(), text);
+  EXPECT_EQ(Ordered::parse(text).dump(2), writer.ToJson(2));
+}
+
+// Large one-line files are written in parallel chunks: the same file as the sequential
+// indented writer's, ids consecutive across chunk boundaries.
+TEST(CocoFormatTest, LargeFilesWrittenInChunksAreTheSameFile) {
+  CocoKeypointsWriter writer;
+  for (int i = 1; i <= 5000; ++i) writer.AddImage(i, "x.png", TwoCarsAndOneOutOfView());
+  ASSERT_GT(writer.num_annotations(), 2 * 4096);
+  const std::string text = writer.ToJson();
+  const Json j = Json::parse(text);
+  EXPECT_EQ(j, Json::parse(writer.ToJson(2)));
+  ASSERT_EQ(j["annotations"].size(), static_cast<std::size_t>(writer.num_annotations()));
+  for (std::size_t i = 0; i < j["annotations"].size(); ++i) {
+    ASSERT_EQ(j["annotations"][i]["id"], i + 1);
+  }
+  EXPECT_EQ(nlohmann::ordered_json::parse(text).dump(), text);
 }
 
 TEST(CocoFormatTest, EmptyWriterIsAValidFile) {

@@ -11,12 +11,14 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <set>
 #include <sstream>
 
 #include "sparksim/asset.h"
 #include "sparksim/error.h"
 #include "sparksim/file_util.h"
+#include "sparksim/frame_dir.h"
 #include "sparksim/image_io.h"
 #include "sparksim/kitti_format.h"
 #include "sparksim/random_frames.h"
@@ -215,6 +217,131 @@ TEST(Dataset, LabelsOnlyWritesTheSameLabelsWithoutImages) {
   }
 }
 
+// --pack: the per-frame labels.json of consecutive frames, one per line of gt/PPPPPP.jsonl
+// (the last pack shorter). Every line reads back to the same labels as the unpacked run's
+// file, byte for byte once written indented; the format files and the COCO annotations are the
+// same bytes; shards own whole packs and, merged, equal the unsharded packed run; a pack
+// removed (a run killed before its completion mark) is redone by --resume; the frames are
+// found and read back by the readers of `detect`.
+TEST(Dataset, PackedLabelsEqualThePerFrameFiles) {
+  constexpr std::int64_t kFrames = 23;
+  const std::string plain = ScratchDir("pack_plain");
+  const std::string packed = ScratchDir("pack_packed");
+  DatasetOptions o = SmallOptions(plain, kFrames);
+  o.labels_only = true;
+  RunDataset(Source(), kConfig, kAsset, o);
+  o.out = packed;
+  o.pack = 5;
+  RunDataset(Source(), kConfig, kAsset, o);
+
+  const auto trees = std::make_pair(Tree(plain), Tree(packed));
+  std::set<std::string> packs;
+  for (const auto& [path, bytes] : trees.second) {
+    if (path.rfind("gt/", 0) == 0) packs.insert(path);
+  }
+  EXPECT_EQ(packs, (std::set<std::string>{"gt/000000.jsonl", "gt/000005.jsonl", "gt/000010.jsonl",
+                                          "gt/000015.jsonl", "gt/000020.jsonl"}));
+  for (const char* dir : {"gt", "kitti/gt"}) {
+    for (std::int64_t k = 0; k < kFrames; ++k) {
+      const LabelsLocation at = FrameLabelsLocation(k, kFrames, o.pack, dir);
+      EXPECT_EQ(at.line, k % 5 + 1);
+      std::istringstream lines(trees.second.at(at.file));
+      std::string line;
+      for (int i = 0; i < at.line; ++i) std::getline(lines, line);
+      const std::string file = std::string(dir) + "/" + FrameName(k, kFrames) + ".json";
+      EXPECT_EQ(FrameLabelsToJson(FrameLabelsFromJson(line)), trees.first.at(file)) << file;
+      EXPECT_EQ(line, FrameLabelsToJson(FrameLabelsFromJson(line), JsonLayout::kOneLine));
+    }
+  }
+  // Everything but the labels files, dataset.json (its "pack") and the manifest (its file
+  // names): the same bytes.
+  std::size_t compared = 0;
+  for (const auto& [path, bytes] : trees.first) {
+    if (path.find("gt/") != std::string::npos || path == "dataset.json" ||
+        path == "manifest.json" || path == "data.yaml") {
+      continue;
+    }
+    ASSERT_TRUE(trees.second.count(path)) << path;
+    EXPECT_TRUE(trees.second.at(path) == bytes) << path;
+    ++compared;
+  }
+  EXPECT_GT(compared, 3 * kFrames);  // YOLO rows, KITTI labels and calibrations, COCO
+  const nlohmann::json manifest = nlohmann::json::parse(trees.second.at("manifest.json"));
+  EXPECT_EQ(manifest["frames"][7]["files"][0], "gt/000005.jsonl");
+  EXPECT_EQ(manifest["frames"][7]["gt_line"], 3);
+  // The manifest and the COCO files are written straight, in nlohmann's own layouts (numbers
+  // aside: nlohmann prints about one double in 2500 with a longer, equally exact, text).
+  const auto layout = [](const std::string& text) {
+    return std::regex_replace(text, std::regex("-?[0-9][0-9.eE+-]*"), "#");
+  };
+  using Ordered = nlohmann::ordered_json;
+  const std::string& manifest_text = trees.second.at("manifest.json");
+  EXPECT_EQ(layout(Ordered::parse(manifest_text).dump(1) + "\n"), layout(manifest_text));
+  const std::string& coco_text = trees.second.at("annotations/keypoints_train.json");
+  EXPECT_EQ(layout(Ordered::parse(coco_text).dump()), layout(coco_text));
+
+  // Shards of packs, merged, equal the unsharded run; then a lost pack is redone.
+  const std::string sharded = ScratchDir("pack_sharded");
+  o.out = sharded;
+  for (int i = 0; i < 3; ++i) {
+    o.shard = {i, 3};
+    const DatasetRunStats stats = RunDataset(Source(), kConfig, kAsset, o);
+    EXPECT_EQ(stats.frames_written, i == 0 ? 10 : (i == 1 ? 8 : 5));  // packs 0+3, 1+4, 2
+  }
+  MergeDataset(sharded);
+  auto tree = Tree(sharded);
+  tree.erase("data.yaml");
+  auto expected = trees.second;
+  expected.erase("data.yaml");
+  EXPECT_TRUE(tree == expected);
+  fs::remove(sharded + "/gt/000010.jsonl");
+  try {
+    MergeDataset(sharded);
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), sharded + "/gt/000010.jsonl");
+    EXPECT_NE(std::string(e.what()).find("frames 10..14"), std::string::npos) << e.what();
+  }
+  o.shard = {};
+  o.existing = ExistingOutput::kResume;
+  const DatasetRunStats resumed = RunDataset(Source(), kConfig, kAsset, o);
+  EXPECT_EQ(resumed.frames_written, 5);
+  EXPECT_EQ(resumed.frames_skipped, kFrames - 5);
+  tree = Tree(sharded);
+  tree.erase("data.yaml");
+  EXPECT_TRUE(tree == expected);
+
+  // A torn line names the pack and the line.
+  std::string text = ReadFile(sharded + "/gt/000005.jsonl");
+  text.insert(text.find('\n') + 10, "#");
+  WriteTextAtomically(sharded + "/gt/000005.jsonl", text);
+  try {
+    MergeDataset(sharded);
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), sharded + "/gt/000005.jsonl");
+    EXPECT_EQ(e.line(), 2);
+  }
+}
+
+// `detect`'s reader finds the frames of a packed dataset in order and reads each line.
+TEST(Dataset, PackedFramesAreFoundAndRead) {
+  const std::string packed = ScratchDir("pack_found");
+  DatasetOptions o = SmallOptions(packed, 12);
+  o.labels_only = true;
+  o.formats = {true, false, false};
+  o.pack = 4;
+  RunDataset(Source(), kConfig, kAsset, o);
+  const std::vector<FrameFiles> frames = FindFrames(packed);
+  ASSERT_EQ(frames.size(), 12u);
+  for (std::int64_t k = 0; k < 12; ++k) {
+    EXPECT_EQ(frames[k].name, FrameName(k, 12));
+    EXPECT_EQ(frames[k].labels_line, k % 4 + 1);
+    EXPECT_EQ(ReadFrameLabels(frames[k]).frame, k);
+  }
+  EXPECT_EQ(ReadFrameLabels(frames[2]).frame, 2);  // out of order: the pack read again
+}
+
 TEST(Dataset, RefusesNonEmptyOrForeignDirectories) {
   const std::string out = ScratchDir("refuse");
   DatasetOptions o = SmallOptions(out, 2);
@@ -260,6 +387,10 @@ TEST(Dataset, ShardAndFormatParsing) {
   const Shard s{1, 3};
   EXPECT_TRUE(s.Owns(4));
   EXPECT_FALSE(s.Owns(5));
+  EXPECT_TRUE(s.Owns(10, 10));  // packs of 10: pack 1
+  EXPECT_TRUE(s.Owns(19, 10));
+  EXPECT_FALSE(s.Owns(20, 10));
+  EXPECT_TRUE(s.Owns(49, 10));  // pack 4
   const DatasetFormats f = ParseDatasetFormats("kitti,yolo");
   EXPECT_TRUE(f.yolo && f.kitti && !f.coco);
   EXPECT_THROW(ParseDatasetFormats("yolo,voc"), std::invalid_argument);

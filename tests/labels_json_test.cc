@@ -404,6 +404,40 @@ TEST(LabelsJsonTest, LayoutIsNlohmannsDumpWithIndentOne) {
   EXPECT_EQ(ReferenceToJson(labels), expected);
 }
 
+// The one-line layout (a line of a JSON Lines pack) is the indented text without its line
+// breaks and indentation, which is nlohmann's dump() of the same tree; it reads back the same.
+TEST(LabelsJsonTest, OneLineLayoutIsTheIndentedTextCompacted) {
+  std::mt19937_64 rng(99);
+  for (int i = 0; i < 500; ++i) {
+    const FrameLabels labels = AnyLabels(rng);
+    const std::string indented = FrameLabelsToJson(labels);
+    const std::string line = FrameLabelsToJson(labels, JsonLayout::kOneLine);
+    ASSERT_EQ(line.find('\n'), std::string::npos) << i;
+    ASSERT_TRUE(SameTree(Json::parse(line), Json::parse(indented))) << i;
+    // Strip the layout from the indented text outside strings: the same bytes.
+    std::string stripped;
+    bool in_string = false;
+    for (std::size_t c = 0; c < indented.size(); ++c) {
+      const char ch = indented[c];
+      if (in_string) {
+        stripped += ch;
+        if (ch == '\\') stripped += indented[++c];
+        if (ch == '"') in_string = false;
+        continue;
+      }
+      if (ch == '"') in_string = true;
+      if (ch == '\n' || ch == ' ') continue;
+      stripped += ch;
+    }
+    ASSERT_EQ(line, stripped) << i;
+    ASSERT_TRUE(SameLabels(FrameLabelsFromJson(line), FrameLabelsFromJson(indented))) << i;
+  }
+  FrameLabels empty;
+  empty.scene = "oval";
+  EXPECT_EQ(FrameLabelsToJson(empty, JsonLayout::kOneLine),
+            Json::parse(FrameLabelsToJson(empty)).dump());
+}
+
 TEST(LabelsJsonTest, RoundTripsEveryDoubleBitForBit) {
   std::mt19937_64 rng(7);
   for (int i = 0; i < 1500; ++i) {

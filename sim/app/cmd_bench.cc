@@ -179,8 +179,9 @@ void BM_Labels(benchmark::State& state) {
 // End-to-end dataset generation from scenarios/random_default.yaml into a scratch directory:
 // sampling, placing, labelling, rendering (unless labels-only), encoding, writing every file
 // atomically and the final manifest and split files. Frames per second over the whole run,
-// setup (stages, ray tables) included.
-void BM_Dataset(benchmark::State& state, bool labels_only, std::int64_t frames) {
+// setup (stages, ray tables) included. `pack` > 1: labels files of that many frames, COCO
+// alone as the format (YOLO's and KITTI's are a file per frame by definition).
+void BM_Dataset(benchmark::State& state, bool labels_only, std::int64_t frames, int pack) {
   const std::string config = Path("scenarios/random_default.yaml");
   const std::string asset = Path("assets/eav24/eav24.glb");
   const CarAsset car = LoadCarAsset(asset);
@@ -195,8 +196,9 @@ void BM_Dataset(benchmark::State& state, bool labels_only, std::int64_t frames) 
               .string();
   o.num_frames = frames;
   o.seed = 1;
-  o.formats.yolo = true;
+  o.formats.yolo = pack == 1;
   o.formats.coco = true;
+  o.pack = pack;
   o.labels_only = labels_only;
   o.jpeg_quality = 95;
   o.existing = ExistingOutput::kForce;
@@ -286,11 +288,17 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
       });
   add("dataset", "Dataset frames per second end to end: 1920x1080 JPEG q95 images, and labels only",
       [] {
-        benchmark::RegisterBenchmark("dataset/images_1080p_jpeg95", BM_Dataset, false, 120)
+        benchmark::RegisterBenchmark("dataset/images_1080p_jpeg95", BM_Dataset, false, 120, 1)
             ->Unit(benchmark::kSecond)
             ->Iterations(1)
             ->UseRealTime();
-        benchmark::RegisterBenchmark("dataset/labels_only", BM_Dataset, true, 40000)
+        benchmark::RegisterBenchmark("dataset/labels_only_files_per_frame", BM_Dataset, true, 40000,
+                                     1)
+            ->Unit(benchmark::kSecond)
+            ->Iterations(1)
+            ->UseRealTime();
+        benchmark::RegisterBenchmark("dataset/labels_only_packed_1000", BM_Dataset, true, 200000,
+                                     1000)
             ->Unit(benchmark::kSecond)
             ->Iterations(1)
             ->UseRealTime();

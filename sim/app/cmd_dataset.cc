@@ -40,6 +40,7 @@ struct DatasetArgs {
   bool kitti_crop = false;
   std::string kitti_box = "amodal";
   int threads = 0;
+  int pack = 1;
   std::string merge_dir;
 };
 
@@ -70,6 +71,7 @@ void RunDatasetCommand(const DatasetArgs& a) {
   o.render.shadows = !a.no_shadows;
   o.kitti.crop = a.kitti_crop;
   o.threads = a.threads;
+  o.pack = a.pack;
   o.existing = a.resume  ? ExistingOutput::kResume
                : a.force ? ExistingOutput::kForce
                          : ExistingOutput::kRefuse;
@@ -148,7 +150,12 @@ void RegisterDatasetCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--seed", a->seed, "Seed of every random draw")->capture_default_str();
   cmd->add_option("--format", a->format, "Formats: any of yolo,kitti,coco")->capture_default_str();
   cmd->add_option("--out", a->out, "Output directory");
-  cmd->add_option("--shard", a->shard, "This process's shard i/N (frames k with k mod N = i)")
+  cmd->add_option("--shard", a->shard,
+                  "This process's shard i/N (frames k with k mod N = i; with --pack, packs)")
+      ->capture_default_str();
+  cmd->add_option("--pack", a->pack,
+                  "Frames per labels file: N > 1 writes gt/PPPPPP.jsonl, N labels.json per "
+                  "file, one per line (for long labels-only runs)")
       ->capture_default_str();
   cmd->add_flag("--resume", a->resume, "Complete an interrupted run: redo only unfinished frames");
   cmd->add_flag("--force", a->force, "Delete the output directory's contents first");

@@ -2,6 +2,7 @@
 # rigid transforms). Links Eigen and OpenCV only, so the detector can depend on it.
 add_library(sparksim_geometry
   src/camera.cc
+  src/json_writer.cc
   src/keypoints.cc
   src/labels.cc
 )

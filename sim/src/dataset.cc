@@ -3,27 +3,31 @@
 #include <embree3/rtcore_config.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
 #include <OpenImageIO/oiioversion.h>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <exception>
 #include <filesystem>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <opencv2/core/version.hpp>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
 #include "sparksim/coco_format.h"
 #include "sparksim/error.h"
 #include "sparksim/file_util.h"
+#include "sparksim/geometry/json_writer.h"
+#include "sparksim/geometry/random.h"
 #include "sparksim/image_io.h"
 #include "sparksim/labeler.h"
 #include "sparksim/overlay.h"
-#include "sparksim/geometry/random.h"
 #include "sparksim/stage.h"
 #include "sparksim/yolo_format.h"
 
@@ -77,6 +81,7 @@ Json RunConfigJson(const FrameSource& source, const std::string& source_file,
   j["overlay"] = o.overlay;
   j["jpeg_quality"] = o.jpeg_quality;
   j["resolution_scale"] = o.resolution_scale;
+  j["pack"] = o.pack;
   j["kitti"] = {{"crop", o.kitti.crop},
                 {"crop_width", o.kitti.crop_width},
                 {"crop_height", o.kitti.crop_height},
@@ -105,13 +110,13 @@ std::int64_t TmpFileFrame(const std::string& filename) {
 
 // Removes the temporary files a killed run left behind: those of this shard's frames, and
 // (unsharded) every other one.
-void RemoveStaleTemporaries(const std::string& out, const Shard& shard) {
+void RemoveStaleTemporaries(const std::string& out, const Shard& shard, int pack) {
   for (const auto& entry : fs::recursive_directory_iterator(out)) {
     if (!entry.is_regular_file()) continue;
     const std::string name = entry.path().filename().string();
     if (name.rfind(kTmpPrefix, 0) != 0) continue;
     const std::int64_t frame = TmpFileFrame(name);
-    if (shard.count == 1 || (frame >= 0 && shard.Owns(frame))) fs::remove(entry.path());
+    if (shard.count == 1 || (frame >= 0 && shard.Owns(frame, pack))) fs::remove(entry.path());
   }
 }
 
@@ -147,7 +152,7 @@ void PrepareOutput(const DatasetOptions& o, const std::string& config_text) {
     }
     CheckInput(o.existing == ExistingOutput::kResume || o.shard.count > 1, o.out, 0, "--out",
                "is not empty: pass --resume to complete it or --force to start again");
-    RemoveStaleTemporaries(o.out, o.shard);
+    RemoveStaleTemporaries(o.out, o.shard, o.pack);
   }
   fs::create_directories(o.out);
   if (!fs::exists(config_path)) WriteTextAtomically(config_path, config_text);
@@ -160,6 +165,34 @@ struct Workspace {
   RenderResult image;
   RenderResult kitti_image;
 };
+
+// What the merge needs of a frame: its manifest record and, for COCO, its image prepared.
+struct MergeFrame {
+  std::string split, scene;
+  double time_s = 0.0;
+  std::size_t cars = 0;
+  int in_view = 0;
+  CocoKeypointsWriter::PreparedImage coco;
+};
+
+MergeFrame MakeMergeFrame(const FrameLabels& labels, std::int64_t k, std::int64_t num_frames,
+                          const CocoKeypointsWriter* coco) {
+  MergeFrame f;
+  f.split = labels.split;
+  f.scene = labels.scene;
+  f.time_s = labels.time_s;
+  f.cars = labels.cars.size();
+  for (const CarLabel& c : labels.cars) f.in_view += c.in_view ? 1 : 0;
+  if (coco) {
+    f.coco = coco->Prepare(
+        k + 1, "images/" + labels.split + "/" + FrameName(k, num_frames) + ".jpg", labels);
+  }
+  return f;
+}
+
+// MergeDataset, with the frames this process has just written given in `known` (moved out):
+// only the others are read back.
+std::int64_t Merge(const std::string& out, std::vector<std::optional<MergeFrame>>* known);
 
 }  // namespace
 
@@ -219,6 +252,7 @@ void DatasetOptions::Check() const {
     throw std::invalid_argument("--shard: needs 0 <= i < N");
   }
   if (threads < 0) throw std::invalid_argument("--threads: must be >= 0");
+  if (pack < 1 || pack > 100000) throw std::invalid_argument("--pack: must be in 1..100000");
   kitti.Check();
   render.Check();
 }
@@ -229,6 +263,13 @@ std::string FrameName(std::int64_t frame, std::int64_t num_frames) {
   std::string s = std::to_string(frame);
   if (static_cast<int>(s.size()) < digits) s.insert(0, digits - s.size(), '0');
   return s;
+}
+
+LabelsLocation FrameLabelsLocation(std::int64_t frame, std::int64_t num_frames, int pack,
+                                   const std::string& dir) {
+  if (pack <= 1) return {dir + "/" + FrameName(frame, num_frames) + ".json", 0};
+  const std::int64_t first = frame / pack * pack;
+  return {dir + "/" + FrameName(first, num_frames) + ".jsonl", static_cast<int>(frame - first) + 1};
 }
 
 std::string FrameImageDescription(const std::string& scene, std::uint64_t seed, std::int64_t frame,
@@ -268,18 +309,23 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
   const std::string config_text = RunConfigJson(source, source_file, asset_path, o).dump(2) + "\n";
   PrepareOutput(o, config_text);
 
-  // The frames this run produces.
-  std::vector<std::int64_t> frames;
+  // The packs (frames, unpacked) this run produces, by their first frame.
+  std::vector<std::int64_t> packs;
   DatasetRunStats stats;
-  for (std::int64_t k = 0; k < o.num_frames; ++k) {
-    if (!o.shard.Owns(k)) continue;
-    const std::string gt = Join(o.out, "gt/" + FrameName(k, o.num_frames) + ".json");
+  const auto pack_size = [&](std::int64_t first) {
+    return std::min<std::int64_t>(o.pack, o.num_frames - first);
+  };
+  for (std::int64_t first = 0; first < o.num_frames; first += o.pack) {
+    if (!o.shard.Owns(first, o.pack)) continue;
+    const std::string gt = Join(o.out, FrameLabelsLocation(first, o.num_frames, o.pack).file);
     if (o.existing == ExistingOutput::kResume && fs::exists(gt)) {
-      ++stats.frames_skipped;
+      stats.frames_skipped += pack_size(first);
       continue;
     }
-    frames.push_back(k);
+    packs.push_back(first);
   }
+  const bool packed = o.pack > 1;
+  const JsonLayout layout = packed ? JsonLayout::kOneLine : JsonLayout::kIndented;
 
   const CarAsset car = LoadCarAsset(asset_path);
   CameraConfig camera = source.camera();
@@ -299,7 +345,15 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
 
   tbb::enumerable_thread_specific<Workspace> workspaces;
   std::atomic<std::int64_t> cars_labelled{0};
-  const auto process = [&](std::int64_t k) {
+  // An unsharded run merges at its end: what it needs of the frames written now is kept.
+  std::vector<std::optional<MergeFrame>> known;
+  if (o.shard.count == 1) known.resize(static_cast<std::size_t>(o.num_frames));
+  const CocoKeypointsWriter coco_preparer;
+  // One frame: every file but its labels.json (and KITTI's), whose text it returns.
+  struct FrameText {
+    std::string gt, kitti_gt;
+  };
+  const auto process = [&](std::int64_t k) -> FrameText {
     Workspace& ws = workspaces.local();
     const FramePlan plan = source.Plan(k, o.seed);
     CheckInput(plan.scene >= 0 && plan.scene < static_cast<int>(scenes.size()), source_file, 0,
@@ -317,6 +371,7 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
     }
     const World& world = stage.world();
     const std::string name = FrameName(k, o.num_frames);
+    FrameText text;
     const auto fill = [&](FrameLabels& labels) {
       labels.seed = o.seed;
       labels.frame = k;
@@ -368,36 +423,74 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
                           KittiLabelText(kitti, o.kitti.box));
       WriteTextAtomically(Join(o.out, "kitti/calib/" + name + ".txt"),
                           KittiCalibText(kitti_intrinsics, cam_from_vehicle));
-      WriteTextAtomically(Join(o.out, "kitti/gt/" + name + ".json"), FrameLabelsToJson(kitti));
+      text.kitti_gt = FrameLabelsToJson(kitti, layout);
     }
     std::int64_t in_view = 0;
     for (const CarLabel& c : labels.cars) in_view += c.in_view ? 1 : 0;
     cars_labelled += in_view;
-    // Last: the frame's completion mark.
-    WriteTextAtomically(Join(o.out, "gt/" + name + ".json"), FrameLabelsToJson(labels));
+    text.gt = FrameLabelsToJson(labels, layout);
+    if (!known.empty()) {
+      known[static_cast<std::size_t>(k)] =
+          MakeMergeFrame(labels, k, o.num_frames, o.formats.coco ? &coco_preparer : nullptr);
+    }
+    return text;
   };
 
-  // Frames run in parallel, each on its thread's workspace; a frame's own parallel work
-  // (rendering) is isolated so that a waiting thread never starts another frame on the same
-  // workspace.
+  // Packs run in parallel, and the frames of a pack too, each frame on its thread's
+  // workspace; a frame's own parallel work (rendering) is isolated so that a waiting thread
+  // never starts another frame on the same workspace. The labels files come last: a pack's
+  // completion mark.
+  const auto run_pack = [&](std::int64_t first) {
+    const std::int64_t n = pack_size(first);
+    std::vector<FrameText> texts(static_cast<std::size_t>(n));
+    tbb::parallel_for(
+        tbb::blocked_range<std::int64_t>(0, n, 1),
+        [&](const tbb::blocked_range<std::int64_t>& range) {
+          for (std::int64_t i = range.begin(); i != range.end(); ++i) {
+            tbb::this_task_arena::isolate([&] { texts[i] = process(first + i); });
+          }
+        },
+        tbb::simple_partitioner());
+    const auto write = [&](const std::string& dir, std::string FrameText::*member) {
+      const std::string path =
+          Join(o.out, FrameLabelsLocation(first, o.num_frames, o.pack, dir).file);
+      if (!packed) {
+        WriteTextAtomically(path, texts[0].*member);
+        return;
+      }
+      std::size_t size = 0;
+      for (const FrameText& t : texts) size += (t.*member).size() + 1;
+      std::string lines;
+      lines.reserve(size);
+      for (const FrameText& t : texts) {
+        lines += t.*member;
+        lines += '\n';
+      }
+      WriteTextAtomically(path, lines);
+    };
+    if (o.formats.kitti) write("kitti/gt", &FrameText::kitti_gt);
+    write("gt", &FrameText::gt);
+  };
   tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, frames.size(), 1),
+      tbb::blocked_range<std::size_t>(0, packs.size(), 1),
       [&](const tbb::blocked_range<std::size_t>& range) {
-        for (std::size_t i = range.begin(); i != range.end(); ++i) {
-          tbb::this_task_arena::isolate([&] { process(frames[i]); });
-        }
+        for (std::size_t i = range.begin(); i != range.end(); ++i) run_pack(packs[i]);
       },
       tbb::simple_partitioner());
-  stats.frames_written = static_cast<std::int64_t>(frames.size());
+  for (const std::int64_t first : packs) stats.frames_written += pack_size(first);
   stats.cars_labelled = cars_labelled;
   if (o.shard.count == 1) {
-    MergeDataset(o.out);
+    Merge(o.out, &known);
     stats.finalized = true;
   }
   return stats;
 }
 
-std::int64_t MergeDataset(const std::string& out) {
+std::int64_t MergeDataset(const std::string& out) { return Merge(out, nullptr); }
+
+namespace {
+
+std::int64_t Merge(const std::string& out, std::vector<std::optional<MergeFrame>>* known) {
   const std::string config_path = Join(out, "dataset.json");
   CheckInput(fs::exists(config_path), out, 0, "dataset.json",
              "not a dataset directory (no dataset.json)");
@@ -420,62 +513,133 @@ std::int64_t MergeDataset(const std::string& out) {
   }
   const bool labels_only = get("labels_only").get<bool>();
   const bool overlay = get("overlay").get<bool>();
+  const int pack = config.value("pack", 1);  // absent in datasets written before packs
+  CheckInput(pack >= 1, config_path, 0, "pack", "must be >= 1");
 
   std::map<std::string, std::vector<std::string>> split_frames;
   std::map<std::string, CocoKeypointsWriter> coco;
-  Json records = Json::array();
-  // Frames are read in parallel, a chunk at a time (bounded memory), and consumed in order.
-  constexpr std::int64_t kChunk = 4096;
-  std::vector<FrameLabels> chunk;
-  for (std::int64_t k = 0; k < num_frames; ++k) {
-    const std::string name = FrameName(k, num_frames);
-    if (k % kChunk == 0) {
-      const std::int64_t n = std::min(kChunk, num_frames - k);
-      chunk.assign(static_cast<std::size_t>(n), FrameLabels{});
-      for (std::int64_t i = 0; i < n; ++i) {  // the first missing frame, deterministically
-        const std::string gt = Join(out, "gt/" + FrameName(k + i, num_frames) + ".json");
-        CheckInput(fs::exists(gt), gt, 0, "",
-                   "frame " + std::to_string(k + i) +
-                       " is missing: run the remaining shards, or the run again with --resume");
+  // The manifest's per-frame records (the files are derived from the name and split).
+  std::vector<MergeFrame> records;
+  records.reserve(static_cast<std::size_t>(num_frames));
+  // Frames are read and parsed in parallel (those this process wrote are known already), a
+  // unit (a pack, or 64 frame files) at a time, and consumed in order (bounded memory: a few
+  // units in flight). A unit's error is raised when its turn comes, so the first bad frame in
+  // frame order is the one reported.
+  struct Unit {
+    std::int64_t first = 0, count = 0;
+    std::vector<MergeFrame> frames;
+    std::exception_ptr error;
+  };
+  const CocoKeypointsWriter coco_preparer;
+  const auto parse = [&](Unit& u) {
+    u.frames.resize(static_cast<std::size_t>(u.count));
+    const auto missing = [&](const std::string& gt, std::int64_t frame) {
+      return InputError(
+          gt, 0, "",
+          (pack > 1 ? "the pack of frames " + std::to_string(frame) + ".." +
+                          std::to_string(std::min(frame + pack, num_frames) - 1)
+                    : "frame " + std::to_string(frame)) +
+              " is missing: run the remaining shards, or the run again with --resume");
+    };
+    const auto take = [&](std::int64_t i, const FrameLabels& labels) {
+      u.frames[static_cast<std::size_t>(i)] =
+          MakeMergeFrame(labels, u.first + i, num_frames, formats.coco ? &coco_preparer : nullptr);
+    };
+    std::vector<char> got(static_cast<std::size_t>(u.count), 0);
+    if (known) {  // frames this process wrote: all of a pack, or per frame
+      bool all = true;
+      for (std::int64_t i = 0; i < u.count; ++i) {
+        std::optional<MergeFrame>& f = (*known)[static_cast<std::size_t>(u.first + i)];
+        if (f) {
+          u.frames[static_cast<std::size_t>(i)] = std::move(*f);
+          f.reset();
+          got[static_cast<std::size_t>(i)] = 1;
+        } else {
+          all = false;
+        }
       }
-      tbb::parallel_for(std::int64_t{0}, n, [&](std::int64_t i) {
-        const std::string gt = Join(out, "gt/" + FrameName(k + i, num_frames) + ".json");
+      if (all) return;
+    }
+    if (pack == 1) {
+      for (std::int64_t i = 0; i < u.count; ++i) {
+        if (got[static_cast<std::size_t>(i)]) continue;
+        const std::string gt = Join(out, FrameLabelsLocation(u.first + i, num_frames, 1).file);
+        if (!fs::exists(gt)) throw missing(gt, u.first + i);
         try {
-          chunk[i] = FrameLabelsFromJson(ReadFile(gt));
+          take(i, FrameLabelsFromJson(ReadFile(gt)));
         } catch (const std::invalid_argument& e) {
           throw InputError(gt, 0, "", e.what());
         }
-      });
+      }
+      return;
     }
-    const FrameLabels& labels = chunk[static_cast<std::size_t>(k % kChunk)];
-    const std::string& split = labels.split;
-    split_frames[split].push_back(name);
-    int in_view = 0;
-    for (const CarLabel& c : labels.cars) in_view += c.in_view ? 1 : 0;
-    Json files = Json::array();
-    files.push_back("gt/" + name + ".json");
-    const std::string image = "images/" + split + "/" + name + ".jpg";
-    if (!labels_only && (formats.yolo || formats.coco)) files.push_back(image);
-    if (formats.yolo) files.push_back("labels/" + split + "/" + name + ".txt");
-    if (overlay) files.push_back("overlays/" + split + "/" + name + ".jpg");
-    if (formats.kitti) {
-      if (!labels_only) files.push_back("kitti/image_2/" + name + ".png");
-      files.push_back("kitti/label_2/" + name + ".txt");
-      files.push_back("kitti/calib/" + name + ".txt");
-      files.push_back("kitti/gt/" + name + ".json");
+    const std::string gt = Join(out, FrameLabelsLocation(u.first, num_frames, pack).file);
+    if (!fs::exists(gt)) throw missing(gt, u.first);
+    const std::string text = ReadFile(gt);
+    std::size_t begin = 0;
+    for (std::int64_t i = 0; i < u.count; ++i) {
+      const std::size_t end = text.find('\n', begin);
+      const int line = static_cast<int>(i) + 1;
+      if (end == std::string::npos) {
+        throw InputError(gt, line, "",
+                         "the pack ends after " + std::to_string(i) + " of its " +
+                             std::to_string(u.count) + " frames");
+      }
+      FrameLabels labels;
+      try {
+        labels = FrameLabelsFromJson(text.substr(begin, end - begin));
+        if (labels.frame != u.first + i) {
+          throw InputError(
+              gt, line, "frame",
+              "is " + std::to_string(labels.frame) + ", expected " + std::to_string(u.first + i));
+        }
+        take(i, labels);
+      } catch (const std::invalid_argument& e) {
+        throw InputError(gt, line, "", e.what());
+      }
+      begin = end + 1;
     }
-    if (formats.coco) coco[split].AddImage(k + 1, image, labels);
-    Json r;
-    r["frame"] = k;
-    r["name"] = name;
-    r["split"] = split;
-    r["scene"] = labels.scene;
-    r["time_s"] = labels.time_s;
-    r["cars"] = labels.cars.size();
-    r["cars_in_view"] = in_view;
-    r["files"] = std::move(files);
-    records.push_back(std::move(r));
-  }
+    CheckInput(begin == text.size(), gt, static_cast<int>(u.count) + 1, "",
+               "the pack holds more than its " + std::to_string(u.count) + " frames");
+  };
+  const std::int64_t unit_frames = pack > 1 ? pack : 64;
+  std::int64_t next = 0;
+  tbb::parallel_pipeline(
+      static_cast<std::size_t>(2 * tbb::this_task_arena::max_concurrency() + 2),
+      tbb::make_filter<void, std::shared_ptr<Unit>>(
+          tbb::filter_mode::serial_in_order,
+          [&](tbb::flow_control& fc) -> std::shared_ptr<Unit> {
+            if (next >= num_frames) {
+              fc.stop();
+              return nullptr;
+            }
+            auto u = std::make_shared<Unit>();
+            u->first = next;
+            u->count = std::min(unit_frames, num_frames - next);
+            next += u->count;
+            return u;
+          }) &
+          tbb::make_filter<std::shared_ptr<Unit>, std::shared_ptr<Unit>>(
+              tbb::filter_mode::parallel,
+              [&](std::shared_ptr<Unit> u) {
+                try {
+                  parse(*u);
+                } catch (...) {
+                  u->error = std::current_exception();
+                }
+                return u;
+              }) &
+          tbb::make_filter<std::shared_ptr<Unit>, void>(
+              tbb::filter_mode::serial_in_order, [&](std::shared_ptr<Unit> u) {
+                if (u->error) std::rethrow_exception(u->error);
+                for (std::int64_t i = 0; i < u->count; ++i) {
+                  MergeFrame& f = u->frames[static_cast<std::size_t>(i)];
+                  split_frames[f.split].push_back(FrameName(u->first + i, num_frames));
+                  if (formats.coco) coco[f.split].Add(std::move(f.coco));
+                  f.coco = {};
+                  records.push_back(std::move(f));
+                }
+              }));
 
   std::vector<std::string> splits;
   for (const char* s : kSplits) {
@@ -487,8 +651,9 @@ std::int64_t MergeDataset(const std::string& out) {
     WriteTextAtomically(Join(out, "splits/" + split + ".txt"), list);
     if (formats.kitti) WriteTextAtomically(Join(out, "kitti/ImageSets/" + split + ".txt"), list);
     if (formats.coco) {
-      WriteTextAtomically(Join(out, "annotations/keypoints_" + split + ".json"),
-                          coco.at(split).ToJson());
+      const std::vector<std::string> pieces = coco.at(split).ToJsonPieces();
+      const std::vector<std::string_view> views(pieces.begin(), pieces.end());
+      WriteTextAtomically(Join(out, "annotations/keypoints_" + split + ".json"), views);
     }
   }
   if (formats.yolo) {
@@ -516,20 +681,74 @@ std::int64_t MergeDataset(const std::string& out) {
     }
     WriteTextAtomically(Join(out, "data.yaml"), yaml);
   }
-  Json manifest;
-  manifest["format"] = "sparksim-dataset-manifest";
-  manifest["version"] = 1;
-  manifest["versions"] = {{"sparksim", SPARKSIM_VERSION},
-                          {"embree", RTC_VERSION_STRING},
-                          {"opencv", CV_VERSION},
-                          {"openimageio", OIIO_VERSION_STRING}};
-  manifest["config"] = config;
+  // manifest.json in nlohmann's dump(1) layout, written straight (millions of records).
+  Json header;
+  header["format"] = "sparksim-dataset-manifest";
+  header["version"] = 1;
+  header["versions"] = {{"sparksim", SPARKSIM_VERSION},
+                        {"embree", RTC_VERSION_STRING},
+                        {"opencv", CV_VERSION},
+                        {"openimageio", OIIO_VERSION_STRING}};
+  header["config"] = config;
   Json counts;
   for (const auto& [split, names] : split_frames) counts[split] = names.size();
-  manifest["split_counts"] = counts;
-  manifest["frames"] = std::move(records);
-  WriteTextAtomically(Join(out, "manifest.json"), manifest.dump(1) + "\n");
+  header["split_counts"] = counts;
+  JsonWriter w(8192 + 256 * records.size(), 1);
+  w.BeginObject();
+  for (auto it = header.begin(); it != header.end(); ++it) {
+    w.Key(it.key());
+    WriteJsonValue(w, it.value());
+  }
+  w.Key("frames");
+  w.BeginArray();
+  for (std::int64_t k = 0; k < num_frames; ++k) {
+    const MergeFrame& r = records[static_cast<std::size_t>(k)];
+    const std::string name = FrameName(k, num_frames);
+    const LabelsLocation gt = FrameLabelsLocation(k, num_frames, pack);
+    w.BeginObject();
+    w.Key("frame");
+    w.Integer(k);
+    w.Key("name");
+    w.PlainString(name);
+    w.Key("split");
+    w.String(r.split);
+    w.Key("scene");
+    w.String(r.scene);
+    w.Key("time_s");
+    w.Double(r.time_s);
+    w.Key("cars");
+    w.Integer(r.cars);
+    w.Key("cars_in_view");
+    w.Integer(r.in_view);
+    w.Key("files");
+    w.BeginArray();
+    w.String(gt.file);
+    if (!labels_only && (formats.yolo || formats.coco)) {
+      w.String("images/" + r.split + "/" + name + ".jpg");
+    }
+    if (formats.yolo) w.String("labels/" + r.split + "/" + name + ".txt");
+    if (overlay) w.String("overlays/" + r.split + "/" + name + ".jpg");
+    if (formats.kitti) {
+      if (!labels_only) w.PlainString("kitti/image_2/" + name + ".png");
+      w.PlainString("kitti/label_2/" + name + ".txt");
+      w.PlainString("kitti/calib/" + name + ".txt");
+      w.PlainString(FrameLabelsLocation(k, num_frames, pack, "kitti/gt").file);
+    }
+    w.EndArray();
+    if (gt.line > 0) {  // the frame's line in its gt pack
+      w.Key("gt_line");
+      w.Integer(gt.line);
+    }
+    w.EndObject();
+  }
+  w.EndArray();
+  w.EndObject();
+  std::string text = std::move(w).Finish();
+  text += '\n';
+  WriteTextAtomically(Join(out, "manifest.json"), text);
   return num_frames;
 }
+
+}  // namespace
 
 }  // namespace sparksim

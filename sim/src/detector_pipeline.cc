@@ -178,12 +178,7 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
     std::unique_ptr<DetectorPipeline>& pipeline = pipelines.local();
     if (!pipeline) pipeline = first ? std::move(first) : MakePipeline(options);
     FrameFiles& f = frames[i];
-    FrameLabels labels;
-    try {
-      labels = FrameLabelsFromJson(ReadFile(f.labels_path));
-    } catch (const std::invalid_argument& e) {
-      throw InputError(f.labels_path, 0, "", e.what());
-    }
+    FrameLabels labels = ReadFrameLabels(f);
     if (f.image_path.empty() && !labels.split.empty()) {
       f.image_path = DatasetImagePath(run.frames_dir, labels.split, f.name);
     }

@@ -1,14 +1,14 @@
 #include "sparksim/file_util.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
 
+#include <algorithm>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "sparksim/error.h"
 
@@ -33,6 +33,10 @@ void WriteFileAtomically(const std::string& path,
 }
 
 void WriteTextAtomically(const std::string& path, std::string_view contents) {
+  WriteTextAtomically(path, std::span<const std::string_view>(&contents, 1));
+}
+
+void WriteTextAtomically(const std::string& path, std::span<const std::string_view> pieces) {
   // The hot path of dataset generation (several small files per frame): plain POSIX calls,
   // and the parent directory is created only when it is missing.
   namespace fs = std::filesystem;
@@ -47,19 +51,21 @@ void WriteTextAtomically(const std::string& path, std::string_view contents) {
   if (fd < 0) {
     throw std::runtime_error("cannot write " + tmp.string() + ": " + std::strerror(errno));
   }
-  const char* data = contents.data();
-  std::size_t left = contents.size();
-  while (left > 0) {
-    const ssize_t n = ::write(fd, data, left);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      const int err = errno;
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      throw std::runtime_error("cannot write " + tmp.string() + ": " + std::strerror(err));
+  for (const std::string_view contents : pieces) {
+    const char* data = contents.data();
+    std::size_t left = contents.size();
+    while (left > 0) {
+      const ssize_t n = ::write(fd, data, left);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {
+        const int err = errno;
+        ::close(fd);
+        ::unlink(tmp.c_str());
+        throw std::runtime_error("cannot write " + tmp.string() + ": " + std::strerror(err));
+      }
+      data += n;
+      left -= static_cast<std::size_t>(n);
     }
-    data += n;
-    left -= static_cast<std::size_t>(n);
   }
   if (::close(fd) != 0 || ::rename(tmp.c_str(), target.c_str()) != 0) {
     const int err = errno;
@@ -69,11 +75,33 @@ void WriteTextAtomically(const std::string& path, std::string_view contents) {
 }
 
 std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "", "cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  // One read into a string of the file's size (labels packs are megabytes; a stream copies
+  // them twice).
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw InputError(path, 0, "", "cannot open file");
+  struct stat st {};
+  std::string text;
+  if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode))
+    text.resize(static_cast<std::size_t>(st.st_size));
+  std::size_t size = 0;
+  char more[4096];  // past the expected size (a growing file, or no size known)
+  for (;;) {
+    const bool full = size == text.size();
+    const ssize_t n =
+        full ? ::read(fd, more, sizeof(more)) : ::read(fd, text.data() + size, text.size() - size);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int err = errno;
+      ::close(fd);
+      throw InputError(path, 0, "", std::string("cannot read file: ") + std::strerror(err));
+    }
+    if (n == 0) break;
+    if (full) text.append(more, static_cast<std::size_t>(n));
+    size += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+  text.resize(size);
+  return text;
 }
 
 }  // namespace sparksim

@@ -1,9 +1,11 @@
 #include "sparksim/frame_dir.h"
 
 #include <algorithm>
+#include <cstring>
 #include <filesystem>
 
 #include "sparksim/error.h"
+#include "sparksim/file_util.h"
 
 namespace sparksim {
 namespace {
@@ -30,28 +32,77 @@ std::vector<FrameFiles> FindFrames(const std::string& dir) {
   CheckInput(fs::is_directory(root), dir, 0, "", "not a directory");
   std::vector<FrameFiles> frames;
   if (fs::exists(root / "labels.json")) {
-    frames.push_back({"", (root / "labels.json").string(), RenderedImage(root)});
+    frames.push_back({"", (root / "labels.json").string(), 0, RenderedImage(root)});
     return frames;
   }
   if (fs::is_directory(root / "gt")) {
     for (const fs::directory_entry& e : fs::directory_iterator(root / "gt")) {
-      if (e.path().extension() != ".json") continue;
       // The image path needs the split, which is in the labels: filled by the reader.
-      frames.push_back({e.path().stem().string(), e.path().string(), ""});
+      const std::string stem = e.path().stem().string();
+      if (e.path().extension() == ".json") {
+        frames.push_back({stem, e.path().string(), 0, ""});
+      } else if (e.path().extension() == ".jsonl") {
+        // A pack named after its first frame; its lines are the following frames, named with
+        // as many digits.
+        CheckInput(!stem.empty() && std::all_of(stem.begin(), stem.end(), ::isdigit),
+                   e.path().string(), 0, "", "a pack's name is its first frame's number");
+        const std::string text = ReadFile(e.path().string());
+        const std::int64_t first = std::stoll(stem);
+        int line = 0;
+        for (const char* p = text.data(); p < text.data() + text.size(); ++p) {
+          p = static_cast<const char*>(std::memchr(p, '\n', text.data() + text.size() - p));
+          if (!p) break;
+          std::string name = std::to_string(first + line);
+          if (name.size() < stem.size()) name.insert(0, stem.size() - name.size(), '0');
+          frames.push_back({name, e.path().string(), ++line, ""});
+        }
+      }
     }
   } else {
     for (const fs::directory_entry& e : fs::directory_iterator(root)) {
       if (e.is_directory() && fs::exists(e.path() / "labels.json")) {
-        frames.push_back({e.path().filename().string(), (e.path() / "labels.json").string(),
+        frames.push_back({e.path().filename().string(), (e.path() / "labels.json").string(), 0,
                           RenderedImage(e.path())});
       }
     }
   }
   CheckInput(!frames.empty(), dir, 0, "",
-             "no frames: expected labels.json, NNNNNN/labels.json or gt/NNNNNN.json");
+             "no frames: expected labels.json, NNNNNN/labels.json, gt/NNNNNN.json or "
+             "gt/PPPPPP.jsonl");
   std::sort(frames.begin(), frames.end(),
             [](const FrameFiles& a, const FrameFiles& b) { return a.name < b.name; });
   return frames;
+}
+
+FrameLabels ReadFrameLabels(const FrameFiles& frame) {
+  std::string text;
+  if (frame.labels_line == 0) {
+    text = ReadFile(frame.labels_path);
+  } else {
+    // The last pack this thread read, split into lines.
+    thread_local std::string pack_path;
+    thread_local std::vector<std::string> lines;
+    if (pack_path != frame.labels_path) {
+      pack_path.clear();
+      lines.clear();
+      const std::string all = ReadFile(frame.labels_path);
+      for (std::size_t begin = 0; begin < all.size();) {
+        std::size_t end = all.find('\n', begin);
+        if (end == std::string::npos) end = all.size();
+        lines.push_back(all.substr(begin, end - begin));
+        begin = end + 1;
+      }
+      pack_path = frame.labels_path;
+    }
+    CheckInput(frame.labels_line <= static_cast<int>(lines.size()), frame.labels_path,
+               frame.labels_line, "", "the pack has fewer lines");
+    text = lines[static_cast<std::size_t>(frame.labels_line - 1)];
+  }
+  try {
+    return FrameLabelsFromJson(text);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(frame.labels_path, frame.labels_line, "", e.what());
+  }
 }
 
 }  // namespace sparksim

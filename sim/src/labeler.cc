@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numbers>
 #include <stdexcept>
 
@@ -83,27 +84,120 @@ Labeler::HullShape Labeler::MakeHullShape(const std::vector<Eigen::Vector3d>& ve
     shape.points.push_back(vertices[v]);
   }
   for (const auto& e : hull.edges) shape.edges.push_back({remap[e[0]], remap[e[1]]});
+  Eigen::AlignedBox3d bounds;
+  for (const Eigen::Vector3d& p : shape.points) bounds.extend(p);
+  shape.centre = bounds.center();
+  for (const Eigen::Vector3d& p : shape.points) {
+    shape.radius = std::max(shape.radius, (p - shape.centre).norm());
+  }
+  if (!hull.exact || hull.faces.empty()) return shape;
+  // Face planes, and the faces on either side of each edge.
+  std::map<std::array<int, 2>, std::array<int, 2>> faces_of_edge;
+  for (std::size_t f = 0; f < hull.faces.size(); ++f) {
+    const auto& face = hull.faces[f];
+    const Eigen::Vector3d a = vertices[face[0]], b = vertices[face[1]], c = vertices[face[2]];
+    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+    shape.planes.emplace_back(n.x(), n.y(), n.z(), n.dot(a));
+    for (int k = 0; k < 3; ++k) {
+      std::array<int, 2> e = {remap[face[k]], remap[face[(k + 1) % 3]]};
+      if (e[0] > e[1]) std::swap(e[0], e[1]);
+      auto [it, inserted] = faces_of_edge.try_emplace(e, std::array<int, 2>{-1, -1});
+      (it->second[0] < 0 ? it->second[0] : it->second[1]) = static_cast<int>(f);
+    }
+  }
+  for (const auto& e : shape.edges) {
+    const auto it = faces_of_edge.find(e[0] < e[1] ? e : std::array<int, 2>{e[1], e[0]});
+    if (it == faces_of_edge.end() || it->second[1] < 0) {  // not a closed hull: no contours
+      shape.planes.clear();
+      shape.edge_faces.clear();
+      return shape;
+    }
+    shape.edge_faces.push_back(it->second);
+  }
   return shape;
 }
 
 std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const Camera& camera,
                                                   const Eigen::Isometry3d& cam_from_car) const {
   const double near = options_.near_plane_m;
+  std::vector<Eigen::Vector2d> image_points;
+  const bool distorted =
+      std::any_of(camera.intrinsics().dist.begin(), camera.intrinsics().dist.end(),
+                  [](double d) { return d != 0.0; });
+  const auto sample_edge = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    const double step = options_.edge_step_per_depth * std::min(a.z(), b.z());
+    const int pieces = static_cast<int>(std::ceil((b - a).norm() / step));
+    for (int s = 1; s < pieces; ++s) {
+      image_points.push_back(ProjectForSilhouette(camera, a + (b - a) * (double(s) / pieces)));
+    }
+  };
+
+  // The contour, when the hull's bounding sphere is in front of the near plane: the edges
+  // whose faces turn opposite ways (or one edge-on) to the camera centre. Only their vertices
+  // are transformed and projected.
+  if (!shape.edge_faces.empty() && (cam_from_car * shape.centre).z() - shape.radius >= near) {
+    const Eigen::Vector3d eye = cam_from_car.inverse().translation();
+    // Scratch reused per thread (referenced once: each thread_local access costs a lookup).
+    struct Scratch {
+      std::vector<signed char> side;
+      std::vector<int> contour, vertex_slot;
+      std::vector<Eigen::Vector3d> cam;
+    };
+    thread_local Scratch scratch;
+    std::vector<signed char>& side = scratch.side;
+    std::vector<int>& contour = scratch.contour;
+    std::vector<int>& vertex_slot = scratch.vertex_slot;
+    std::vector<Eigen::Vector3d>& cam = scratch.cam;
+    side.resize(shape.planes.size());
+    signed char* const face_side = side.data();  // no reload of the vector per iteration
+    const Eigen::Vector4d* const planes = shape.planes.data();
+    for (std::size_t f = 0; f < shape.planes.size(); ++f) {
+      const double d = planes[f].head<3>().dot(eye) - planes[f].w();
+      face_side[f] = static_cast<signed char>((d > 1e-9) - (d < -1e-9));
+    }
+    contour.clear();
+    cam.clear();
+    image_points.reserve(256);
+    vertex_slot.assign(shape.points.size(), -1);
+    bool in_model = true;
+    const auto slot = [&](int v) {
+      if (vertex_slot[v] < 0) {
+        vertex_slot[v] = static_cast<int>(cam.size());
+        cam.push_back(cam_from_car * shape.points[v]);
+        const Projection proj = camera.Project(cam.back());
+        in_model = in_model && proj.in_model;
+        image_points.push_back(proj.uv);
+      }
+      return vertex_slot[v];
+    };
+    for (std::size_t i = 0; i < shape.edges.size(); ++i) {
+      const auto& f = shape.edge_faces[i];
+      if (face_side[f[0]] == face_side[f[1]] && face_side[f[0]] != 0) continue;
+      contour.push_back(slot(shape.edges[i][0]));
+      contour.push_back(slot(shape.edges[i][1]));
+    }
+    if (in_model && !contour.empty()) {
+      if (distorted) {
+        for (std::size_t i = 0; i < contour.size(); i += 2) {
+          sample_edge(cam[contour[i]], cam[contour[i + 1]]);
+        }
+      }
+      return image_points;
+    }
+    image_points.clear();  // beyond the lens model: every vertex and edge, below
+  }
+
   std::vector<Eigen::Vector3d> cam(shape.points.size());
   double max_z = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < shape.points.size(); ++i) {
     cam[i] = cam_from_car * shape.points[i];
     max_z = std::max(max_z, cam[i].z());
   }
-  std::vector<Eigen::Vector2d> image_points;
   if (max_z < near) return image_points;  // entirely behind the camera
   image_points.reserve(cam.size() * 2);
   for (const Eigen::Vector3d& p : cam) {
     if (p.z() >= near) image_points.push_back(ProjectForSilhouette(camera, p));
   }
-  const bool distorted =
-      std::any_of(camera.intrinsics().dist.begin(), camera.intrinsics().dist.end(),
-                  [](double d) { return d != 0.0; });
   for (const auto& e : shape.edges) {
     Eigen::Vector3d a = cam[e[0]];
     Eigen::Vector3d b = cam[e[1]];
@@ -113,12 +207,7 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
       image_points.push_back(ProjectForSilhouette(camera, cut));
       (a.z() < near ? a : b) = cut;
     }
-    if (!distorted) continue;
-    const double step = options_.edge_step_per_depth * std::min(a.z(), b.z());
-    const int pieces = static_cast<int>(std::ceil((b - a).norm() / step));
-    for (int s = 1; s < pieces; ++s) {
-      image_points.push_back(ProjectForSilhouette(camera, a + (b - a) * (double(s) / pieces)));
-    }
+    if (distorted) sample_edge(a, b);
   }
   return image_points;
 }
@@ -257,7 +346,14 @@ CarLabel Labeler::LabelCar(const World& world, const Camera& camera,
     for (const HullShape& part : part_hulls_) {
       const std::vector<Eigen::Vector2d> part_points =
           ProjectHull(part, camera, label.cam_from_car);
-      if (!part_points.empty()) clip_to_image(part_points, nullptr, clipped);
+      Eigen::AlignedBox2d part_box;
+      for (const Eigen::Vector2d& p : part_points) part_box.extend(p);
+      if (part_box.isEmpty() || part_box.intersection(image).isEmpty()) continue;  // outside
+      if (image.contains(part_box)) {  // inside: its silhouette's box, unclipped
+        clipped.extend(part_box);
+        continue;
+      }
+      clip_to_image(part_points, nullptr, clipped);
     }
     clipped = clipped.intersection(image);
     label.in_view = !clipped.isEmpty() && clipped.volume() > 0.0;

@@ -12,6 +12,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "sparksim/geometry/json_writer.h"
+
 namespace sparksim {
 namespace {
 
@@ -37,257 +39,7 @@ double RadFromDeg(double deg) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Writing. labels.json is written straight into a string, in the layout of nlohmann's
-// dump(1): one value per line, one space of indentation per level, `"key": value`, `[]` and
-// `{}` for empty containers, no trailing newline. Integers are decimal. Doubles are the
-// shortest text that reads back to the same double (std::to_chars), laid out like nlohmann
-// lays out its own shortest digits: a fraction or ".0" below 1e15 (`1371.0`, `0.35`,
-// `0.0001`), an exponent otherwise (`1e-05`, `1.5e+20`); non-finite values are written as
-// null, like nlohmann. The text is dump(1)'s byte for byte except where nlohmann's Grisu2
-// prints a longer (equally exact) form of a double, about one double in 2500.
-
-// RFC 3629 UTF-8 (what nlohmann accepts when it dumps or parses a string).
-bool IsValidUtf8(std::string_view s) {
-  std::size_t i = 0;
-  while (i < s.size()) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    if (c < 0x80) {
-      ++i;
-      continue;
-    }
-    std::size_t len = 0;
-    unsigned char lo = 0x80, hi = 0xBF;  // range of the second byte
-    if (c >= 0xC2 && c <= 0xDF) {
-      len = 2;
-    } else if (c >= 0xE0 && c <= 0xEF) {
-      len = 3;
-      if (c == 0xE0) lo = 0xA0;  // no overlong forms
-      if (c == 0xED) hi = 0x9F;  // no surrogates
-    } else if (c >= 0xF0 && c <= 0xF4) {
-      len = 4;
-      if (c == 0xF0) lo = 0x90;  // no overlong forms
-      if (c == 0xF4) hi = 0x8F;  // nothing above U+10FFFF
-    } else {
-      return false;
-    }
-    if (s.size() - i < len) return false;
-    const auto c1 = static_cast<unsigned char>(s[i + 1]);
-    if (c1 < lo || c1 > hi) return false;
-    for (std::size_t k = 2; k < len; ++k) {
-      const auto ck = static_cast<unsigned char>(s[i + k]);
-      if (ck < 0x80 || ck > 0xBF) return false;
-    }
-    i += len;
-  }
-  return true;
-}
-
-// Writes `v` at `p` and returns the end; `p` needs 40 characters of room. nlohmann writes its
-// shortest digits in fixed notation when the decimal point falls within the first 15 digits
-// (1e-4 <= |v| < 1e15, with ".0" for whole numbers) and in to_chars' scientific notation
-// otherwise. The range is decided on the value (the same, parsing being monotonic), and the
-// digits always come from to_chars' scientific notation, its cheapest.
-char* FormatDouble(char* p, double v) {
-  if (!std::isfinite(v)) {
-    std::memcpy(p, "null", 4);
-    return p + 4;
-  }
-  if (std::signbit(v)) {
-    *p++ = '-';
-    v = -v;
-  }
-  if (v < 1e15 && v == std::trunc(v)) {  // whole numbers, zero included: the integer and ".0"
-    p = std::to_chars(p, p + 16, static_cast<std::uint64_t>(v)).ptr;
-    *p++ = '.';
-    *p++ = '0';
-    return p;
-  }
-  if (!(v >= 1e-4 && v < 1e15))
-    return std::to_chars(p, p + 30, v, std::chars_format::scientific).ptr;
-  // d[.dddd]e(+|-)XX: n in [-3, 15] is the position of the decimal point after the first digit
-  // (an exponent of two digits); k > n digits, as v is not whole.
-  char sci[48] = {};
-  const char* const end = std::to_chars(sci, sci + 32, v, std::chars_format::scientific).ptr;
-  const int exp10 = 10 * (end[-2] - '0') + (end[-1] - '0');
-  const int n = (end[-3] == '-' ? -exp10 : exp10) + 1;
-  const int k = end - sci > 5 ? static_cast<int>(end - sci) - 5 : 1;
-  if (n <= 0) {  // 0.[000]digits
-    std::memcpy(p, "0.000000", 8);
-    p += 2 - n;
-    *p = sci[0];
-    std::memcpy(p + 1, sci + 2, 16);  // fixed-size copies, trimmed by the returned end
-    return p + k;
-  }
-  *p = sci[0];  // dig.its
-  std::memcpy(p + 1, sci + 2, 16);
-  p += n;
-  *p = '.';
-  std::memcpy(p + 1, sci + n + 1, 16);
-  return p + 1 + (k - n);
-}
-
-class JsonWriter {
- public:
-  explicit JsonWriter(std::size_t capacity)
-      : text_(capacity, '\0'), p_(text_.data()), end_(p_ + text_.size()) {}
-
-  std::string Finish() && {
-    text_.resize(static_cast<std::size_t>(p_ - text_.data()));
-    return std::move(text_);
-  }
-
-  void BeginObject() { Open('{'); }
-  void EndObject() { Close('}'); }
-  void BeginArray() { Open('['); }
-  void EndArray() { Close(']'); }
-
-  // A key of the current object; `key` needs no escaping.
-  void Key(std::string_view key) {
-    Reserve(key.size() + 4);
-    Separate();
-    *p_++ = '"';
-    Put(key);
-    *p_++ = '"';
-    *p_++ = ':';
-    *p_++ = ' ';
-    after_key_ = true;
-  }
-
-  void Double(double v) {
-    BeginValue(kMaxNumber);
-    p_ = FormatDouble(p_, v);
-  }
-  template <typename Int>
-  void Integer(Int v) {
-    BeginValue(kMaxNumber);
-    p_ = std::to_chars(p_, p_ + kMaxNumber, v).ptr;
-  }
-  void Bool(bool v) {
-    BeginValue(5);
-    Put(v ? std::string_view("true") : std::string_view("false"));
-  }
-  void Null() {
-    BeginValue(4);
-    Put("null");
-  }
-  // A string that needs no escaping.
-  void PlainString(std::string_view s) {
-    BeginValue(s.size() + 2);
-    *p_++ = '"';
-    Put(s);
-    *p_++ = '"';
-  }
-  // Any valid UTF-8 string: escapes '"', '\' and the control characters, like nlohmann.
-  void String(std::string_view s) {
-    BeginValue(6 * s.size() + 2);
-    *p_++ = '"';
-    for (const char ch : s) {
-      const auto c = static_cast<unsigned char>(ch);
-      if (c >= 0x20 && c != '"' && c != '\\') {
-        *p_++ = ch;
-        continue;
-      }
-      *p_++ = '\\';
-      switch (c) {
-        case '"':
-          *p_++ = '"';
-          break;
-        case '\\':
-          *p_++ = '\\';
-          break;
-        case '\b':
-          *p_++ = 'b';
-          break;
-        case '\f':
-          *p_++ = 'f';
-          break;
-        case '\n':
-          *p_++ = 'n';
-          break;
-        case '\r':
-          *p_++ = 'r';
-          break;
-        case '\t':
-          *p_++ = 't';
-          break;
-        default:
-          *p_++ = 'u';
-          *p_++ = '0';
-          *p_++ = '0';
-          *p_++ = "0123456789abcdef"[c >> 4];
-          *p_++ = "0123456789abcdef"[c & 0xF];
-      }
-    }
-    *p_++ = '"';
-  }
-
- private:
-  static constexpr std::size_t kMaxNumber = 40;
-
-  // Room for `n` characters after a separator and the indentation (and for the 16 spaces that
-  // Indent() copies at once).
-  void Reserve(std::size_t n) {
-    n += static_cast<std::size_t>(std::max(depth_, 16)) + 2;
-    if (static_cast<std::size_t>(end_ - p_) < n) Grow(n);
-  }
-  void Grow(std::size_t n) {
-    const auto used = static_cast<std::size_t>(p_ - text_.data());
-    text_.resize(std::max(2 * text_.size(), used + n));
-    p_ = text_.data() + used;
-    end_ = text_.data() + text_.size();
-  }
-  void Put(std::string_view s) {
-    std::memcpy(p_, s.data(), s.size());
-    p_ += s.size();
-  }
-  void Indent() {
-    if (depth_ <= 16) {
-      std::memcpy(p_, "                ", 16);  // one fixed-size store
-    } else {
-      std::memset(p_, ' ', static_cast<std::size_t>(depth_));
-    }
-    p_ += depth_;
-  }
-  // The line break and indentation before an element (none at the root, none after a key).
-  void Separate() {
-    if (depth_ == 0) return;
-    if (!first_) *p_++ = ',';
-    *p_++ = '\n';
-    first_ = false;
-    Indent();
-  }
-  void BeginValue(std::size_t n) {
-    Reserve(n);
-    if (after_key_) {
-      after_key_ = false;
-    } else {
-      Separate();
-    }
-  }
-  void Open(char c) {
-    BeginValue(1);
-    *p_++ = c;
-    ++depth_;
-    first_ = true;
-  }
-  void Close(char c) {
-    Reserve(1);
-    --depth_;
-    if (!first_) {  // an empty container stays on one line: [] or {}
-      *p_++ = '\n';
-      Indent();
-    }
-    *p_++ = c;
-    first_ = false;  // the enclosing container now has an element
-  }
-
-  std::string text_;
-  char* p_;
-  char* end_;
-  int depth_ = 0;
-  bool first_ = false;  // nothing written yet in the innermost open container
-  bool after_key_ = false;
-};
+// Writing (JsonWriter: nlohmann's dump(1) layout, or dump()'s).
 
 void WriteMatrix(JsonWriter& w, const Eigen::Isometry3d& t) {
   w.BeginArray();
@@ -723,7 +475,7 @@ int KittiOccludedLevel(double occlusion) {
   return 2;
 }
 
-std::string FrameLabelsToJson(const FrameLabels& labels) {
+std::string FrameLabelsToJson(const FrameLabels& labels, JsonLayout layout) {
   if (!IsValidUtf8(labels.scene))
     throw std::invalid_argument("labels.json: 'scene' is not valid UTF-8");
   if (!IsValidUtf8(labels.split))
@@ -731,7 +483,8 @@ std::string FrameLabelsToJson(const FrameLabels& labels) {
   const CameraIntrinsics& c = labels.camera;
   // About 2.5 KB per car; the writer grows if needed.
   JsonWriter w(1024 + 3072 * labels.cars.size() + 32 * c.dist.size() +
-               6 * (labels.scene.size() + labels.split.size()));
+                   6 * (labels.scene.size() + labels.split.size()),
+               layout == JsonLayout::kOneLine ? -1 : 1);
   w.BeginObject();
   w.Key("frame");
   w.Integer(labels.frame);

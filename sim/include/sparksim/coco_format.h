@@ -30,12 +30,14 @@
 // - Deterministic: fixed key order, no dates; numbers are written with full double precision.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <set>
 #include <string>
+#include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "sparksim/geometry/json_writer.h"
+#include "sparksim/geometry/keypoints.h"
 #include "sparksim/geometry/labels.h"
 
 namespace sparksim {
@@ -58,16 +60,48 @@ class CocoKeypointsWriter {
   // keypoints (vis > 0) lie outside the image.
   void AddImage(std::int64_t image_id, const std::string& file_name, const FrameLabels& labels);
 
+  // AddImage in two steps: Prepare (checks and converts the labels; const, so images can be
+  // prepared in parallel) and Add (in image order; throws on a repeated image_id).
+  struct PreparedImage;
+  PreparedImage Prepare(std::int64_t image_id, const std::string& file_name,
+                        const FrameLabels& labels) const;
+  void Add(PreparedImage image);
+
   int num_images() const { return static_cast<int>(images_.size()); }
   int num_annotations() const { return static_cast<int>(annotations_.size()); }
 
-  // The whole file; indent < 0 writes it compactly (nlohmann::json::dump).
+  // The whole file in nlohmann's dump(indent) layout; indent < 0 writes it compactly. The
+  // second form gives it in pieces to be written one after the other (the annotations of a
+  // one-line file are rendered in parallel, in chunks).
   std::string ToJson(int indent = -1) const;
+  std::vector<std::string> ToJsonPieces(int indent = -1) const;
 
  private:
+  struct Image {
+    std::int64_t id;
+    std::string file_name;
+    int width, height;
+  };
+  struct Annotation {
+    std::int64_t image_id;
+    std::array<double, 4> bbox;                // x, y, w, h
+    std::array<double, 2 * kNumKeypoints> uv;  // with the offset; unused for vis 0
+    std::array<int, kNumKeypoints> vis;
+    int num_keypoints;
+  };
+
+ public:
+  struct PreparedImage {
+    Image image;
+    std::vector<Annotation> annotations;
+  };
+
+ private:
+  void WriteAnnotation(JsonWriter& w, std::size_t index) const;  // id: index + 1
+
   CocoOptions options_;
-  nlohmann::ordered_json images_ = nlohmann::ordered_json::array();
-  nlohmann::ordered_json annotations_ = nlohmann::ordered_json::array();
+  std::vector<Image> images_;
+  std::vector<Annotation> annotations_;  // ids 1, 2, ... in this order
   std::set<std::int64_t> image_ids_;
 };
 

@@ -9,12 +9,16 @@
 //   dataset.json                      the run's configuration; resumed runs and shards must match
 //   gt/NNNNNN.json                    labels.json of the camera image (distortion included);
 //                                     written last: the frame's completion mark
+//   gt/PPPPPP.jsonl                   with --pack N > 1 instead: the labels.json of frames
+//                                     PPPPPP .. PPPPPP + N - 1, one per line (nlohmann's dump()
+//                                     layout); written last: the pack's completion mark
 //   images/{split}/NNNNNN.jpg         the camera image                       (yolo, coco)
 //   labels/{split}/NNNNNN.txt         YOLO-pose labels                        (yolo)
 //   overlays/{split}/NNNNNN.jpg       the image with its labels drawn         (--overlay)
 //   kitti/image_2/NNNNNN.png          the rectified (pinhole) image, optionally cropped (kitti)
 //   kitti/label_2/NNNNNN.txt, kitti/calib/NNNNNN.txt
-//   kitti/gt/NNNNNN.json              labels.json of the rectified camera     (kitti)
+//   kitti/gt/NNNNNN.json              labels.json of the rectified camera     (kitti; packed
+//                                     as kitti/gt/PPPPPP.jsonl with --pack)
 // and, once every frame is complete (at the end of an unsharded run, or by MergeDataset):
 //   manifest.json                     configuration, seed, versions, per-frame records
 //   splits/{split}.txt                frame names per split
@@ -46,8 +50,9 @@ DatasetFormats ParseDatasetFormats(const std::string& text);
 struct Shard {
   int index = 0;  // 0 .. count - 1
   int count = 1;
-  // Frame k belongs to shard k mod count (interleaved, so shards get equal work).
-  bool Owns(std::int64_t frame) const { return frame % count == index; }
+  // Frame k belongs to shard k mod count (interleaved, so shards get equal work); with packs
+  // of `pack` frames, pack p = k / pack belongs to shard p mod count.
+  bool Owns(std::int64_t frame, int pack = 1) const { return (frame / pack) % count == index; }
 };
 
 // "i/N" -> Shard; std::invalid_argument otherwise.
@@ -71,6 +76,9 @@ struct DatasetOptions {
   KittiOptions kitti;             // rectified camera, crop, 2D box source
   RenderOptions render;           // spp, edge_spp, adaptive, shadows (seed, exposure and
                                   // supersample_boxes are set per frame)
+  int pack = 1;  // frames per labels file: 1 writes gt/NNNNNN.json per frame, N > 1 writes
+                 // gt/PPPPPP.jsonl per N frames (for labels-only runs of many frames: a file
+                 // per frame costs more than labelling it); at most 100,000
   Shard shard;
   ExistingOutput existing = ExistingOutput::kRefuse;
   int threads = 0;  // worker threads, 0: all cores
@@ -98,6 +106,15 @@ std::int64_t MergeDataset(const std::string& out);
 
 // The zero-padded frame name (at least 6 digits; more when num_frames needs them).
 std::string FrameName(std::int64_t frame, std::int64_t num_frames);
+
+// Where frame `frame`'s labels are, relative to the output directory: `dir`/NNNNNN.json
+// (line 0: the whole file), or with packs `dir`/PPPPPP.jsonl and the frame's 1-based line.
+struct LabelsLocation {
+  std::string file;
+  int line = 0;
+};
+LabelsLocation FrameLabelsLocation(std::int64_t frame, std::int64_t num_frames, int pack,
+                                   const std::string& dir = "gt");
 
 // The anti-aliasing jitter seed of frame `frame` (datasets and `sparksim render` alike, so a
 // rendered frame equals its dataset image).

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -14,8 +15,10 @@ namespace sparksim {
 void WriteFileAtomically(const std::string& path,
                          const std::function<void(const std::string& tmp_path)>& write);
 
-// Writes `contents` to `path` atomically.
+// Writes `contents` to `path` atomically; the second form the concatenation of `pieces`
+// (large files assembled from parts, without copying them into one string).
 void WriteTextAtomically(const std::string& path, std::string_view contents);
+void WriteTextAtomically(const std::string& path, std::span<const std::string_view> pieces);
 
 // Reads a whole file; throws InputError naming the file when it cannot be read.
 std::string ReadFile(const std::string& path);

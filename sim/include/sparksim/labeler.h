@@ -75,10 +75,22 @@ class Labeler {
   struct HullShape {
     std::vector<Eigen::Vector3d> points;
     std::vector<std::array<int, 2>> edges;  // into points
+    // With an exact hull: each face's outward plane (n, d: n.x = d on the face), and the two
+    // faces of each edge. Empty otherwise.
+    std::vector<Eigen::Vector4d> planes;
+    std::vector<std::array<int, 2>> edge_faces;
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // a sphere holding every point
+    double radius = 0.0;
   };
   static HullShape MakeHullShape(const std::vector<Eigen::Vector3d>& vertices);
   // Image points bounding the projection of `shape` (near-plane clipped, edges sampled under
-  // distortion); empty when the shape is entirely behind the camera.
+  // distortion); empty when the shape is entirely behind the camera. When the whole hull is
+  // in front of the near plane (its bounding sphere is) and within the lens model, only its
+  // contour as seen from the
+  // camera centre is projected (the edges between a face turned towards the camera and one
+  // turned away): the silhouette's boundary is the image of the contour, the distortion maps
+  // the pinhole silhouette one to one, so the boundary bounds the box and the convex hull of
+  // the silhouette alike.
   std::vector<Eigen::Vector2d> ProjectHull(const HullShape& shape, const Camera& camera,
                                            const Eigen::Isometry3d& cam_from_car) const;
 
