@@ -4,6 +4,7 @@
 #include "sparksim/labeler.h"
 
 #include <cmath>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -298,6 +299,43 @@ TEST(LabelerTest, CarAlongsideTheCameraHasTheBoxOfItsVisiblePart) {
   EXPECT_NEAR(car.box2d[0], -0.5, 1e-9);
   for (int k = 0; k < 4; ++k) EXPECT_NEAR(car.box2d[k], (*car.box2d_visible)[k], 1.0) << k;
   EXPECT_LT(car.box2d[3] - car.box2d[1], 700.0);  // not the whole image height
+}
+
+// The box from the hull's contour equals the box from every hull vertex and edge (and the
+// truncation, for cars across the border), over random poses at 3-120 m, every heading, under
+// strong distortion and through a pinhole.
+TEST(LabelerTest, ContourSilhouetteGivesTheBoxOfTheWholeHull) {
+  World world(Ground(), Eav24().mesh);
+  LabelOptions full;
+  full.contour_silhouette = false;
+  const Labeler contour(Eav24()), every(Eav24(), full);
+  CameraIntrinsics strong = DefaultIntrinsics();
+  strong.dist = {-0.3, 0.09, 0.0, 0.0, 0.0};
+  CameraIntrinsics pinhole = DefaultIntrinsics();
+  pinhole.dist = {0.0, 0.0, 0.0, 0.0, 0.0};
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int in_view = 0, across = 0;
+  for (const CameraIntrinsics& in : {DefaultIntrinsics(), strong, pinhole}) {
+    const Camera camera(in);
+    for (int i = 0; i < 300; ++i) {
+      const double range = 3.0 + 117.0 * unit(rng);
+      world.SetCars(std::vector<Eigen::Isometry3d>{
+          CarPose(range, (unit(rng) - 0.5) * 2.4 * range, 2.0 * M_PI * unit(rng))});
+      const FrameLabels a = contour.Label(world, camera, WorldFromCam(0.66));
+      const FrameLabels b = every.Label(world, camera, WorldFromCam(0.66));
+      const CarLabel& ca = a.cars[0];
+      const CarLabel& cb = b.cars[0];
+      ASSERT_EQ(ca.in_view, cb.in_view) << i;
+      if (!ca.in_view) continue;
+      ++in_view;
+      across += ca.truncation > 0.0;
+      for (int k = 0; k < 4; ++k) ASSERT_NEAR(ca.box2d[k], cb.box2d[k], 0.01) << i << " " << k;
+      ASSERT_NEAR(ca.truncation, cb.truncation, 1e-4) << i;
+    }
+  }
+  EXPECT_GT(in_view, 500);
+  EXPECT_GT(across, 50);
 }
 
 TEST(LabelerTest, CarBehindTheCameraIsAllZeroAndFinite) {

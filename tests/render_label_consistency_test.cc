@@ -2,14 +2,20 @@
 // (1-3 cars at 5-120 m, every heading, lateral offsets across the track), each keypoint's
 // visibility is checked against the renderer's instance ids and depth at its pixel, and the
 // labels-only amodal box against the rendered mask of unoccluded cars.
+//
+// A visible keypoint's car must cover its pixel or one of the 8 around it (the 1 px border).
+// The id image samples pixel centres, which miss parts thinner than a pixel: wing endplates
+// (2 cm: 0.1 px at 100 m), the front wing seen edge-on, the top-camera dome. So coverage is
+// decided at 16 x 16 samples per pixel, by the renderer's own rays (the ray table at sub-pixel
+// positions); the centre-sampled id image alone is held to it within 60 m.
 #include <cmath>
 #include <numbers>
 
 #include <gtest/gtest.h>
 
 #include "sparksim/camera_io.h"
-#include "sparksim/labeler.h"
 #include "sparksim/geometry/random.h"
+#include "sparksim/labeler.h"
 #include "sparksim/stage.h"
 
 namespace sparksim {
@@ -19,13 +25,36 @@ std::string Source(const std::string& relative) {
   return std::string(SPARKSIM_SOURCE_DIR) + "/" + relative;
 }
 
-// Beyond this range the wing endplates (2 cm thick: 0.3 px at 80 m) and the top-camera dome
-// are thinner than a pixel, so the centre-sampled id image can miss them entirely even when
-// the keypoint on them is in plain view.
+// Within this range every part a keypoint lies on is wide enough for the centre-sampled id
+// image: the check holds on it alone.
 constexpr double kResolvableRange = 60.0;
 
+// Whether car `id` is the first thing hit by any of the renderer's rays at 16 x 16 sub-pixel
+// positions in the 3 x 3 pixels around (x, y).
+bool CarCoversNeighbourhood(const World& world, const RayTable& rays,
+                            const Eigen::Isometry3d& world_from_cam, int x, int y, int id) {
+  constexpr int kSub = 16;
+  const Eigen::Vector3f eye = world_from_cam.translation().cast<float>();
+  const Eigen::Matrix3f rotation = world_from_cam.linear().cast<float>();
+  for (int py = y - 1; py <= y + 1; ++py) {
+    for (int px = x - 1; px <= x + 1; ++px) {
+      for (int j = 0; j < kSub; ++j) {
+        for (int i = 0; i < kSub; ++i) {
+          const std::optional<Eigen::Vector3f> ray =
+              rays.Ray(px - 0.5 + (i + 0.5) / kSub, py - 0.5 + (j + 0.5) / kSub);
+          if (!ray) continue;
+          const std::optional<RayHit> hit = world.Intersect(
+              eye, (rotation * *ray).normalized(), 0.0f, std::numeric_limits<float>::infinity());
+          if (hit && hit->car + 1 == id) return true;
+        }
+      }
+    }
+  }
+  return false;
+}
+
 struct Tally {
-  int visible = 0, visible_ok = 0;
+  int visible = 0, visible_ok = 0, visible_covered = 0;
   int visible_near = 0, visible_near_ok = 0;
   int hidden_by_others = 0, hidden_by_others_ok = 0;
   int hidden_by_self = 0, hidden_by_self_ok = 0;
@@ -101,11 +130,16 @@ void RunScene(const std::string& scene_file, int frames, Tally& tally) {
             ++tally.visible_near;
             tally.visible_near_ok += car_here;
           }
+          // Where the pixel centres see no part of the car, the finer samples decide.
+          const bool covered =
+              car_here || CarCoversNeighbourhood(stage.world(), rays, world_from_cam, x, y, car.id);
+          tally.visible_covered += covered;
           if (!car_here) {
-            std::cout << "visible keypoint without its car within 1 px: " << scene_file << " frame "
-                      << frame << " car " << car.id << " "
+            std::cout << "visible keypoint without its car at the 3x3 pixel centres: " << scene_file
+                      << " frame " << frame << " car " << car.id << " "
                       << kKeypointNames[&kp - car.keypoints.data()] << " at " << kp.depth_m
-                      << " m\n";
+                      << " m; at 16x16 samples per pixel: " << (covered ? "covered" : "NOT covered")
+                      << "\n";
           }
         } else if (kp.occluder == Occluder::kSelf) {
           ++tally.hidden_by_self;
@@ -137,7 +171,8 @@ TEST(RenderLabelConsistencyTest, KeypointVisibilityAndBoxesAgreeWithTheImage) {
   RunScene("scenes/yas_marina_straight.yaml", 70, tally);
   RunScene("scenes/banked_oval.yaml", 70, tally);
   RunScene("scenes/esses.yaml", 70, tally);
-  std::cout << "visible " << tally.visible_ok << "/" << tally.visible << " (within "
+  std::cout << "visible: covered " << tally.visible_covered << "/" << tally.visible
+            << ", at pixel centres " << tally.visible_ok << "/" << tally.visible << " (within "
             << kResolvableRange << " m: " << tally.visible_near_ok << "/" << tally.visible_near
             << "), hidden by others " << tally.hidden_by_others_ok << "/" << tally.hidden_by_others
             << ", hidden by self " << tally.hidden_by_self_ok << "/" << tally.hidden_by_self
@@ -146,8 +181,9 @@ TEST(RenderLabelConsistencyTest, KeypointVisibilityAndBoxesAgreeWithTheImage) {
   ASSERT_GT(tally.hidden_by_self, 200);
   ASSERT_GT(tally.hidden_by_others, 20);
   ASSERT_GT(tally.boxes, 50);
-  // Every visible keypoint's pixel shows its own car (1 px border) where the car's parts are
-  // at least a pixel wide; beyond that, sub-pixel parts may fall between the pixel centres.
+  // Every visible keypoint's car covers its pixel (1 px border), at every range; the
+  // centre-sampled id image shows it too where the car's parts are at least a pixel wide.
+  EXPECT_EQ(tally.visible_covered, tally.visible);
   EXPECT_EQ(tally.visible_near_ok, tally.visible_near);
   EXPECT_GE(tally.visible_ok, 0.995 * tally.visible);
   // Occluded keypoints: something nearer covers their pixel, in at least 95% of cases.

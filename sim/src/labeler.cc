@@ -135,7 +135,8 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
   // The contour, when the hull's bounding sphere is in front of the near plane: the edges
   // whose faces turn opposite ways (or one edge-on) to the camera centre. Only their vertices
   // are transformed and projected.
-  if (!shape.edge_faces.empty() && (cam_from_car * shape.centre).z() - shape.radius >= near) {
+  if (options_.contour_silhouette && !shape.edge_faces.empty() &&
+      (cam_from_car * shape.centre).z() - shape.radius >= near) {
     const Eigen::Vector3d eye = cam_from_car.inverse().translation();
     // Scratch reused per thread (referenced once: each thread_local access costs a lookup).
     struct Scratch {

@@ -40,6 +40,8 @@ struct LabelOptions {
   double surface_tolerance_per_m = 2e-4;  // part proportional to the keypoint's distance
   double near_plane_m = 0.05;             // silhouette points closer than this are clipped
   double edge_step_per_depth = 0.05;      // hull-edge sampling step / depth (with distortion)
+  bool contour_silhouette = true;  // project the hull's contour only (false: every vertex and
+                                   // edge; the same box, slower; for tests)
 
   void Check() const;
 };
