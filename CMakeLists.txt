@@ -10,8 +10,11 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 # Floating-point results must not depend on the build: no -ffast-math, no FMA contraction
-# that differs between translation units.
-add_compile_options(-Wall -Wextra -Wno-unused-parameter -ffp-contract=off)
+# that differs between translation units. -fno-math-errno changes no value (nothing reads
+# errno) and -fno-trapping-math none either (no FP trap is ever enabled); together they let
+# sqrt be an instruction and branches become selects, so shading loops are vectorised.
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -ffp-contract=off -fno-math-errno
+                    -fno-trapping-math)
 
 # SPARKSIM_DETECTOR_ONLY builds and tests the detector alone (what a car's stack lifts): plain
 # geometry, the detector and its tests, with OpenCV, Eigen and nlohmann-json; no Embree,

@@ -198,6 +198,21 @@ add_test(NAME cli_dataset_scenario_labels_only
           --scenario ${SPARKSIM_SOURCE_DIR}/scenarios/car_train.yaml --labels-only --force
           --format yolo,kitti,coco --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb
           --out ${CLI_OUT}/dataset_scenario)
+# A packed labels-only dataset (--pack): 30 frames in packs of 8, read back by `detect`, which
+# writes one detections file per frame; a bad pack size is exit 2 naming --pack.
+add_test(NAME cli_dataset_packed_then_detect
+  COMMAND sh -c "\"$1\" dataset --random \"$2/scenarios/random_default.yaml\" --asset \"$3\" \
+--frames 30 --seed 9 --format coco --labels-only --pack 8 --force --out \"$4/ds\" && \
+test -s \"$4/ds/gt/000024.jsonl\" && test ! -e \"$4/ds/gt/000001.json\" && \
+\"$1\" detect --frames \"$4/ds\" --asset \"$3\" --force --out \"$4/det\" && \
+test \"$(ls \"$4/det/detections\" | wc -l)\" -eq 30"
+          sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR} ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb
+          ${CLI_OUT}/dataset_packed)
+add_test(NAME cli_dataset_bad_pack
+  COMMAND ${EXPECT} 2 "--pack" ${SPARKSIM_EXE} dataset
+          --random ${SPARKSIM_SOURCE_DIR}/scenarios/random_default.yaml --frames 3 --format coco
+          --labels-only --pack 0 --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb
+          --out ${CLI_OUT}/bad_pack)
 # `sparksim render --random R --seed S --frame K` renders exactly the dataset's image of frame K.
 add_test(NAME cli_render_random_frame_equals_dataset_image
   COMMAND sh -c "\"$1\" dataset --random \"$2/scenarios/random_default.yaml\" --asset \"$3\" \

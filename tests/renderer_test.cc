@@ -148,6 +148,40 @@ TEST(RendererTest, SupersampleBoxesForceEdgeSamplingInside) {
   EXPECT_EQ(boxed.stats.primary_rays, plain.stats.primary_rays + 12 * 12 * 16);
 }
 
+// A shadow's border on flat ground is neither an object, material nor depth edge: only the
+// luminance test (edge_luminance > 0) supersamples it; off by default. The samples map shows
+// which pixels were supersampled.
+TEST(RendererTest, LuminanceEdgesSupersampleAShadowBorder) {
+  const Camera camera(CameraIntrinsics{320, 180, 228.5, 228.5, 159.5, 89.5, {}});
+  const RayTable table(camera);
+  TriangleMesh ground;
+  AddGroundSquare(ground, 2000.0f);
+  // A high plate that shades the ground in front of the camera, seen by no pixel (above the
+  // camera, behind it): the sun is straight overhead.
+  TriangleMesh scene = ground;
+  AddBox(scene, Eigen::Vector3f(8.0f, -2.0f, 30.0f), Eigen::Vector3f(12.0f, 2.0f, 30.1f));
+  World world(scene, TriangleMesh{});
+  Lighting lighting;
+  lighting.haze_per_m = 0.0f;
+  lighting.sun_direction = Eigen::Vector3f::UnitZ();
+  RenderOptions options;
+  const ShadingTables shading = UniformShading(scene.triangles.size(), 0);
+  const RenderResult off = Render(world, table, WorldFromCam(), shading, lighting, options);
+  options.edge_luminance = 0.03f;
+  const RenderResult on = Render(world, table, WorldFromCam(), shading, lighting, options);
+  // Off: the horizon is the only edge. On: the border of the 4 x 4 m shadow too (about 90 px
+  // wide, 6 rows tall at 8-12 m).
+  EXPECT_GT(on.stats.edge_pixels, off.stats.edge_pixels + 150);
+  EXPECT_EQ(off.samples.at(160, 105), 1);
+  EXPECT_EQ(on.samples.at(160, 105), 1);  // inside the shadow: no step
+  int supersampled = 0;
+  for (int y = 0; y < 180; ++y) {
+    for (int x = 0; x < 320; ++x) supersampled += on.samples.at(x, y) == options.edge_spp;
+  }
+  EXPECT_EQ(static_cast<std::uint64_t>(supersampled), on.stats.edge_pixels);
+  EXPECT_EQ(on.samples.at(160, 10), 1);  // the sky
+}
+
 TEST(RendererTest, InstanceMaskBoxMatchesProjectedVertices) {
   const Camera camera(StrongBarrel());
   const RayTable table(camera);

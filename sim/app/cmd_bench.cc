@@ -129,6 +129,111 @@ void BM_RawPrimaryRays(benchmark::State& state) {
       benchmark::Counter(rays, benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// Every primary ray of the frame as the renderer traces it: the pixel centres in packets of
+// 4x4 pixels, then the stratified samples of each supersampled pixel (the adaptive AA's
+// choice, read from RenderResult::samples) in packets of 16. Positions in image coordinates.
+struct PrimaryPackets {
+  std::vector<std::array<float, 16>> u, v;
+  std::vector<int> lanes;
+  std::size_t rays = 0;
+};
+
+const PrimaryPackets& FramePrimaryPackets() {
+  static const PrimaryPackets packets = [] {
+    RenderFixture& f = Fixture3();
+    const RenderOptions options;
+    const RenderResult r = Render(f.stage.world(), f.rays, f.world_from_cam, f.stage.shading(),
+                                  f.stage.lighting(), options);
+    const int w = f.rays.width(), h = f.rays.height();
+    PrimaryPackets p;
+    const auto add = [&](const float* u, const float* v, int n) {
+      std::array<float, 16> pu{}, pv{};
+      std::copy(u, u + n, pu.begin());
+      std::copy(v, v + n, pv.begin());
+      p.u.push_back(pu);
+      p.v.push_back(pv);
+      p.lanes.push_back(n);
+      p.rays += static_cast<std::size_t>(n);
+    };
+    for (int by = 0; by < h; by += 4) {
+      for (int bx = 0; bx < w; bx += 4) {
+        float u[16], v[16];
+        int n = 0;
+        for (int j = 0; j < 4 && by + j < h; ++j) {
+          for (int i = 0; i < 4 && bx + i < w; ++i, ++n) {
+            u[n] = static_cast<float>(bx + i);
+            v[n] = static_cast<float>(by + j);
+          }
+        }
+        add(u, v, n);
+      }
+    }
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const int n = r.samples.at(x, y);
+        if (n <= 1) continue;
+        std::vector<float> u(n), v(n);
+        StratifiedSamplePositions(x, y, n, options.seed, static_cast<std::uint64_t>(y) * w + x,
+                                  u.data(), v.data());
+        for (int start = 0; start < n; start += 16) {
+          add(&u[start], &v[start], std::min(16, n - start));
+        }
+      }
+    }
+    return p;
+  }();
+  return packets;
+}
+
+// All of the frame's primary rays (FramePrimaryPackets) traced bare: ray generation from the
+// ray table and traversal, no shading, no shadow rays, both cores.
+template <bool kPacket>
+void BM_RawAllPrimaryRays(benchmark::State& state) {
+  RenderFixture& f = Fixture3();
+  const PrimaryPackets& packets = FramePrimaryPackets();
+  const Eigen::Matrix3f rot = f.world_from_cam.linear().cast<float>();
+  const Eigen::Vector3f eye = f.world_from_cam.translation().cast<float>();
+  std::atomic<std::uint64_t> hits{0};
+  for (auto _ : state) {
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, packets.lanes.size()), [&](const auto& range) {
+          std::uint64_t local = 0;
+          for (std::size_t k = range.begin(); k != range.end(); ++k) {
+            const int n = packets.lanes[k];
+            float x[16], y[16];
+            bool ok[16];
+            f.rays.Rays(packets.u[k].data(), packets.v[k].data(), n, x, y, ok);
+            if constexpr (kPacket) {
+              RayPacket16 p;
+              for (int i = 0; i < 16; ++i) {
+                const Eigen::Vector3f d = rot * Eigen::Vector3f(x[i % n], y[i % n], 1.0f);
+                p.ox[i] = eye.x(), p.oy[i] = eye.y(), p.oz[i] = eye.z();
+                p.dx[i] = d.x(), p.dy[i] = d.y(), p.dz[i] = d.z();
+                p.tnear[i] = 0.0f;
+                p.tfar[i] = std::numeric_limits<float>::infinity();
+                p.valid[i] = i < n && ok[i] ? -1 : 0;
+              }
+              HitPacket16 hp;
+              f.stage.world().Intersect16(p, hp);
+              for (int i = 0; i < n; ++i) local += hp.car[i] != kNoHit;
+            } else {
+              for (int i = 0; i < n; ++i) {
+                if (!ok[i]) continue;
+                const Eigen::Vector3f d = rot * Eigen::Vector3f(x[i], y[i], 1.0f);
+                local += f.stage.world()
+                             .Intersect(eye, d, 0.0f, std::numeric_limits<float>::infinity())
+                             .has_value();
+              }
+            }
+          }
+          hits += local;
+        });
+  }
+  state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(packets.rays),
+                                                    benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["rays"] = static_cast<double>(packets.rays);
+}
+
 std::size_t PeakRssBytes() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
@@ -278,6 +383,16 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
             ->MinTime(2.0)
             ->UseRealTime();
         benchmark::RegisterBenchmark("render/raw_primary_rtcIntersect16", BM_RawPrimaryRays<true>)
+            ->Unit(benchmark::kMillisecond)
+            ->MinTime(2.0)
+            ->UseRealTime();
+        benchmark::RegisterBenchmark("render/raw_all_primary_rtcIntersect1",
+                                     BM_RawAllPrimaryRays<false>)
+            ->Unit(benchmark::kMillisecond)
+            ->MinTime(2.0)
+            ->UseRealTime();
+        benchmark::RegisterBenchmark("render/raw_all_primary_rtcIntersect16",
+                                     BM_RawAllPrimaryRays<true>)
             ->Unit(benchmark::kMillisecond)
             ->MinTime(2.0)
             ->UseRealTime();

@@ -115,6 +115,9 @@ class Tracer {
   void Trace(const float* u, const float* v, int n, Sample* out, RayCount& count) const {
     RayPacket16 packet;
     int active = 0;
+    alignas(64) float cam_x[16], cam_y[16];
+    bool has_ray[16];
+    rays_.Rays(u, v, n, cam_x, cam_y, has_ray);
     for (int i = 0; i < 16; ++i) {
       packet.valid[i] = 0;
       packet.ox[i] = origin_.x();
@@ -125,10 +128,8 @@ class Tracer {
       packet.tnear[i] = 0.0f;
       packet.tfar[i] = kInf;
       out[i] = Sample{};
-      if (i >= n) continue;
-      const std::optional<Eigen::Vector3f> ray_cam = rays_.Ray(u[i], v[i]);
-      if (!ray_cam) continue;
-      const Eigen::Vector3f d = rotation_ * *ray_cam;
+      if (i >= n || !has_ray[i]) continue;
+      const Eigen::Vector3f d = rotation_ * Eigen::Vector3f(cam_x[i], cam_y[i], 1.0f);
       packet.dx[i] = d.x();
       packet.dy[i] = d.y();
       packet.dz[i] = d.z();
@@ -140,9 +141,12 @@ class Tracer {
     HitPacket16 hits;
     world_.Intersect16(packet, hits);
 
+    // Per lane: the normal facing the ray, the material, and a shadow ray towards the sun.
     RayPacket16 shadow;
-    Eigen::Vector3f normal[16];
-    const ShadingMaterial* material[16] = {};
+    alignas(64) float nx[16], ny[16], nz[16];  // unit normal facing the ray
+    alignas(64) float ar[16], ag[16], ab[16];  // albedo
+    alignas(64) float spec[16], shin[16];      // specular weight, shininess
+    alignas(64) float surface[16], dist[16];   // 1 where a surface is hit; its distance
     int num_shadow = 0;
     const Eigen::Vector3f& l = lighting_.sun_direction;
     for (int i = 0; i < 16; ++i) {
@@ -153,31 +157,44 @@ class Tracer {
       shadow.dz[i] = l.z();
       shadow.tnear[i] = 0.0f;
       shadow.tfar[i] = kInf;
+      nx[i] = ny[i] = 0.0f;
+      nz[i] = 1.0f;
+      ar[i] = ag[i] = ab[i] = spec[i] = 0.0f;
+      shin[i] = 1.0f;
+      surface[i] = dist[i] = 0.0f;
       if (!packet.valid[i] || hits.car[i] == kNoHit) continue;
       const Eigen::Vector3f d(packet.dx[i], packet.dy[i], packet.dz[i]);
       Eigen::Vector3f n(hits.nx[i], hits.ny[i], hits.nz[i]);
       if (n.dot(d) > 0.0f) n = -n;  // shade the side the ray sees
-      normal[i] = n;
+      nx[i] = n.x();
+      ny[i] = n.y();
+      nz[i] = n.z();
       int material_index = 0;
+      const ShadingMaterial* material;
       if (hits.car[i] >= 0) {
         const auto& table = hits.car[i] < static_cast<int>(shading_.car_materials.size())
                                 ? shading_.car_materials[hits.car[i]]
                                 : shading_.car_materials[0];
         material_index = shading_.car_triangle_material[hits.primitive[i]];
-        material[i] = &table[material_index];
+        material = &table[material_index];
       } else {
         material_index = shading_.static_triangle_material[hits.primitive[i]];
-        material[i] = &shading_.static_materials[material_index];
+        material = &shading_.static_materials[material_index];
       }
+      ar[i] = material->albedo.x();
+      ag[i] = material->albedo.y();
+      ab[i] = material->albedo.z();
+      spec[i] = material->specular;
+      shin[i] = material->shininess;
+      surface[i] = 1.0f;
+      dist[i] = hits.t[i] * d.norm();
       out[i].car = static_cast<std::int16_t>(hits.car[i]);
       out[i].depth = hits.t[i];
       out[i].inv_depth = 1.0f / hits.t[i];
       out[i].key = (static_cast<std::uint32_t>(hits.car[i] + 2) << 16) |
                    static_cast<std::uint32_t>(material_index);
       if (options_.shadows && n.dot(l) > 0.0f) {
-        const float t = hits.t[i];
-        const float dist = t * d.norm();
-        const Eigen::Vector3f p = origin_ + t * d + n * (2e-3f + 2e-5f * dist);
+        const Eigen::Vector3f p = origin_ + hits.t[i] * d + n * (2e-3f + 2e-5f * dist[i]);
         shadow.ox[i] = p.x();
         shadow.oy[i] = p.y();
         shadow.oz[i] = p.z();
@@ -190,23 +207,82 @@ class Tracer {
     count.primary += active;
     count.shadow += num_shadow;
 
+    // Shading, lane by lane in structure-of-arrays form without branches, so the compiler
+    // runs it on SIMD registers: the sky for rays that miss, else sun (Lambert and a
+    // Blinn-Phong lobe by Schlick's rational x^n ~ x / (n - n x + x), so no pow), sky-dome
+    // ambient and distance haze; then exposure and the tone curve.
+    alignas(64) float lit[16], transmittance[16];
+    for (int i = 0; i < 16; ++i) {
+      lit[i] = options_.shadows && occluded[i] ? 0.0f : 1.0f;
+      transmittance[i] = surface[i] > 0.0f ? std::exp(-lighting_.haze_per_m * dist[i]) : 1.0f;
+    }
+    // Constants of the loop in locals (no aliasing with the arrays).
+    const Lighting& L = lighting_;
+    const float sun_r = L.sun_radiance.x(), sun_g = L.sun_radiance.y(), sun_b = L.sun_radiance.z();
+    const float lx = l.x(), ly = l.y(), lz = l.z();
+    const float hor_r = L.sky_horizon.x(), hor_g = L.sky_horizon.y(), hor_b = L.sky_horizon.z();
+    const float zen_r = L.sky_zenith.x(), zen_g = L.sky_zenith.y(), zen_b = L.sky_zenith.z();
+    const float gnd_r = L.ground_below_horizon.x(), gnd_g = L.ground_below_horizon.y(),
+                gnd_b = L.ground_below_horizon.z();
+    const float as_r = ambient_sky_.x(), as_g = ambient_sky_.y(), as_b = ambient_sky_.z();
+    const float ag_r = ambient_ground_.x(), ag_g = ambient_ground_.y(), ag_b = ambient_ground_.z();
+    const float cos_sun_radius = cos_sun_radius_;
+    const float exposure = options_.exposure;
+    const float draw_sky = L.draw_sky ? 1.0f : 0.0f;
+    alignas(64) float red[16], green[16], blue[16];
+    const float* const ray_x = packet.dx;
+    const float* const ray_y = packet.dy;
+    const float* const ray_z = packet.dz;
+#pragma GCC ivdep
+    for (int i = 0; i < 16; ++i) {
+      // The ray's unit direction.
+      const float rx = ray_x[i], ry = ray_y[i], rz = ray_z[i];
+      const float inv_len = 1.0f / std::sqrt(rx * rx + ry * ry + rz * rz);
+      const float dx = rx * inv_len, dy = ry * inv_len, dz = rz * inv_len;
+      // Sky: gradient, glow around the sun (cos^32), the disc; the ground below the horizon.
+      const float w = std::sqrt(std::max(dz, 0.0f));
+      const float cos_sun = dx * lx + dy * ly + dz * lz;
+      const float g1 = std::max(cos_sun, 0.0f), g2 = g1 * g1, g4 = g2 * g2, g8 = g4 * g4,
+                  g16 = g8 * g8, glow = g16 * g16;
+      const float disc = static_cast<float>(cos_sun > cos_sun_radius);
+      const float sun_sky = 0.08f * glow + 20.0f * disc;
+      const float below = static_cast<float>(dz < 0.0f);
+      const float sky_r =
+          below * gnd_r + (1.0f - below) * (hor_r * (1.0f - w) + zen_r * w + sun_r * sun_sky);
+      const float sky_g =
+          below * gnd_g + (1.0f - below) * (hor_g * (1.0f - w) + zen_g * w + sun_g * sun_sky);
+      const float sky_b =
+          below * gnd_b + (1.0f - below) * (hor_b * (1.0f - w) + zen_b * w + sun_b * sun_sky);
+      // Surface: ambient from the sky dome above and the ground below the normal.
+      const float up = 0.5f + 0.5f * nz[i];
+      float cr = ar[i] * (as_r * up + ag_r * (1.0f - up));
+      float cg = ag[i] * (as_g * up + ag_g * (1.0f - up));
+      float cb = ab[i] * (as_b * up + ag_b * (1.0f - up));
+      const float n_dot_l = nx[i] * lx + ny[i] * ly + nz[i] * lz;
+      const float sun = lit[i] * std::max(n_dot_l, 0.0f);  // 0 in shadow or facing away
+      // Half vector l - d, normalised; the lobe, normalised so a sharper one is brighter.
+      const float hx = lx - dx, hy = ly - dy, hz = lz - dz;
+      const float inv_h = 1.0f / std::sqrt(std::max(hx * hx + hy * hy + hz * hz, 1e-30f));
+      const float x = std::max((nx[i] * hx + ny[i] * hy + nz[i] * hz) * inv_h, 0.0f);
+      const float lobe = x / (shin[i] - shin[i] * x + x);
+      const float highlight = spec[i] * lobe * (shin[i] + 8.0f) / 25.0f;
+      cr += (ar[i] + highlight) * sun_r * sun;
+      cg += (ag[i] + highlight) * sun_g * sun;
+      cb += (ab[i] + highlight) * sun_b * sun;
+      // Haze towards the horizon colour (the sky gradient of a horizontal direction).
+      const float t = transmittance[i];
+      cr = cr * t + hor_r * (1.0f - t);
+      cg = cg * t + hor_g * (1.0f - t);
+      cb = cb * t + hor_b * (1.0f - t);
+      const float hit = surface[i];
+      red[i] = ToneMap(exposure * (hit * cr + (1.0f - hit) * draw_sky * sky_r));
+      green[i] = ToneMap(exposure * (hit * cg + (1.0f - hit) * draw_sky * sky_g));
+      blue[i] = ToneMap(exposure * (hit * cb + (1.0f - hit) * draw_sky * sky_b));
+    }
     for (int i = 0; i < 16; ++i) {
       if (!packet.valid[i]) continue;
-      const Eigen::Vector3f d =
-          Eigen::Vector3f(packet.dx[i], packet.dy[i], packet.dz[i]).normalized();
-      Eigen::Vector3f radiance;
-      if (hits.car[i] == kNoHit) {
-        radiance = lighting_.draw_sky ? Sky(d) : Eigen::Vector3f::Zero();
-      } else {
-        radiance = Shade(d, normal[i], *material[i], options_.shadows ? !occluded[i] : true);
-        const float dist =
-            hits.t[i] * Eigen::Vector3f(packet.dx[i], packet.dy[i], packet.dz[i]).norm();
-        const float transmittance = std::exp(-lighting_.haze_per_m * dist);
-        radiance = radiance * transmittance + HazeColor(d) * (1.0f - transmittance);
-      }
-      radiance *= options_.exposure;
-      out[i].color =
-          Eigen::Vector3f(ToneMap(radiance.x()), ToneMap(radiance.y()), ToneMap(radiance.z()));
+      out[i].color = Eigen::Vector3f(red[i], green[i], blue[i]);
+      out[i].luma = Luma(out[i].color);
     }
   }
 
@@ -269,25 +345,11 @@ class Tracer {
   Eigen::Vector3f ambient_ground_;
 };
 
-// Stratified jittered positions of `n` = m * m samples inside pixel (x, y).
-void StratifiedPositions(int x, int y, int n, std::uint64_t seed, std::uint64_t pixel, float* u,
-                         float* v) {
-  const int m = SquareRoot(n);
-  CounterRng rng(seed, pixel, "render.aa");
-  for (int j = 0; j < m; ++j) {
-    for (int i = 0; i < m; ++i) {
-      const int k = j * m + i;
-      u[k] = static_cast<float>(x - 0.5 + (i + rng.Uniform()) / m);
-      v[k] = static_cast<float>(y - 0.5 + (j + rng.Uniform()) / m);
-    }
-  }
-}
-
 // Averages `n` samples of one pixel, traced 16 at a time.
 Eigen::Vector3f SuperSample(const Tracer& tracer, int x, int y, int n, std::uint64_t seed,
                             std::uint64_t pixel, RayCount& count) {
   float u[kMaxSpp], v[kMaxSpp];
-  StratifiedPositions(x, y, n, seed, pixel, u, v);
+  StratifiedSamplePositions(x, y, n, seed, pixel, u, v);
   Eigen::Vector3f sum = Eigen::Vector3f::Zero();
   int valid = 0;
   Sample samples[16];
@@ -369,6 +431,16 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
   static thread_local std::vector<Sample> scratch;
   std::vector<Sample>& centre = scratch;
   centre.resize(static_cast<std::size_t>(w) * h);
+  // What the edge test reads of each centre sample, packed (it reads 9 neighbours per pixel):
+  // the surface key with the top bit set where there is no ray, luma, inverse depth.
+  struct EdgeInfo {
+    std::uint32_t key;
+    float luma;
+    float inv_depth;
+  };
+  static thread_local std::vector<EdgeInfo> edge_scratch;
+  std::vector<EdgeInfo>& edge_info = edge_scratch;
+  edge_info.resize(static_cast<std::size_t>(w) * h);
   const int tiles_x = (w + kTile - 1) / kTile;
   const int tiles_y = (h + kTile - 1) / kTile;
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y), [&](const auto& range) {
@@ -394,7 +466,10 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
           Sample samples[16];
           tracer.Trace(u, v, n, samples, count);
           for (int k = 0; k < n; ++k) {
-            centre[static_cast<std::size_t>(py[k]) * w + px[k]] = samples[k];
+            const std::size_t p = static_cast<std::size_t>(py[k]) * w + px[k];
+            const Sample& c = samples[k];
+            centre[p] = c;
+            edge_info[p] = {c.key | (c.valid ? 0u : 0x80000000u), c.luma, c.inv_depth};
           }
         }
       }
@@ -407,6 +482,7 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
     result.rgb = Image<std::uint8_t>(w, h, 3);
     result.depth = Image<float>(w, h, 1);
     result.ids = Image<std::uint16_t>(w, h, 1);
+    result.samples = Image<std::uint16_t>(w, h, 1);
   }
   static const SrgbQuantizer quantize;
   std::atomic<std::uint64_t> edge_pixels{0};
@@ -416,25 +492,27 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
   // smooth surface seen at a grazing angle (the road towards the horizon) is not an edge
   // however fast its depth grows: the test is the second difference of inverse depth across
   // the pixel, along the 4 directions.
+  const bool luminance_edges = options.edge_luminance > 0.0f;
   auto is_edge = [&](int x, int y) {
-    const Sample& c = centre[static_cast<std::size_t>(y) * w + x];
+    const EdgeInfo& c = edge_info[static_cast<std::size_t>(y) * w + x];
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
         const int nx = x + dx;
         const int ny = y + dy;
         if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-        const Sample& s = centre[static_cast<std::size_t>(ny) * w + nx];
-        if (s.key != c.key || s.valid != c.valid) return true;
-        if (std::abs(s.luma - c.luma) > options.edge_luminance) return true;
+        const EdgeInfo& s = edge_info[static_cast<std::size_t>(ny) * w + nx];
+        if (s.key != c.key) return true;  // another surface, or a ray against none
+        if (luminance_edges && std::abs(s.luma - c.luma) > options.edge_luminance) return true;
       }
     }
-    if (!std::isfinite(c.depth) || x == 0 || y == 0 || x == w - 1 || y == h - 1) return false;
+    // No surface (inverse depth 0: nothing hit), or the image border: no depth test.
+    if (c.inv_depth == 0.0f || x == 0 || y == 0 || x == w - 1 || y == h - 1) return false;
     const float inv = c.inv_depth;
     const float limit = options.edge_depth * inv;
     constexpr int kDirections[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
     for (const auto& d : kDirections) {
-      const Sample& a = centre[static_cast<std::size_t>(y + d[1]) * w + x + d[0]];
-      const Sample& b = centre[static_cast<std::size_t>(y - d[1]) * w + x - d[0]];
+      const EdgeInfo& a = edge_info[static_cast<std::size_t>(y + d[1]) * w + x + d[0]];
+      const EdgeInfo& b = edge_info[static_cast<std::size_t>(y - d[1]) * w + x - d[0]];
       if (std::abs(2.0f * inv - a.inv_depth - b.inv_depth) > limit) return true;
     }
     return false;
@@ -445,36 +523,53 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
     }
     return false;
   };
-  tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const auto& range) {
-    RayCount count;
-    std::uint64_t edges = 0, invalid = 0;
-    for (int y = range.begin(); y != range.end(); ++y) {
-      for (int x = 0; x < w; ++x) {
-        const std::size_t pixel = static_cast<std::size_t>(y) * w + x;
-        const Sample& c = centre[pixel];
-        invalid += !c.valid;
-        result.depth.at(x, y) = c.depth;
-        result.ids.at(x, y) = c.car >= 0 ? static_cast<std::uint16_t>(c.car + 1) : 0;
-        int n = options.spp;
-        if (!options.adaptive) {
-          n = options.edge_spp;
-        } else if (in_supersample_box(x, y) || is_edge(x, y)) {
-          n = options.edge_spp;
-          ++edges;
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, h, 4),
+      [&](const auto& range) {
+        RayCount count;
+        std::uint64_t edges = 0, invalid = 0;
+        for (int y = range.begin(); y != range.end(); ++y) {
+          for (int x = 0; x < w; ++x) {
+            const std::size_t pixel = static_cast<std::size_t>(y) * w + x;
+            const Sample& c = centre[pixel];
+            invalid += !c.valid;
+            result.depth.at(x, y) = c.depth;
+            result.ids.at(x, y) = c.car >= 0 ? static_cast<std::uint16_t>(c.car + 1) : 0;
+            int n = options.spp;
+            if (!options.adaptive) {
+              n = options.edge_spp;
+            } else if (in_supersample_box(x, y) || is_edge(x, y)) {
+              n = options.edge_spp;
+              ++edges;
+            }
+            result.samples.at(x, y) = static_cast<std::uint16_t>(n);
+            const Eigen::Vector3f color =
+                n == 1 ? c.color : SuperSample(tracer, x, y, n, options.seed, pixel, count);
+            for (int k = 0; k < 3; ++k) result.rgb.at(x, y, k) = quantize(color[k]);
+          }
         }
-        const Eigen::Vector3f color =
-            n == 1 ? c.color : SuperSample(tracer, x, y, n, options.seed, pixel, count);
-        for (int k = 0; k < 3; ++k) result.rgb.at(x, y, k) = quantize(color[k]);
-      }
-    }
-    counters.Add(count);
-    edge_pixels.fetch_add(edges, std::memory_order_relaxed);
-    invalid_pixels.fetch_add(invalid, std::memory_order_relaxed);
-  });
+        counters.Add(count);
+        edge_pixels.fetch_add(edges, std::memory_order_relaxed);
+        invalid_pixels.fetch_add(invalid, std::memory_order_relaxed);
+      },
+      tbb::simple_partitioner());
   result.stats.primary_rays = counters.primary_rays.load();
   result.stats.shadow_rays = counters.shadow_rays.load();
   result.stats.edge_pixels = edge_pixels.load();
   result.stats.invalid_pixels = invalid_pixels.load();
+}
+
+void StratifiedSamplePositions(int x, int y, int n, std::uint64_t seed, std::uint64_t pixel,
+                               float* u, float* v) {
+  const int m = SquareRoot(n);
+  CounterRng rng(seed, pixel, "render.aa");
+  for (int j = 0; j < m; ++j) {
+    for (int i = 0; i < m; ++i) {
+      const int k = j * m + i;
+      u[k] = static_cast<float>(x - 0.5 + (i + rng.Uniform()) / m);
+      v[k] = static_cast<float>(y - 0.5 + (j + rng.Uniform()) / m);
+    }
+  }
 }
 
 }  // namespace sparksim

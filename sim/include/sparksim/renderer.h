@@ -65,11 +65,14 @@ struct Lighting {
 };
 
 struct RenderOptions {
-  int spp = 1;                   // samples per pixel away from edges (a square: 1, 4, 9, 16, ...)
-  int edge_spp = 16;             // samples per pixel at edges (a square)
-  bool adaptive = true;          // false: every pixel gets edge_spp
-  float edge_luminance = 0.03f;  // luminance step (display units) that marks an edge
-  float edge_depth = 0.02f;      // second difference of inverse depth, relative: a crease or step
+  int spp = 1;                  // samples per pixel away from edges (a square: 1, 4, 9, 16, ...)
+  int edge_spp = 16;            // samples per pixel at edges (a square)
+  bool adaptive = true;         // false: every pixel gets edge_spp
+  float edge_luminance = 0.0f;  // luminance step between neighbouring pixel centres (display
+                                // units) that marks an edge, e.g. a shadow's border; 0: off
+                                // (0.03 adds about 23% edge pixels, and frame time, to the
+                                // benchmark frame)
+  float edge_depth = 0.02f;     // second difference of inverse depth, relative: a crease or step
   bool shadows = true;
   float exposure = 0.6f;   // multiplies radiance before tone mapping (mid-grey asphalt in sun)
   std::uint64_t seed = 0;  // jitter seed
@@ -89,11 +92,19 @@ struct RenderStats {
 };
 
 struct RenderResult {
-  Image<std::uint8_t> rgb;   // sRGB, 3 channels
-  Image<float> depth;        // metres along the optical axis; +inf where nothing is hit
-  Image<std::uint16_t> ids;  // 0 sky/track, 1..N cars in SetCars order
+  Image<std::uint8_t> rgb;       // sRGB, 3 channels
+  Image<float> depth;            // metres along the optical axis; +inf where nothing is hit
+  Image<std::uint16_t> ids;      // 0 sky/track, 1..N cars in SetCars order
+  Image<std::uint16_t> samples;  // samples per pixel: the centre's, or those supersampled
+                                 // at StratifiedSamplePositions (the adaptive AA's choice)
   RenderStats stats;
 };
+
+// The n = m * m stratified, jittered sample positions of pixel (x, y) (image coordinates;
+// `pixel` = y * width + x) of a frame rendered with `seed`: the positions the renderer traces
+// where it supersamples.
+void StratifiedSamplePositions(int x, int y, int n, std::uint64_t seed, std::uint64_t pixel,
+                               float* u, float* v);
 
 RenderResult Render(const World& world, const RayTable& rays,
                     const Eigen::Isometry3d& world_from_cam, const ShadingTables& shading,

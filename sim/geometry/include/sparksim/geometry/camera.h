@@ -114,6 +114,9 @@ class RayTable {
   // Ray direction (x, y, 1) at image position (u, v) inside the image, or nullopt where any
   // of the four surrounding corners lies outside the valid region.
   std::optional<Eigen::Vector3f> Ray(double u, double v) const;
+  // Ray() at n positions at once (the renderer's packets): (x[k], y[k], 1) where ok[k], the
+  // same values as Ray(u[k], v[k]).
+  void Rays(const float* u, const float* v, int n, float* x, float* y, bool* ok) const;
   // Fraction of the pixel corners with a valid ray.
   double valid_fraction() const;
   int width() const { return width_; }
