@@ -123,11 +123,11 @@ void CocoKeypointsWriter::WriteAnnotation(JsonWriter& w, std::size_t index) cons
 
 std::string CocoKeypointsWriter::ToJson(int indent) const {
   std::string text;
-  for (const std::string& piece : ToJsonPieces(indent)) text += piece;
+  for (const std::string_view piece : ToJsonPieces(indent).views) text += piece;
   return text;
 }
 
-std::vector<std::string> CocoKeypointsWriter::ToJsonPieces(int indent) const {
+CocoKeypointsWriter::Pieces CocoKeypointsWriter::ToJsonPieces(int indent) const {
   // One-line files: the annotations (most of the file) are rendered in parallel, in chunks,
   // and stand between the text before and after them (split at a marker).
   constexpr std::size_t kChunk = 4096;
@@ -166,17 +166,13 @@ std::vector<std::string> CocoKeypointsWriter::ToJsonPieces(int indent) const {
   if (in_chunks) {
     texts.resize(chunks);
     tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
-      JsonWriter chunk(700 * kChunk, -1);
+      JsonWriter chunk(600 * kChunk, -1);
       chunk.BeginArray();
       const std::size_t end = std::min(annotations_.size(), (c + 1) * kChunk);
       for (std::size_t i = c * kChunk; i < end; ++i) WriteAnnotation(chunk, i);
       chunk.EndArray();
-      std::string t = std::move(chunk).Finish();
-      t.back() = ',';  // "[a,b]" -> "a,b," (the last chunk's comma is dropped below)
-      t.erase(0, 1);
-      texts[c] = std::move(t);
+      texts[c] = std::move(chunk).Finish();  // "[a,b]": written without its brackets
     });
-    texts.back().pop_back();
     w.Raw(kMarker);
   } else {
     for (std::size_t i = 0; i < annotations_.size(); ++i) WriteAnnotation(w, i);
@@ -207,14 +203,23 @@ std::vector<std::string> CocoKeypointsWriter::ToJsonPieces(int indent) const {
   w.EndObject();
   w.EndArray();
   w.EndObject();
-  std::string all = std::move(w).Finish();
-  if (!in_chunks) return {std::move(all)};
+  Pieces pieces;
+  pieces.storage.reserve(chunks + 1);  // no reallocation: the views point into it
+  pieces.storage.push_back(std::move(w).Finish());
+  const std::string_view all = pieces.storage.front();
+  if (!in_chunks) {
+    pieces.views.push_back(all);
+    return pieces;
+  }
   const std::size_t at = all.find(kMarker);
-  std::vector<std::string> pieces;
-  pieces.reserve(chunks + 2);
-  pieces.push_back(all.substr(0, at));
-  for (std::string& t : texts) pieces.push_back(std::move(t));
-  pieces.push_back(all.substr(at + kMarker.size()));
+  pieces.views.push_back(all.substr(0, at));
+  for (std::size_t c = 0; c < chunks; ++c) {
+    pieces.storage.push_back(std::move(texts[c]));
+    const std::string_view t = pieces.storage.back();
+    if (c > 0) pieces.views.push_back(",");
+    pieces.views.push_back(t.substr(1, t.size() - 2));
+  }
+  pieces.views.push_back(all.substr(at + kMarker.size()));
   return pieces;
 }
 

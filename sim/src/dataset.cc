@@ -651,9 +651,8 @@ std::int64_t Merge(const std::string& out, std::vector<std::optional<MergeFrame>
     WriteTextAtomically(Join(out, "splits/" + split + ".txt"), list);
     if (formats.kitti) WriteTextAtomically(Join(out, "kitti/ImageSets/" + split + ".txt"), list);
     if (formats.coco) {
-      const std::vector<std::string> pieces = coco.at(split).ToJsonPieces();
-      const std::vector<std::string_view> views(pieces.begin(), pieces.end());
-      WriteTextAtomically(Join(out, "annotations/keypoints_" + split + ".json"), views);
+      const CocoKeypointsWriter::Pieces pieces = coco.at(split).ToJsonPieces();
+      WriteTextAtomically(Join(out, "annotations/keypoints_" + split + ".json"), pieces.views);
     }
   }
   if (formats.yolo) {

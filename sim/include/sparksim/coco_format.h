@@ -34,6 +34,7 @@
 #include <cstdint>
 #include <set>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "sparksim/geometry/json_writer.h"
@@ -74,7 +75,11 @@ class CocoKeypointsWriter {
   // second form gives it in pieces to be written one after the other (the annotations of a
   // one-line file are rendered in parallel, in chunks).
   std::string ToJson(int indent = -1) const;
-  std::vector<std::string> ToJsonPieces(int indent = -1) const;
+  struct Pieces {
+    std::vector<std::string> storage;
+    std::vector<std::string_view> views;  // into `storage` (or static text), in file order
+  };
+  Pieces ToJsonPieces(int indent = -1) const;
 
  private:
   struct Image {
