@@ -218,63 +218,43 @@ RayTable::RayTable(const Camera& camera) : width_(camera.width()), height_(camer
   });
 }
 
-std::optional<Eigen::Vector3f> RayTable::Ray(double u, double v) const {
-  float x = 0.0f, y = 0.0f;
-  bool ok = false;
-  const float uf = static_cast<float>(u), vf = static_cast<float>(v);
-  if (uf == u && vf == v) {  // the positions the renderer traces: one implementation
-    Rays(&uf, &vf, 1, &x, &y, &ok);
-    if (!ok) return std::nullopt;
-    return Eigen::Vector3f(x, y, 1.0f);
-  }
+bool RayTable::Interpolate(double u, double v, float& x, float& y) const {
   const double fu = u + 0.5;
   const double fv = v + 0.5;
-  if (!(fu >= 0.0 && fv >= 0.0 && fu <= width_ && fv <= height_)) return std::nullopt;
+  if (!(fu >= 0.0 && fv >= 0.0 && fu <= width_ && fv <= height_)) return false;
   const int i = std::min(static_cast<int>(fu), width_ - 1);
   const int j = std::min(static_cast<int>(fv), height_ - 1);
   const double a = fu - i;
   const double b = fv - j;
-  const int nu = width_ + 1;
-  const std::size_t i00 = static_cast<std::size_t>(j) * nu + i;
+  const std::size_t i00 = static_cast<std::size_t>(j) * (width_ + 1) + i;
   const std::size_t i10 = i00 + 1;
-  const std::size_t i01 = i00 + nu;
+  const std::size_t i01 = i00 + width_ + 1;
   const std::size_t i11 = i01 + 1;
-  if (!(valid_[i00] && valid_[i10] && valid_[i01] && valid_[i11])) return std::nullopt;
-  auto at = [&](std::size_t idx) { return xy_[idx].cast<double>(); };
-  const Eigen::Vector2d xy =
-      (1.0 - b) * ((1.0 - a) * at(i00) + a * at(i10)) + b * ((1.0 - a) * at(i01) + a * at(i11));
-  return Eigen::Vector3f(static_cast<float>(xy.x()), static_cast<float>(xy.y()), 1.0f);
+  if (!(valid_[i00] && valid_[i10] && valid_[i01] && valid_[i11])) return false;
+  const Eigen::Vector2f& p00 = xy_[i00];
+  const Eigen::Vector2f& p10 = xy_[i10];
+  const Eigen::Vector2f& p01 = xy_[i01];
+  const Eigen::Vector2f& p11 = xy_[i11];
+  // (1 - b) ((1 - a) p00 + a p10) + b ((1 - a) p01 + a p11), in double.
+  const double x0 = (1.0 - a) * double(p00.x()) + a * double(p10.x());
+  const double x1 = (1.0 - a) * double(p01.x()) + a * double(p11.x());
+  const double y0 = (1.0 - a) * double(p00.y()) + a * double(p10.y());
+  const double y1 = (1.0 - a) * double(p01.y()) + a * double(p11.y());
+  x = static_cast<float>((1.0 - b) * x0 + b * x1);
+  y = static_cast<float>((1.0 - b) * y0 + b * y1);
+  return true;
+}
+
+std::optional<Eigen::Vector3f> RayTable::Ray(double u, double v) const {
+  float x = 0.0f, y = 0.0f;
+  if (!Interpolate(u, v, x, y)) return std::nullopt;
+  return Eigen::Vector3f(x, y, 1.0f);
 }
 
 void RayTable::Rays(const float* u, const float* v, int n, float* x, float* y, bool* ok) const {
-  const int nu = width_ + 1;
   for (int k = 0; k < n; ++k) {
-    const double fu = static_cast<double>(u[k]) + 0.5;
-    const double fv = static_cast<double>(v[k]) + 0.5;
-    ok[k] = false;
     x[k] = y[k] = 0.0f;
-    if (!(fu >= 0.0 && fv >= 0.0 && fu <= width_ && fv <= height_)) continue;
-    const int i = std::min(static_cast<int>(fu), width_ - 1);
-    const int j = std::min(static_cast<int>(fv), height_ - 1);
-    const double a = fu - i;
-    const double b = fv - j;
-    const std::size_t i00 = static_cast<std::size_t>(j) * nu + i;
-    const std::size_t i10 = i00 + 1;
-    const std::size_t i01 = i00 + nu;
-    const std::size_t i11 = i01 + 1;
-    if (!(valid_[i00] && valid_[i10] && valid_[i01] && valid_[i11])) continue;
-    const Eigen::Vector2f& p00 = xy_[i00];
-    const Eigen::Vector2f& p10 = xy_[i10];
-    const Eigen::Vector2f& p01 = xy_[i01];
-    const Eigen::Vector2f& p11 = xy_[i11];
-    // As Ray(): (1 - b) ((1 - a) p00 + a p10) + b ((1 - a) p01 + a p11), in double.
-    const double x0 = (1.0 - a) * double(p00.x()) + a * double(p10.x());
-    const double x1 = (1.0 - a) * double(p01.x()) + a * double(p11.x());
-    const double y0 = (1.0 - a) * double(p00.y()) + a * double(p10.y());
-    const double y1 = (1.0 - a) * double(p01.y()) + a * double(p11.y());
-    x[k] = static_cast<float>((1.0 - b) * x0 + b * x1);
-    y[k] = static_cast<float>((1.0 - b) * y0 + b * y1);
-    ok[k] = true;
+    ok[k] = Interpolate(u[k], v[k], x[k], y[k]);
   }
 }
 

@@ -123,6 +123,9 @@ class RayTable {
   int height() const { return height_; }
 
  private:
+  // The bilinear interpolation of the corner table at (u, v); false outside the valid region.
+  bool Interpolate(double u, double v, float& x, float& y) const;
+
   int width_ = 0;
   int height_ = 0;
   std::vector<Eigen::Vector2f>
