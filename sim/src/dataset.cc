@@ -23,6 +23,7 @@
 #include "sparksim/coco_format.h"
 #include "sparksim/error.h"
 #include "sparksim/file_util.h"
+#include "sparksim/frame_dir.h"
 #include "sparksim/geometry/json_writer.h"
 #include "sparksim/geometry/random.h"
 #include "sparksim/image_io.h"
@@ -576,18 +577,21 @@ std::int64_t Merge(const std::string& out, std::vector<std::optional<MergeFrame>
     const std::string gt = Join(out, FrameLabelsLocation(u.first, num_frames, pack).file);
     if (!fs::exists(gt)) throw missing(gt, u.first);
     const std::string text = ReadFile(gt);
-    std::size_t begin = 0;
+    const std::vector<std::string_view> lines = PackLines(text);
+    if (static_cast<std::int64_t>(lines.size()) < u.count) {
+      throw InputError(gt, static_cast<int>(lines.size()) + 1, "",
+                       "the pack ends after " + std::to_string(lines.size()) + " of its " +
+                           std::to_string(u.count) + " frames");
+    }
+    const bool torn_tail = !text.empty() && text.back() != '\n';
+    CheckInput(static_cast<std::int64_t>(lines.size()) == u.count && !torn_tail, gt,
+               static_cast<int>(u.count) + 1, "",
+               "the pack holds more than its " + std::to_string(u.count) + " frames");
     for (std::int64_t i = 0; i < u.count; ++i) {
-      const std::size_t end = text.find('\n', begin);
       const int line = static_cast<int>(i) + 1;
-      if (end == std::string::npos) {
-        throw InputError(gt, line, "",
-                         "the pack ends after " + std::to_string(i) + " of its " +
-                             std::to_string(u.count) + " frames");
-      }
       FrameLabels labels;
       try {
-        labels = FrameLabelsFromJson(text.substr(begin, end - begin));
+        labels = FrameLabelsFromJson(std::string(lines[static_cast<std::size_t>(i)]));
         if (labels.frame != u.first + i) {
           throw InputError(
               gt, line, "frame",
@@ -597,10 +601,7 @@ std::int64_t Merge(const std::string& out, std::vector<std::optional<MergeFrame>
       } catch (const std::invalid_argument& e) {
         throw InputError(gt, line, "", e.what());
       }
-      begin = end + 1;
     }
-    CheckInput(begin == text.size(), gt, static_cast<int>(u.count) + 1, "",
-               "the pack holds more than its " + std::to_string(u.count) + " frames");
   };
   const std::int64_t unit_frames = pack > 1 ? pack : 64;
   std::int64_t next = 0;

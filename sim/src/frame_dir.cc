@@ -1,7 +1,6 @@
 #include "sparksim/frame_dir.h"
 
 #include <algorithm>
-#include <cstring>
 #include <filesystem>
 
 #include "sparksim/error.h"
@@ -48,13 +47,11 @@ std::vector<FrameFiles> FindFrames(const std::string& dir) {
                    e.path().string(), 0, "", "a pack's name is its first frame's number");
         const std::string text = ReadFile(e.path().string());
         const std::int64_t first = std::stoll(stem);
-        int line = 0;
-        for (const char* p = text.data(); p < text.data() + text.size(); ++p) {
-          p = static_cast<const char*>(std::memchr(p, '\n', text.data() + text.size() - p));
-          if (!p) break;
-          std::string name = std::to_string(first + line);
+        const std::size_t lines = PackLines(text).size();
+        for (std::size_t line = 0; line < lines; ++line) {
+          std::string name = std::to_string(first + static_cast<std::int64_t>(line));
           if (name.size() < stem.size()) name.insert(0, stem.size() - name.size(), '0');
-          frames.push_back({name, e.path().string(), ++line, ""});
+          frames.push_back({name, e.path().string(), static_cast<int>(line) + 1, ""});
         }
       }
     }
@@ -74,29 +71,36 @@ std::vector<FrameFiles> FindFrames(const std::string& dir) {
   return frames;
 }
 
+std::vector<std::string_view> PackLines(std::string_view text) {
+  std::vector<std::string_view> lines;
+  for (std::size_t begin = 0;;) {
+    const std::size_t end = text.find('\n', begin);
+    if (end == std::string_view::npos) return lines;
+    lines.push_back(text.substr(begin, end - begin));
+    begin = end + 1;
+  }
+}
+
 FrameLabels ReadFrameLabels(const FrameFiles& frame) {
   std::string text;
   if (frame.labels_line == 0) {
     text = ReadFile(frame.labels_path);
   } else {
-    // The last pack this thread read, split into lines.
-    thread_local std::string pack_path;
-    thread_local std::vector<std::string> lines;
-    if (pack_path != frame.labels_path) {
-      pack_path.clear();
-      lines.clear();
-      const std::string all = ReadFile(frame.labels_path);
-      for (std::size_t begin = 0; begin < all.size();) {
-        std::size_t end = all.find('\n', begin);
-        if (end == std::string::npos) end = all.size();
-        lines.push_back(all.substr(begin, end - begin));
-        begin = end + 1;
-      }
-      pack_path = frame.labels_path;
+    // The last pack this thread read, and its lines.
+    struct Pack {
+      std::string path, text;
+      std::vector<std::string_view> lines;  // into `text`
+    };
+    thread_local Pack pack;
+    if (pack.path != frame.labels_path) {
+      pack.path.clear();
+      pack.text = ReadFile(frame.labels_path);
+      pack.lines = PackLines(pack.text);
+      pack.path = frame.labels_path;
     }
-    CheckInput(frame.labels_line <= static_cast<int>(lines.size()), frame.labels_path,
+    CheckInput(frame.labels_line <= static_cast<int>(pack.lines.size()), frame.labels_path,
                frame.labels_line, "", "the pack has fewer lines");
-    text = lines[static_cast<std::size_t>(frame.labels_line - 1)];
+    text = pack.lines[static_cast<std::size_t>(frame.labels_line - 1)];
   }
   try {
     return FrameLabelsFromJson(text);

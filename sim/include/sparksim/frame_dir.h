@@ -13,6 +13,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "sparksim/geometry/labels.h"
@@ -29,6 +30,10 @@ struct FrameFiles {
 // Throws InputError naming `dir` when it holds none of the layouts above (and, for packs, the
 // file and line of a line that names no frame).
 std::vector<FrameFiles> FindFrames(const std::string& dir);
+
+// The lines of a labels pack, each ended by '\n' (without it); text after the last '\n' (a
+// torn line) is not among them.
+std::vector<std::string_view> PackLines(std::string_view text);
 
 // The frame's labels; InputError naming the file (and line) when they do not parse. Frames of
 // one pack read in order on one thread read the pack once.
