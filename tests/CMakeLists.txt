@@ -7,6 +7,7 @@ add_executable(sparksim_tests
   coco_format_test.cc
   dataset_test.cc
   detector_pipeline_test.cc
+  file_util_test.cc
   yaml_reader_test.cc
   asset_test.cc
   eav24_generator_test.cc

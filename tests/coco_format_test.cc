@@ -151,18 +151,27 @@ TEST(CocoFormatTest, OutputIsDeterministicWithAFixedKeyOrder) {
   EXPECT_EQ(Ordered::parse(text).dump(2), writer.ToJson(2));
 }
 
-// Large one-line files are written in parallel chunks: the same file as the sequential
-// indented writer's, ids consecutive across chunk boundaries.
+// Large one-line files are written in parallel chunks of 2048 images: the same file as the
+// sequential indented writer's, ids consecutive across chunk boundaries, and a chunk whose
+// images have no car in view leaves no stray comma.
 TEST(CocoFormatTest, LargeFilesWrittenInChunksAreTheSameFile) {
   CocoKeypointsWriter writer;
-  for (int i = 1; i <= 5000; ++i) writer.AddImage(i, "x.png", TwoCarsAndOneOutOfView());
-  ASSERT_GT(writer.num_annotations(), 2 * 4096);
+  FrameLabels empty = TwoCarsAndOneOutOfView();
+  empty.cars.clear();
+  for (int i = 1; i <= 7000; ++i) {
+    const bool second_chunk = i > 2048 && i <= 2 * 2048;
+    writer.AddImage(i, "x.png", second_chunk ? empty : TwoCarsAndOneOutOfView());
+  }
+  ASSERT_EQ(writer.num_annotations(), 2 * (7000 - 2048));
   const std::string text = writer.ToJson();
   const Json j = Json::parse(text);
   EXPECT_EQ(j, Json::parse(writer.ToJson(2)));
+  ASSERT_EQ(j["images"].size(), 7000u);
+  for (std::size_t i = 0; i < j["images"].size(); ++i) ASSERT_EQ(j["images"][i]["id"], i + 1);
   ASSERT_EQ(j["annotations"].size(), static_cast<std::size_t>(writer.num_annotations()));
   for (std::size_t i = 0; i < j["annotations"].size(); ++i) {
     ASSERT_EQ(j["annotations"][i]["id"], i + 1);
+    ASSERT_EQ(j["annotations"][i]["image_id"], i < 2 * 2048 ? i / 2 + 1 : i / 2 + 2049);
   }
   EXPECT_EQ(nlohmann::ordered_json::parse(text).dump(), text);
 }
@@ -189,6 +198,14 @@ TEST(CocoFormatTest, RepeatedImageIdsAndBadLabelsThrowWithoutSideEffects) {
   EXPECT_EQ(writer.num_annotations(), 2);
   writer.AddImage(6, "c.png", TwoCarsAndOneOutOfView());  // id 6 is still free
   EXPECT_EQ(Json::parse(writer.ToJson())["annotations"][2]["id"], 3);
+  // Out of order: ids below the largest are checked against all of them.
+  writer.AddImage(2, "d.png", TwoCarsAndOneOutOfView());
+  EXPECT_THROW(writer.AddImage(5, "e.png", TwoCarsAndOneOutOfView()), std::invalid_argument);
+  EXPECT_THROW(writer.AddImage(2, "e.png", TwoCarsAndOneOutOfView()), std::invalid_argument);
+  writer.AddImage(9, "f.png", TwoCarsAndOneOutOfView());
+  EXPECT_THROW(writer.AddImage(9, "g.png", TwoCarsAndOneOutOfView()), std::invalid_argument);
+  writer.AddImage(3, "h.png", TwoCarsAndOneOutOfView());
+  EXPECT_EQ(writer.num_images(), 5);
 }
 
 TEST(CocoFormatTest, Detectron2OffsetWritesPixelCentres) {

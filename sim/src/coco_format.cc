@@ -1,6 +1,7 @@
 #include "sparksim/coco_format.h"
 
-#include <tbb/parallel_for.h>
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <stdexcept>
@@ -34,12 +35,19 @@ void CocoKeypointsWriter::AddImage(std::int64_t image_id, const std::string& fil
 
 void CocoKeypointsWriter::Add(PreparedImage prepared) {
   const std::int64_t image_id = prepared.image.id;
-  if (image_ids_.count(image_id)) {
-    throw std::invalid_argument("COCO: image id " + std::to_string(image_id) + " added twice");
+  if (images_.empty() || image_id > max_image_id_) {
+    if (!image_ids_.empty()) image_ids_.insert(image_id);
+    max_image_id_ = image_id;
+  } else {
+    if (image_ids_.empty()) {
+      for (const PreparedImage& i : images_) image_ids_.insert(i.image.id);
+    }
+    if (!image_ids_.insert(image_id).second) {
+      throw std::invalid_argument("COCO: image id " + std::to_string(image_id) + " added twice");
+    }
   }
-  images_.push_back(std::move(prepared.image));
-  image_ids_.insert(image_id);
-  annotations_.insert(annotations_.end(), prepared.annotations.begin(), prepared.annotations.end());
+  num_annotations_ += prepared.annotations.size();
+  images_.push_back(std::move(prepared));
 }
 
 CocoKeypointsWriter::PreparedImage CocoKeypointsWriter::Prepare(std::int64_t image_id,
@@ -87,11 +95,11 @@ CocoKeypointsWriter::PreparedImage CocoKeypointsWriter::Prepare(std::int64_t ima
   return prepared;
 }
 
-void CocoKeypointsWriter::WriteAnnotation(JsonWriter& w, std::size_t index) const {
-  const Annotation& a = annotations_[index];
+void CocoKeypointsWriter::WriteAnnotation(JsonWriter& w, const Annotation& a,
+                                          std::size_t id) const {
   w.BeginObject();
   w.Key("id");
-  w.Integer(index + 1);
+  w.Integer(id);
   w.Key("image_id");
   w.Integer(a.image_id);
   w.Key("category_id");
@@ -123,18 +131,40 @@ void CocoKeypointsWriter::WriteAnnotation(JsonWriter& w, std::size_t index) cons
 
 std::string CocoKeypointsWriter::ToJson(int indent) const {
   std::string text;
-  for (const std::string_view piece : ToJsonPieces(indent).views) text += piece;
+  WriteJson([&](std::string_view piece) { text += piece; }, indent);
   return text;
 }
 
-CocoKeypointsWriter::Pieces CocoKeypointsWriter::ToJsonPieces(int indent) const {
-  // One-line files: the annotations (most of the file) are rendered in parallel, in chunks,
-  // and stand between the text before and after them (split at a marker).
-  constexpr std::size_t kChunk = 4096;
-  const std::size_t chunks = (annotations_.size() + kChunk - 1) / kChunk;
+void CocoKeypointsWriter::WriteJson(const std::function<void(std::string_view)>& sink,
+                                    int indent) const {
+  // One-line files: the images and the annotations (most of the file) are rendered in chunks
+  // of images, in parallel, and stand between the text around them (split at markers).
+  constexpr std::size_t kChunk = 2048;  // images
+  const std::size_t chunks = (images_.size() + kChunk - 1) / kChunk;
   const bool in_chunks = indent < 0 && chunks > 1;
   constexpr std::string_view kMarker = "\x01";
-  JsonWriter w(1024 + 100 * images_.size() + (in_chunks ? 0 : 640 * annotations_.size()), indent);
+  const auto write_images = [&](JsonWriter& w, std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const Image& image = images_[i].image;
+      w.BeginObject();
+      w.Key("id");
+      w.Integer(image.id);
+      w.Key("file_name");
+      w.String(image.file_name);
+      w.Key("width");
+      w.Integer(image.width);
+      w.Key("height");
+      w.Integer(image.height);
+      w.EndObject();
+    }
+  };
+  const auto write_annotations = [&](JsonWriter& w, std::size_t begin, std::size_t end,
+                                     std::size_t id) {
+    for (std::size_t i = begin; i < end; ++i) {
+      for (const Annotation& a : images_[i].annotations) WriteAnnotation(w, a, id++);
+    }
+  };
+  JsonWriter w(1024 + (in_chunks ? 0 : 100 * images_.size() + 640 * num_annotations_), indent);
   w.BeginObject();
   w.Key("info");
   w.BeginObject();
@@ -147,35 +177,18 @@ CocoKeypointsWriter::Pieces CocoKeypointsWriter::ToJsonPieces(int indent) const 
   w.EndObject();
   w.Key("images");
   w.BeginArray();
-  for (const Image& image : images_) {
-    w.BeginObject();
-    w.Key("id");
-    w.Integer(image.id);
-    w.Key("file_name");
-    w.String(image.file_name);
-    w.Key("width");
-    w.Integer(image.width);
-    w.Key("height");
-    w.Integer(image.height);
-    w.EndObject();
+  if (in_chunks) {
+    w.Raw(kMarker);
+  } else {
+    write_images(w, 0, images_.size());
   }
   w.EndArray();
   w.Key("annotations");
   w.BeginArray();
-  std::vector<std::string> texts;
   if (in_chunks) {
-    texts.resize(chunks);
-    tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
-      JsonWriter chunk(600 * kChunk, -1);
-      chunk.BeginArray();
-      const std::size_t end = std::min(annotations_.size(), (c + 1) * kChunk);
-      for (std::size_t i = c * kChunk; i < end; ++i) WriteAnnotation(chunk, i);
-      chunk.EndArray();
-      texts[c] = std::move(chunk).Finish();  // "[a,b]": written without its brackets
-    });
     w.Raw(kMarker);
   } else {
-    for (std::size_t i = 0; i < annotations_.size(); ++i) WriteAnnotation(w, i);
+    write_annotations(w, 0, images_.size(), 1);
   }
   w.EndArray();
   w.Key("categories");
@@ -203,24 +216,63 @@ CocoKeypointsWriter::Pieces CocoKeypointsWriter::ToJsonPieces(int indent) const 
   w.EndObject();
   w.EndArray();
   w.EndObject();
-  Pieces pieces;
-  pieces.storage.reserve(chunks + 1);  // no reallocation: the views point into it
-  pieces.storage.push_back(std::move(w).Finish());
-  const std::string_view all = pieces.storage.front();
+  const std::string all = std::move(w).Finish();
   if (!in_chunks) {
-    pieces.views.push_back(all);
-    return pieces;
+    sink(all);
+    return;
   }
-  const std::size_t at = all.find(kMarker);
-  pieces.views.push_back(all.substr(0, at));
+  // first_id[c]: the id of chunk c's first annotation.
+  std::vector<std::size_t> first_id(chunks + 1, 1);
   for (std::size_t c = 0; c < chunks; ++c) {
-    pieces.storage.push_back(std::move(texts[c]));
-    const std::string_view t = pieces.storage.back();
-    if (c > 0) pieces.views.push_back(",");
-    pieces.views.push_back(t.substr(1, t.size() - 2));
+    first_id[c + 1] = first_id[c];
+    const std::size_t end = std::min(images_.size(), (c + 1) * kChunk);
+    for (std::size_t i = c * kChunk; i < end; ++i) first_id[c + 1] += images_[i].annotations.size();
   }
-  pieces.views.push_back(all.substr(at + kMarker.size()));
-  return pieces;
+  // Chunks rendered in parallel, handed to the sink in order, "[a,b]" each written without its
+  // brackets; a chunk of images without cars in view renders "[]" and adds nothing.
+  const auto stream = [&](bool annotations) {
+    std::size_t next = 0;
+    bool first = true;
+    tbb::parallel_pipeline(
+        static_cast<std::size_t>(2 * tbb::this_task_arena::max_concurrency()),
+        tbb::make_filter<void, std::size_t>(tbb::filter_mode::serial_in_order,
+                                            [&](tbb::flow_control& fc) -> std::size_t {
+                                              if (next == chunks) fc.stop();
+                                              return next++;
+                                            }) &
+            tbb::make_filter<std::size_t, std::string>(
+                tbb::filter_mode::parallel,
+                [&](std::size_t c) {
+                  const std::size_t begin = c * kChunk;
+                  const std::size_t end = std::min(images_.size(), begin + kChunk);
+                  JsonWriter chunk(annotations ? 600 * (first_id[c + 1] - first_id[c]) + 16
+                                               : 100 * (end - begin),
+                                   -1);
+                  chunk.BeginArray();
+                  if (annotations) {
+                    write_annotations(chunk, begin, end, first_id[c]);
+                  } else {
+                    write_images(chunk, begin, end);
+                  }
+                  chunk.EndArray();
+                  return std::move(chunk).Finish();
+                }) &
+            tbb::make_filter<std::string, void>(tbb::filter_mode::serial_in_order,
+                                                [&](const std::string& t) {
+                                                  if (t.size() == 2) return;
+                                                  if (!first) sink(",");
+                                                  first = false;
+                                                  sink(std::string_view(t).substr(1, t.size() - 2));
+                                                }));
+  };
+  const std::size_t images_at = all.find(kMarker);
+  const std::size_t annotations_at = all.find(kMarker, images_at + kMarker.size());
+  const std::string_view text = all;
+  sink(text.substr(0, images_at));
+  stream(false);
+  sink(text.substr(images_at + kMarker.size(), annotations_at - images_at - kMarker.size()));
+  stream(true);
+  sink(text.substr(annotations_at + kMarker.size()));
 }
 
 }  // namespace sparksim

@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include <OpenImageIO/oiioversion.h>
 #include <algorithm>
@@ -459,13 +460,11 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
         WriteTextAtomically(path, texts[0].*member);
         return;
       }
-      std::size_t size = 0;
-      for (const FrameText& t : texts) size += (t.*member).size() + 1;
-      std::string lines;
-      lines.reserve(size);
+      std::vector<std::string_view> lines;
+      lines.reserve(2 * texts.size());
       for (const FrameText& t : texts) {
-        lines += t.*member;
-        lines += '\n';
+        lines.push_back(t.*member);
+        lines.push_back("\n");
       }
       WriteTextAtomically(path, lines);
     };
@@ -490,6 +489,80 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
 std::int64_t MergeDataset(const std::string& out) { return Merge(out, nullptr); }
 
 namespace {
+
+// manifest.json in nlohmann's dump(1) layout, written straight and streamed to `file`
+// (millions of records).
+void WriteManifest(AtomicFile& file, const Json& config,
+                   const std::map<std::string, std::vector<std::string>>& split_frames,
+                   const std::vector<MergeFrame>& records, bool labels_only, bool overlay,
+                   const DatasetFormats& formats, int pack) {
+  Json header;
+  header["format"] = "sparksim-dataset-manifest";
+  header["version"] = 1;
+  header["versions"] = {{"sparksim", SPARKSIM_VERSION},
+                        {"embree", RTC_VERSION_STRING},
+                        {"opencv", CV_VERSION},
+                        {"openimageio", OIIO_VERSION_STRING}};
+  header["config"] = config;
+  Json counts;
+  for (const auto& [split, names] : split_frames) counts[split] = names.size();
+  header["split_counts"] = counts;
+  constexpr std::size_t kFlush = 1 << 20;
+  JsonWriter w(kFlush + 8192, 1);
+  w.BeginObject();
+  for (auto it = header.begin(); it != header.end(); ++it) {
+    w.Key(it.key());
+    WriteJsonValue(w, it.value());
+  }
+  w.Key("frames");
+  w.BeginArray();
+  const std::int64_t num_frames = static_cast<std::int64_t>(records.size());
+  for (std::int64_t k = 0; k < num_frames; ++k) {
+    const MergeFrame& r = records[static_cast<std::size_t>(k)];
+    const std::string name = FrameName(k, num_frames);
+    const LabelsLocation gt = FrameLabelsLocation(k, num_frames, pack);
+    w.BeginObject();
+    w.Key("frame");
+    w.Integer(k);
+    w.Key("name");
+    w.PlainString(name);
+    w.Key("split");
+    w.String(r.split);
+    w.Key("scene");
+    w.String(r.scene);
+    w.Key("time_s");
+    w.Double(r.time_s);
+    w.Key("cars");
+    w.Integer(r.cars);
+    w.Key("cars_in_view");
+    w.Integer(r.in_view);
+    w.Key("files");
+    w.BeginArray();
+    w.String(gt.file);
+    if (!labels_only && (formats.yolo || formats.coco)) {
+      w.String("images/" + r.split + "/" + name + ".jpg");
+    }
+    if (formats.yolo) w.String("labels/" + r.split + "/" + name + ".txt");
+    if (overlay) w.String("overlays/" + r.split + "/" + name + ".jpg");
+    if (formats.kitti) {
+      if (!labels_only) w.PlainString("kitti/image_2/" + name + ".png");
+      w.PlainString("kitti/label_2/" + name + ".txt");
+      w.PlainString("kitti/calib/" + name + ".txt");
+      w.PlainString(FrameLabelsLocation(k, num_frames, pack, "kitti/gt").file);
+    }
+    w.EndArray();
+    if (gt.line > 0) {  // the frame's line in its gt pack
+      w.Key("gt_line");
+      w.Integer(gt.line);
+    }
+    w.EndObject();
+    if (w.size() >= kFlush) file.Append(w.Drain());
+  }
+  w.EndArray();
+  w.EndObject();
+  file.Append(w.Drain());
+  file.Append("\n");
+}
 
 std::int64_t Merge(const std::string& out, std::vector<std::optional<MergeFrame>>* known) {
   const std::string config_path = Join(out, "dataset.json");
@@ -646,15 +719,27 @@ std::int64_t Merge(const std::string& out, std::vector<std::optional<MergeFrame>
   for (const char* s : kSplits) {
     if (split_frames.count(s)) splits.push_back(s);
   }
+  // The files are made concurrently (a write is one thread's copy into the page cache); the
+  // manifest comes last. (The manifest's file outlives the tasks that write it.)
+  AtomicFile manifest(Join(out, "manifest.json"));
+  tbb::task_group tasks;
+  for (const auto& [split, names] : split_frames) {
+    if (formats.coco) {
+      tasks.run([&, &split = split] {
+        AtomicFile file(Join(out, "annotations/keypoints_" + split + ".json"));
+        coco.at(split).WriteJson([&](std::string_view text) { file.Append(text); });
+        file.Commit();
+      });
+    }
+  }
+  tasks.run([&] {
+    WriteManifest(manifest, config, split_frames, records, labels_only, overlay, formats, pack);
+  });
   for (const auto& [split, names] : split_frames) {
     std::string list;
     for (const std::string& n : names) list += n + "\n";
     WriteTextAtomically(Join(out, "splits/" + split + ".txt"), list);
     if (formats.kitti) WriteTextAtomically(Join(out, "kitti/ImageSets/" + split + ".txt"), list);
-    if (formats.coco) {
-      const CocoKeypointsWriter::Pieces pieces = coco.at(split).ToJsonPieces();
-      WriteTextAtomically(Join(out, "annotations/keypoints_" + split + ".json"), pieces.views);
-    }
   }
   if (formats.yolo) {
     // Ultralytics needs a train and a val split; a small dataset may have drawn no frame for
@@ -681,71 +766,8 @@ std::int64_t Merge(const std::string& out, std::vector<std::optional<MergeFrame>
     }
     WriteTextAtomically(Join(out, "data.yaml"), yaml);
   }
-  // manifest.json in nlohmann's dump(1) layout, written straight (millions of records).
-  Json header;
-  header["format"] = "sparksim-dataset-manifest";
-  header["version"] = 1;
-  header["versions"] = {{"sparksim", SPARKSIM_VERSION},
-                        {"embree", RTC_VERSION_STRING},
-                        {"opencv", CV_VERSION},
-                        {"openimageio", OIIO_VERSION_STRING}};
-  header["config"] = config;
-  Json counts;
-  for (const auto& [split, names] : split_frames) counts[split] = names.size();
-  header["split_counts"] = counts;
-  JsonWriter w(8192 + 256 * records.size(), 1);
-  w.BeginObject();
-  for (auto it = header.begin(); it != header.end(); ++it) {
-    w.Key(it.key());
-    WriteJsonValue(w, it.value());
-  }
-  w.Key("frames");
-  w.BeginArray();
-  for (std::int64_t k = 0; k < num_frames; ++k) {
-    const MergeFrame& r = records[static_cast<std::size_t>(k)];
-    const std::string name = FrameName(k, num_frames);
-    const LabelsLocation gt = FrameLabelsLocation(k, num_frames, pack);
-    w.BeginObject();
-    w.Key("frame");
-    w.Integer(k);
-    w.Key("name");
-    w.PlainString(name);
-    w.Key("split");
-    w.String(r.split);
-    w.Key("scene");
-    w.String(r.scene);
-    w.Key("time_s");
-    w.Double(r.time_s);
-    w.Key("cars");
-    w.Integer(r.cars);
-    w.Key("cars_in_view");
-    w.Integer(r.in_view);
-    w.Key("files");
-    w.BeginArray();
-    w.String(gt.file);
-    if (!labels_only && (formats.yolo || formats.coco)) {
-      w.String("images/" + r.split + "/" + name + ".jpg");
-    }
-    if (formats.yolo) w.String("labels/" + r.split + "/" + name + ".txt");
-    if (overlay) w.String("overlays/" + r.split + "/" + name + ".jpg");
-    if (formats.kitti) {
-      if (!labels_only) w.PlainString("kitti/image_2/" + name + ".png");
-      w.PlainString("kitti/label_2/" + name + ".txt");
-      w.PlainString("kitti/calib/" + name + ".txt");
-      w.PlainString(FrameLabelsLocation(k, num_frames, pack, "kitti/gt").file);
-    }
-    w.EndArray();
-    if (gt.line > 0) {  // the frame's line in its gt pack
-      w.Key("gt_line");
-      w.Integer(gt.line);
-    }
-    w.EndObject();
-  }
-  w.EndArray();
-  w.EndObject();
-  std::string text = std::move(w).Finish();
-  text += '\n';
-  WriteTextAtomically(Join(out, "manifest.json"), text);
+  tasks.wait();
+  manifest.Commit();
   return num_frames;
 }
 

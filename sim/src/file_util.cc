@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <stdexcept>
 
 #include "sparksim/error.h"
 
@@ -32,46 +33,56 @@ void WriteFileAtomically(const std::string& path,
   }
 }
 
-void WriteTextAtomically(const std::string& path, std::string_view contents) {
-  WriteTextAtomically(path, std::span<const std::string_view>(&contents, 1));
+AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
+  namespace fs = std::filesystem;
+  const fs::path target(path_);
+  tmp_ = (target.parent_path() /
+          (".tmp." + std::to_string(::getpid()) + "." + target.filename().string()))
+             .string();
+  fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0 && errno == ENOENT && target.has_parent_path()) {
+    fs::create_directories(target.parent_path());
+    fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  }
+  if (fd_ < 0) throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(errno));
+}
+
+AtomicFile::~AtomicFile() {
+  if (fd_ >= 0) ::close(fd_);
+  if (!tmp_.empty()) ::unlink(tmp_.c_str());
+}
+
+void AtomicFile::Append(std::string_view text) {
+  if (fd_ < 0) throw std::logic_error("AtomicFile: " + path_ + " appended after Commit");
+  const char* data = text.data();
+  std::size_t left = text.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd_, data, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(errno));
+    data += n;
+    left -= static_cast<std::size_t>(n);
+  }
+}
+
+void AtomicFile::Commit() {
+  if (fd_ < 0) throw std::logic_error("AtomicFile: " + path_ + " committed twice");
+  const int closed = ::close(fd_);
+  fd_ = -1;
+  if (closed != 0 || ::rename(tmp_.c_str(), path_.c_str()) != 0) {
+    throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+  }
+  tmp_.clear();
 }
 
 void WriteTextAtomically(const std::string& path, std::span<const std::string_view> pieces) {
-  // The hot path of dataset generation (several small files per frame): plain POSIX calls,
-  // and the parent directory is created only when it is missing.
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  const fs::path tmp = target.parent_path() /
-                       (".tmp." + std::to_string(::getpid()) + "." + target.filename().string());
-  int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0 && errno == ENOENT && target.has_parent_path()) {
-    fs::create_directories(target.parent_path());
-    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  }
-  if (fd < 0) {
-    throw std::runtime_error("cannot write " + tmp.string() + ": " + std::strerror(errno));
-  }
-  for (const std::string_view contents : pieces) {
-    const char* data = contents.data();
-    std::size_t left = contents.size();
-    while (left > 0) {
-      const ssize_t n = ::write(fd, data, left);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) {
-        const int err = errno;
-        ::close(fd);
-        ::unlink(tmp.c_str());
-        throw std::runtime_error("cannot write " + tmp.string() + ": " + std::strerror(err));
-      }
-      data += n;
-      left -= static_cast<std::size_t>(n);
-    }
-  }
-  if (::close(fd) != 0 || ::rename(tmp.c_str(), target.c_str()) != 0) {
-    const int err = errno;
-    ::unlink(tmp.c_str());
-    throw std::runtime_error("cannot write " + path + ": " + std::strerror(err));
-  }
+  AtomicFile file(path);
+  for (const std::string_view text : pieces) file.Append(text);
+  file.Commit();
+}
+
+void WriteTextAtomically(const std::string& path, std::string_view contents) {
+  WriteTextAtomically(path, std::span<const std::string_view>(&contents, 1));
 }
 
 std::string ReadFile(const std::string& path) {

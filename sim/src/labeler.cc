@@ -141,20 +141,34 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
     // Scratch reused per thread (referenced once: each thread_local access costs a lookup).
     struct Scratch {
       std::vector<signed char> side;
-      std::vector<int> contour, vertex_slot;
+      std::vector<int> contour_edges, contour, vertex_slot;
       std::vector<Eigen::Vector3d> cam;
     };
     thread_local Scratch scratch;
-    std::vector<signed char>& side = scratch.side;
     std::vector<int>& contour = scratch.contour;
     std::vector<int>& vertex_slot = scratch.vertex_slot;
     std::vector<Eigen::Vector3d>& cam = scratch.cam;
-    side.resize(shape.planes.size());
-    signed char* const face_side = side.data();  // no reload of the vector per iteration
+    // Raw pointers and sizes: the stores into the byte arrays below would otherwise make the
+    // compiler reload every vector's data and size on each iteration.
+    const std::size_t num_faces = shape.planes.size(), num_edges = shape.edges.size();
+    scratch.side.resize(num_faces);
+    scratch.contour_edges.resize(num_edges);
+    signed char* const face_side = scratch.side.data();
     const Eigen::Vector4d* const planes = shape.planes.data();
-    for (std::size_t f = 0; f < shape.planes.size(); ++f) {
-      const double d = planes[f].head<3>().dot(eye) - planes[f].w();
+    const double ex = eye.x(), ey = eye.y(), ez = eye.z();
+    for (std::size_t f = 0; f < num_faces; ++f) {
+      const Eigen::Vector4d& p = planes[f];
+      const double d = p.x() * ex + p.y() * ey + p.z() * ez - p.w();
       face_side[f] = static_cast<signed char>((d > 1e-9) - (d < -1e-9));
+    }
+    // The contour edges, gathered without a branch per edge (about one edge in ten).
+    const std::array<int, 2>* const edge_faces = shape.edge_faces.data();
+    int* const contour_edges = scratch.contour_edges.data();
+    std::size_t num_contour = 0;
+    for (std::size_t i = 0; i < num_edges; ++i) {
+      const signed char a = face_side[edge_faces[i][0]], b = face_side[edge_faces[i][1]];
+      contour_edges[num_contour] = static_cast<int>(i);
+      num_contour += (a != b) | (a == 0);
     }
     contour.clear();
     cam.clear();
@@ -171,11 +185,10 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
       }
       return vertex_slot[v];
     };
-    for (std::size_t i = 0; i < shape.edges.size(); ++i) {
-      const auto& f = shape.edge_faces[i];
-      if (face_side[f[0]] == face_side[f[1]] && face_side[f[0]] != 0) continue;
-      contour.push_back(slot(shape.edges[i][0]));
-      contour.push_back(slot(shape.edges[i][1]));
+    for (std::size_t c = 0; c < num_contour; ++c) {
+      const std::array<int, 2>& e = shape.edges[static_cast<std::size_t>(contour_edges[c])];
+      contour.push_back(slot(e[0]));
+      contour.push_back(slot(e[1]));
     }
     if (in_model && !contour.empty()) {
       if (distorted) {

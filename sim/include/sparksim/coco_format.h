@@ -32,6 +32,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <set>
 #include <string>
 #include <string_view>
@@ -69,17 +70,13 @@ class CocoKeypointsWriter {
   void Add(PreparedImage image);
 
   int num_images() const { return static_cast<int>(images_.size()); }
-  int num_annotations() const { return static_cast<int>(annotations_.size()); }
+  int num_annotations() const { return static_cast<int>(num_annotations_); }
 
-  // The whole file in nlohmann's dump(indent) layout; indent < 0 writes it compactly. The
-  // second form gives it in pieces to be written one after the other (the annotations of a
-  // one-line file are rendered in parallel, in chunks).
+  // The whole file in nlohmann's dump(indent) layout; indent < 0 writes it compactly. WriteJson
+  // hands it to `sink` in pieces, in file order: the images and annotations of a one-line file
+  // are rendered in parallel, in chunks, a few at a time (bounded memory for any size).
   std::string ToJson(int indent = -1) const;
-  struct Pieces {
-    std::vector<std::string> storage;
-    std::vector<std::string_view> views;  // into `storage` (or static text), in file order
-  };
-  Pieces ToJsonPieces(int indent = -1) const;
+  void WriteJson(const std::function<void(std::string_view)>& sink, int indent = -1) const;
 
  private:
   struct Image {
@@ -102,11 +99,14 @@ class CocoKeypointsWriter {
   };
 
  private:
-  void WriteAnnotation(JsonWriter& w, std::size_t index) const;  // id: index + 1
+  void WriteAnnotation(JsonWriter& w, const Annotation& a, std::size_t id) const;
 
   CocoOptions options_;
-  std::vector<Image> images_;
-  std::vector<Annotation> annotations_;  // ids 1, 2, ... in this order
+  std::vector<PreparedImage> images_;  // annotation ids 1, 2, ... in this order
+  std::size_t num_annotations_ = 0;
+  // Ids added in increasing order are unique by construction; the set of them is built only
+  // when an id comes out of order.
+  std::int64_t max_image_id_ = 0;
   std::set<std::int64_t> image_ids_;
 };
 

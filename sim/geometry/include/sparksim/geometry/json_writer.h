@@ -39,6 +39,17 @@ class JsonWriter {
         one_line_(indent < 0),
         indent_(std::max(indent, 0)) {}
 
+  // The text written since the last Drain, leaving the writer where it is in the document: a
+  // large text is streamed out in pieces through one buffer. The view is valid until the next
+  // write.
+  std::string_view Drain() {
+    const std::string_view text(text_.data(), static_cast<std::size_t>(p_ - text_.data()));
+    p_ = text_.data();
+    return text;
+  }
+  // The bytes since the last Drain.
+  std::size_t size() const { return static_cast<std::size_t>(p_ - text_.data()); }
+
   // The text so far; the writer is empty afterwards.
   std::string Finish() && {
     text_.resize(static_cast<std::size_t>(p_ - text_.data()));

@@ -1,0 +1,123 @@
+#include "sparksim/file_util.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sparksim/geometry/json_writer.h"
+
+namespace sparksim {
+namespace {
+
+namespace fs = std::filesystem;
+
+class AtomicFileTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("sparksim_atomic_file." + std::to_string(::getpid()) + "." +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::vector<std::string> Entries() const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir_)) names.push_back(e.path().filename());
+    return names;
+  }
+  fs::path dir_;
+};
+
+TEST_F(AtomicFileTest, PiecesAppearOnlyOnCommit) {
+  const std::string path = (dir_ / "a.json").string();
+  AtomicFile file(path);
+  file.Append("{\"a\":");
+  file.Append("");
+  file.Append("1}");
+  EXPECT_FALSE(fs::exists(path));
+  ASSERT_EQ(Entries().size(), 1u);  // the temporary file, beside the target
+  EXPECT_EQ(Entries()[0].rfind(".tmp.", 0), 0u);
+  file.Commit();
+  EXPECT_EQ(ReadFile(path), "{\"a\":1}");
+  EXPECT_EQ(Entries(), std::vector<std::string>{"a.json"});
+  EXPECT_THROW(file.Commit(), std::logic_error);
+  EXPECT_THROW(file.Append("x"), std::logic_error);
+  EXPECT_EQ(ReadFile(path), "{\"a\":1}");
+}
+
+TEST_F(AtomicFileTest, AbandonedFileLeavesTheOldOneAndNoTemporary) {
+  const std::string path = (dir_ / "b.txt").string();
+  WriteTextAtomically(path, "old");
+  {
+    AtomicFile file(path);
+    file.Append("half of the new");
+  }  // destroyed uncommitted: an exception on the way
+  EXPECT_EQ(ReadFile(path), "old");
+  EXPECT_EQ(Entries(), std::vector<std::string>{"b.txt"});
+}
+
+TEST_F(AtomicFileTest, CreatesTheDirectoryAndNamesTheFileOnErrors) {
+  const std::string nested = (dir_ / "x" / "y" / "c.txt").string();
+  const std::vector<std::string_view> pieces = {"1", "2", "3"};
+  WriteTextAtomically(nested, pieces);
+  EXPECT_EQ(ReadFile(nested), "123");
+  fs::create_directories(dir_ / "d.txt" / "inside");  // a directory where the file should go
+  WriteTextAtomically((dir_ / "plain").string(), "a file, not a directory");
+  try {
+    AtomicFile file((dir_ / "plain" / "g.txt").string());
+    FAIL() << "opened a file below a regular file";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("g.txt"), std::string::npos) << e.what();
+  }
+  AtomicFile renamed_over_a_directory((dir_ / "d.txt").string());
+  renamed_over_a_directory.Append("x");
+  try {
+    renamed_over_a_directory.Commit();
+    FAIL() << "renamed a file over a directory";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("d.txt"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(fs::is_directory(dir_ / "d.txt" / "inside"));
+}
+
+// A document streamed out through Drain is the text written in one piece, in both layouts.
+TEST(JsonWriterTest, DrainedPiecesMakeTheWholeText) {
+  for (const int indent : {-1, 1, 2}) {
+    const auto write = [&](JsonWriter& w, std::string* streamed) {
+      w.BeginObject();
+      w.Key("frames");
+      w.BeginArray();
+      for (int i = 0; i < 50; ++i) {
+        w.BeginObject();
+        w.Key("frame");
+        w.Integer(i);
+        w.Key("empty");
+        w.BeginArray();
+        w.EndArray();
+        w.Key("x");
+        w.Double(0.1 * i);
+        w.EndObject();
+        if (streamed && i % 7 == 3) *streamed += w.Drain();
+      }
+      w.EndArray();
+      w.EndObject();
+    };
+    JsonWriter whole(16, indent), pieces(16, indent);
+    write(whole, nullptr);
+    std::string streamed;
+    write(pieces, &streamed);
+    streamed += pieces.Drain();
+    EXPECT_EQ(pieces.size(), 0u);
+    const std::string text = std::move(whole).Finish();
+    EXPECT_EQ(streamed, text) << "indent " << indent;
+    EXPECT_EQ(nlohmann::ordered_json::parse(text).dump(indent), text);
+  }
+}
+
+}  // namespace
+}  // namespace sparksim
