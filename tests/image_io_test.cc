@@ -3,12 +3,14 @@
 #include "sparksim/image_io.h"
 
 #include <cmath>
+#include <ctime>
 #include <filesystem>
 #include <limits>
 
 #include <gtest/gtest.h>
 
 #include "sparksim/error.h"
+#include "sparksim/file_util.h"
 
 namespace sparksim {
 namespace {
@@ -55,6 +57,30 @@ TEST(ImageIoTest, FormatsRoundTripWithTheirMetadata) {
   // No temporary files left behind.
   for (const auto& entry : fs::directory_iterator(dir)) {
     EXPECT_EQ(entry.path().filename().string().rfind(".tmp.", 0), std::string::npos);
+  }
+}
+
+// The same image written twice is the same bytes: no file holds the wall-clock date (OpenEXR
+// writers add one unless told otherwise).
+TEST(ImageIoTest, FilesHoldNoWallClockDate) {
+  const fs::path dir = TempDir();
+  const auto today = [] {
+    const std::time_t now = std::time(nullptr);
+    char text[16];
+    std::strftime(text, sizeof(text), "%Y:%m:%d", std::localtime(&now));
+    return std::string(text);
+  };
+  const std::string before = today();
+  Image<std::uint8_t> rgb(8, 4, 3, 100);
+  Image<float> depth(8, 4, 1, 12.5f);
+  WriteImage((dir / "a.png").string(), rgb, {});
+  WriteImage((dir / "a.jpg").string(), rgb, {});
+  WriteImage((dir / "a.exr").string(), depth, {});
+  const std::string after = today();
+  for (const char* name : {"a.png", "a.jpg", "a.exr"}) {
+    const std::string bytes = ReadFile((dir / name).string());
+    EXPECT_EQ(bytes.find(before), std::string::npos) << name;
+    EXPECT_EQ(bytes.find(after), std::string::npos) << name;
   }
 }
 

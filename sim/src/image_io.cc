@@ -32,7 +32,12 @@ void WriteTyped(const std::string& path, const Image<T>& image, const ImageWrite
     spec.attribute("Software", "sparksim");
     if (!options.description.empty()) spec.attribute("ImageDescription", options.description);
     spec.attribute("CompressionQuality", options.jpeg_quality);
-    if (std::string_view(out->format_name()) == "openexr") spec.attribute("Compression", "zip");
+    if (std::string_view(out->format_name()) == "openexr") {
+      spec.attribute("Compression", "zip");
+      // OpenEXR files get the wall-clock time (capDate) unless one is given: a fixed one, the
+      // EXIF "unknown", keeps the same frame the same bytes.
+      spec.attribute("DateTime", "0000:00:00 00:00:00");
+    }
     if (!out->open(tmp, spec) || !out->write_image(TypeOf<T>(), image.data.data()) ||
         !out->close()) {
       throw std::runtime_error("cannot write " + path + ": " + out->geterror());

@@ -44,8 +44,9 @@ struct Sample {
 };
 
 // Display-linear value -> 8-bit sRGB code, rounded to the nearest code of the exact sRGB
-// encoding: the 255 midpoints between codes are decoded to linear once; a 4096-bucket table
-// gives the first candidate code and at most a few comparisons finish the search.
+// encoding: the 255 midpoints between codes are decoded to linear once; a bucket table gives
+// the code at the bucket's start, and the buckets are fine enough (the curve's steepest part,
+// near black, spans 0.2 codes per bucket) that one comparison, without a branch, finishes.
 class SrgbQuantizer {
  public:
   SrgbQuantizer() {
@@ -55,24 +56,27 @@ class SrgbQuantizer {
           static_cast<float>(mid <= 0.04045 ? mid / 12.92 : std::pow((mid + 0.055) / 1.055, 2.4));
     }
     thresholds_[255] = std::numeric_limits<float>::infinity();
-    for (int b = 0; b < kBuckets; ++b) {
+    for (int b = 0; b <= kBuckets; ++b) {
       const float start = static_cast<float>(b) / kBuckets;
       int code = 0;
       while (thresholds_[code] <= start) ++code;
       bucket_code_[b] = static_cast<std::uint8_t>(code);
+      // Every value of the bucket is at most one code above its start.
+      if (b > 0 && bucket_code_[b] - bucket_code_[b - 1] > 1) {
+        throw std::logic_error("SrgbQuantizer: buckets too coarse");
+      }
     }
   }
   std::uint8_t operator()(float linear) const {
     const float c = std::clamp(linear, 0.0f, 1.0f);
-    int code = bucket_code_[std::min(static_cast<int>(c * kBuckets), kBuckets - 1)];
-    while (c >= thresholds_[code]) ++code;
-    return static_cast<std::uint8_t>(code);
+    const int code = bucket_code_[std::min(static_cast<int>(c * kBuckets), kBuckets - 1)];
+    return static_cast<std::uint8_t>(code + (c >= thresholds_[code]));
   }
 
  private:
-  static constexpr int kBuckets = 4096;
+  static constexpr int kBuckets = 16384;
   std::array<float, 256> thresholds_;
-  std::array<std::uint8_t, kBuckets> bucket_code_;
+  std::array<std::uint8_t, kBuckets + 1> bucket_code_;
 };
 
 // Rays traced, counted per task and added to the frame's totals once per task (a shared
@@ -92,6 +96,112 @@ struct RayCounters {
   }
 };
 
+// What the shading of a packet needs: per lane (structure of arrays) and per frame.
+struct PacketLanes {
+  alignas(64) float rx[16], ry[16], rz[16];  // the ray's direction (not unit)
+  alignas(64) float nx[16], ny[16], nz[16];  // unit normal facing the ray
+  alignas(64) float ar[16], ag[16], ab[16];  // albedo
+  alignas(64) float spec[16], shin[16];      // specular weight, shininess
+  alignas(64) float surface[16], dist[16];   // 1 where a surface is hit; its distance
+  alignas(64) float lit[16];                 // 1 lit by the sun, 0 in shadow
+  alignas(64) float transmittance[16];       // of the haze between the camera and the hit
+};
+
+struct ShadingConstants {
+  float sun_r, sun_g, sun_b;  // sun radiance
+  float lx, ly, lz;           // towards the sun
+  float hor_r, hor_g, hor_b;  // sky at the horizon
+  float zen_r, zen_g, zen_b;  // sky at the zenith
+  float gnd_r, gnd_g, gnd_b;  // below the horizon
+  float as_r, as_g, as_b;     // ambient of the sky dome
+  float ag_r, ag_g, ag_b;     // ambient of the ground
+  float cos_sun_radius;
+  float exposure;
+  float draw_sky;  // 1 or 0
+};
+
+// The shading of 16 lanes without branches, so the compiler runs it on SIMD registers (8 lanes
+// at once where the CPU has AVX2; the same IEEE operations in either clone, no contraction, so
+// the same bytes): the sky for rays that miss, else sun (Lambert and a Blinn-Phong lobe by
+// Schlick's rational x^n ~ x / (n - n x + x), so no pow), sky-dome ambient and distance haze;
+// then exposure and the tone curve.
+__attribute__((target_clones("avx2", "default"))) void ShadeLanes(const ShadingConstants& k,
+                                                                  const PacketLanes& p,
+                                                                  float* __restrict red,
+                                                                  float* __restrict green,
+                                                                  float* __restrict blue) {
+  const float sun_r = k.sun_r, sun_g = k.sun_g, sun_b = k.sun_b;
+  const float lx = k.lx, ly = k.ly, lz = k.lz;
+  const float hor_r = k.hor_r, hor_g = k.hor_g, hor_b = k.hor_b;
+  const float zen_r = k.zen_r, zen_g = k.zen_g, zen_b = k.zen_b;
+  const float gnd_r = k.gnd_r, gnd_g = k.gnd_g, gnd_b = k.gnd_b;
+  const float as_r = k.as_r, as_g = k.as_g, as_b = k.as_b;
+  const float ag_r = k.ag_r, ag_g = k.ag_g, ag_b = k.ag_b;
+  const float cos_sun_radius = k.cos_sun_radius;
+  const float exposure = k.exposure;
+  const float draw_sky = k.draw_sky;
+  const float* const ray_x = p.rx;
+  const float* const ray_y = p.ry;
+  const float* const ray_z = p.rz;
+  const float* const nx = p.nx;
+  const float* const ny = p.ny;
+  const float* const nz = p.nz;
+  const float* const ar = p.ar;
+  const float* const ag = p.ag;
+  const float* const ab = p.ab;
+  const float* const spec = p.spec;
+  const float* const shin = p.shin;
+  const float* const lit = p.lit;
+  const float* const transmittance = p.transmittance;
+  const float* const surface = p.surface;
+#pragma GCC ivdep
+  for (int i = 0; i < 16; ++i) {
+    // The ray's unit direction.
+    const float rx = ray_x[i], ry = ray_y[i], rz = ray_z[i];
+    const float inv_len = 1.0f / std::sqrt(rx * rx + ry * ry + rz * rz);
+    const float dx = rx * inv_len, dy = ry * inv_len, dz = rz * inv_len;
+    // Sky: gradient, glow around the sun (cos^32), the disc; the ground below the horizon.
+    const float w = std::sqrt(std::max(dz, 0.0f));
+    const float cos_sun = dx * lx + dy * ly + dz * lz;
+    const float g1 = std::max(cos_sun, 0.0f), g2 = g1 * g1, g4 = g2 * g2, g8 = g4 * g4,
+                g16 = g8 * g8, glow = g16 * g16;
+    const float disc = static_cast<float>(cos_sun > cos_sun_radius);
+    const float sun_sky = 0.08f * glow + 20.0f * disc;
+    const float below = static_cast<float>(dz < 0.0f);
+    const float sky_r =
+        below * gnd_r + (1.0f - below) * (hor_r * (1.0f - w) + zen_r * w + sun_r * sun_sky);
+    const float sky_g =
+        below * gnd_g + (1.0f - below) * (hor_g * (1.0f - w) + zen_g * w + sun_g * sun_sky);
+    const float sky_b =
+        below * gnd_b + (1.0f - below) * (hor_b * (1.0f - w) + zen_b * w + sun_b * sun_sky);
+    // Surface: ambient from the sky dome above and the ground below the normal.
+    const float up = 0.5f + 0.5f * nz[i];
+    float cr = ar[i] * (as_r * up + ag_r * (1.0f - up));
+    float cg = ag[i] * (as_g * up + ag_g * (1.0f - up));
+    float cb = ab[i] * (as_b * up + ag_b * (1.0f - up));
+    const float n_dot_l = nx[i] * lx + ny[i] * ly + nz[i] * lz;
+    const float sun = lit[i] * std::max(n_dot_l, 0.0f);  // 0 in shadow or facing away
+    // Half vector l - d, normalised; the lobe, normalised so a sharper one is brighter.
+    const float hx = lx - dx, hy = ly - dy, hz = lz - dz;
+    const float inv_h = 1.0f / std::sqrt(std::max(hx * hx + hy * hy + hz * hz, 1e-30f));
+    const float x = std::max((nx[i] * hx + ny[i] * hy + nz[i] * hz) * inv_h, 0.0f);
+    const float lobe = x / (shin[i] - shin[i] * x + x);
+    const float highlight = spec[i] * lobe * (shin[i] + 8.0f) / 25.0f;
+    cr += (ar[i] + highlight) * sun_r * sun;
+    cg += (ag[i] + highlight) * sun_g * sun;
+    cb += (ab[i] + highlight) * sun_b * sun;
+    // Haze towards the horizon colour (the sky gradient of a horizontal direction).
+    const float t = transmittance[i];
+    cr = cr * t + hor_r * (1.0f - t);
+    cg = cg * t + hor_g * (1.0f - t);
+    cb = cb * t + hor_b * (1.0f - t);
+    const float hit = surface[i];
+    red[i] = ToneMap(exposure * (hit * cr + (1.0f - hit) * draw_sky * sky_r));
+    green[i] = ToneMap(exposure * (hit * cg + (1.0f - hit) * draw_sky * sky_g));
+    blue[i] = ToneMap(exposure * (hit * cb + (1.0f - hit) * draw_sky * sky_b));
+  }
+}
+
 // Traces packets of camera rays and shades them. Stateless apart from the shared counters.
 class Tracer {
  public:
@@ -109,6 +219,19 @@ class Tracer {
     ambient_sky_ =
         lighting_.ambient * 0.5f * (SkyGradient(Eigen::Vector3f::UnitZ()) + lighting_.sky_horizon);
     ambient_ground_ = lighting_.ambient * lighting_.ground_below_horizon;
+    const Lighting& L = lighting_;
+    constants_ = {L.sun_radiance.x(),         L.sun_radiance.y(),
+                  L.sun_radiance.z(),         L.sun_direction.x(),
+                  L.sun_direction.y(),        L.sun_direction.z(),
+                  L.sky_horizon.x(),          L.sky_horizon.y(),
+                  L.sky_horizon.z(),          L.sky_zenith.x(),
+                  L.sky_zenith.y(),           L.sky_zenith.z(),
+                  L.ground_below_horizon.x(), L.ground_below_horizon.y(),
+                  L.ground_below_horizon.z(), ambient_sky_.x(),
+                  ambient_sky_.y(),           ambient_sky_.z(),
+                  ambient_ground_.x(),        ambient_ground_.y(),
+                  ambient_ground_.z(),        cos_sun_radius_,
+                  options_.exposure,          L.draw_sky ? 1.0f : 0.0f};
   }
 
   // Traces up to 16 image positions.
@@ -143,10 +266,17 @@ class Tracer {
 
     // Per lane: the normal facing the ray, the material, and a shadow ray towards the sun.
     RayPacket16 shadow;
-    alignas(64) float nx[16], ny[16], nz[16];  // unit normal facing the ray
-    alignas(64) float ar[16], ag[16], ab[16];  // albedo
-    alignas(64) float spec[16], shin[16];      // specular weight, shininess
-    alignas(64) float surface[16], dist[16];   // 1 where a surface is hit; its distance
+    PacketLanes lanes;
+    float* const nx = lanes.nx;
+    float* const ny = lanes.ny;
+    float* const nz = lanes.nz;
+    float* const ar = lanes.ar;
+    float* const ag = lanes.ag;
+    float* const ab = lanes.ab;
+    float* const spec = lanes.spec;
+    float* const shin = lanes.shin;
+    float* const surface = lanes.surface;
+    float* const dist = lanes.dist;
     int num_shadow = 0;
     const Eigen::Vector3f& l = lighting_.sun_direction;
     for (int i = 0; i < 16; ++i) {
@@ -207,78 +337,17 @@ class Tracer {
     count.primary += active;
     count.shadow += num_shadow;
 
-    // Shading, lane by lane in structure-of-arrays form without branches, so the compiler
-    // runs it on SIMD registers: the sky for rays that miss, else sun (Lambert and a
-    // Blinn-Phong lobe by Schlick's rational x^n ~ x / (n - n x + x), so no pow), sky-dome
-    // ambient and distance haze; then exposure and the tone curve.
-    alignas(64) float lit[16], transmittance[16];
+    // Shading, lane by lane in structure-of-arrays form (ShadeLanes).
     for (int i = 0; i < 16; ++i) {
-      lit[i] = options_.shadows && occluded[i] ? 0.0f : 1.0f;
-      transmittance[i] = surface[i] > 0.0f ? std::exp(-lighting_.haze_per_m * dist[i]) : 1.0f;
+      lanes.lit[i] = options_.shadows && occluded[i] ? 0.0f : 1.0f;
+      lanes.transmittance[i] =
+          lanes.surface[i] > 0.0f ? std::exp(-lighting_.haze_per_m * lanes.dist[i]) : 1.0f;
+      lanes.rx[i] = packet.dx[i];
+      lanes.ry[i] = packet.dy[i];
+      lanes.rz[i] = packet.dz[i];
     }
-    // Constants of the loop in locals (no aliasing with the arrays).
-    const Lighting& L = lighting_;
-    const float sun_r = L.sun_radiance.x(), sun_g = L.sun_radiance.y(), sun_b = L.sun_radiance.z();
-    const float lx = l.x(), ly = l.y(), lz = l.z();
-    const float hor_r = L.sky_horizon.x(), hor_g = L.sky_horizon.y(), hor_b = L.sky_horizon.z();
-    const float zen_r = L.sky_zenith.x(), zen_g = L.sky_zenith.y(), zen_b = L.sky_zenith.z();
-    const float gnd_r = L.ground_below_horizon.x(), gnd_g = L.ground_below_horizon.y(),
-                gnd_b = L.ground_below_horizon.z();
-    const float as_r = ambient_sky_.x(), as_g = ambient_sky_.y(), as_b = ambient_sky_.z();
-    const float ag_r = ambient_ground_.x(), ag_g = ambient_ground_.y(), ag_b = ambient_ground_.z();
-    const float cos_sun_radius = cos_sun_radius_;
-    const float exposure = options_.exposure;
-    const float draw_sky = L.draw_sky ? 1.0f : 0.0f;
     alignas(64) float red[16], green[16], blue[16];
-    const float* const ray_x = packet.dx;
-    const float* const ray_y = packet.dy;
-    const float* const ray_z = packet.dz;
-#pragma GCC ivdep
-    for (int i = 0; i < 16; ++i) {
-      // The ray's unit direction.
-      const float rx = ray_x[i], ry = ray_y[i], rz = ray_z[i];
-      const float inv_len = 1.0f / std::sqrt(rx * rx + ry * ry + rz * rz);
-      const float dx = rx * inv_len, dy = ry * inv_len, dz = rz * inv_len;
-      // Sky: gradient, glow around the sun (cos^32), the disc; the ground below the horizon.
-      const float w = std::sqrt(std::max(dz, 0.0f));
-      const float cos_sun = dx * lx + dy * ly + dz * lz;
-      const float g1 = std::max(cos_sun, 0.0f), g2 = g1 * g1, g4 = g2 * g2, g8 = g4 * g4,
-                  g16 = g8 * g8, glow = g16 * g16;
-      const float disc = static_cast<float>(cos_sun > cos_sun_radius);
-      const float sun_sky = 0.08f * glow + 20.0f * disc;
-      const float below = static_cast<float>(dz < 0.0f);
-      const float sky_r =
-          below * gnd_r + (1.0f - below) * (hor_r * (1.0f - w) + zen_r * w + sun_r * sun_sky);
-      const float sky_g =
-          below * gnd_g + (1.0f - below) * (hor_g * (1.0f - w) + zen_g * w + sun_g * sun_sky);
-      const float sky_b =
-          below * gnd_b + (1.0f - below) * (hor_b * (1.0f - w) + zen_b * w + sun_b * sun_sky);
-      // Surface: ambient from the sky dome above and the ground below the normal.
-      const float up = 0.5f + 0.5f * nz[i];
-      float cr = ar[i] * (as_r * up + ag_r * (1.0f - up));
-      float cg = ag[i] * (as_g * up + ag_g * (1.0f - up));
-      float cb = ab[i] * (as_b * up + ag_b * (1.0f - up));
-      const float n_dot_l = nx[i] * lx + ny[i] * ly + nz[i] * lz;
-      const float sun = lit[i] * std::max(n_dot_l, 0.0f);  // 0 in shadow or facing away
-      // Half vector l - d, normalised; the lobe, normalised so a sharper one is brighter.
-      const float hx = lx - dx, hy = ly - dy, hz = lz - dz;
-      const float inv_h = 1.0f / std::sqrt(std::max(hx * hx + hy * hy + hz * hz, 1e-30f));
-      const float x = std::max((nx[i] * hx + ny[i] * hy + nz[i] * hz) * inv_h, 0.0f);
-      const float lobe = x / (shin[i] - shin[i] * x + x);
-      const float highlight = spec[i] * lobe * (shin[i] + 8.0f) / 25.0f;
-      cr += (ar[i] + highlight) * sun_r * sun;
-      cg += (ag[i] + highlight) * sun_g * sun;
-      cb += (ab[i] + highlight) * sun_b * sun;
-      // Haze towards the horizon colour (the sky gradient of a horizontal direction).
-      const float t = transmittance[i];
-      cr = cr * t + hor_r * (1.0f - t);
-      cg = cg * t + hor_g * (1.0f - t);
-      cb = cb * t + hor_b * (1.0f - t);
-      const float hit = surface[i];
-      red[i] = ToneMap(exposure * (hit * cr + (1.0f - hit) * draw_sky * sky_r));
-      green[i] = ToneMap(exposure * (hit * cg + (1.0f - hit) * draw_sky * sky_g));
-      blue[i] = ToneMap(exposure * (hit * cb + (1.0f - hit) * draw_sky * sky_b));
-    }
+    ShadeLanes(constants_, lanes, red, green, blue);
     for (int i = 0; i < 16; ++i) {
       if (!packet.valid[i]) continue;
       out[i].color = Eigen::Vector3f(red[i], green[i], blue[i]);
@@ -293,46 +362,6 @@ class Tracer {
     return lighting_.sky_horizon * (1.0f - w) + lighting_.sky_zenith * w;
   }
 
-  Eigen::Vector3f Sky(const Eigen::Vector3f& d) const {
-    if (d.z() < 0.0f) return lighting_.ground_below_horizon;
-    const float cos_sun = d.dot(lighting_.sun_direction);
-    Eigen::Vector3f c = SkyGradient(d);
-    // Glow around the sun, then the disc itself.
-    float glow = std::max(cos_sun, 0.0f);  // glow^32 by repeated squaring
-    for (int k = 0; k < 5; ++k) glow *= glow;
-    c += lighting_.sun_radiance * (0.08f * glow);
-    if (cos_sun > cos_sun_radius_) c += lighting_.sun_radiance * 20.0f;
-    return c;
-  }
-
-  Eigen::Vector3f HazeColor(const Eigen::Vector3f& d) const {
-    const Eigen::Vector3f flat = Eigen::Vector3f(d.x(), d.y(), 0.0f).normalized();
-    return SkyGradient(flat);
-  }
-
-  Eigen::Vector3f Shade(const Eigen::Vector3f& d, const Eigen::Vector3f& n,
-                        const ShadingMaterial& m, bool lit) const {
-    const Eigen::Vector3f& l = lighting_.sun_direction;
-    // Sky-dome ambient: sky above, ground bounce below.
-    const float up = 0.5f + 0.5f * n.z();
-    const Eigen::Vector3f ambient = ambient_sky_ * up + ambient_ground_ * (1.0f - up);
-    Eigen::Vector3f c = m.albedo.cwiseProduct(ambient);
-    const float n_dot_l = n.dot(l);
-    if (lit && n_dot_l > 0.0f) {
-      c += m.albedo.cwiseProduct(lighting_.sun_radiance) * n_dot_l;
-      if (m.specular > 0.0f) {
-        const Eigen::Vector3f h = (l - d).normalized();
-        // x^n by Schlick's rational approximation x / (n - n x + x): the same lobe shape,
-        // without a pow per pixel.
-        const float x = std::max(n.dot(h), 0.0f);
-        const float spec = x / (m.shininess - m.shininess * x + x);
-        // Normalised so a sharper lobe is brighter, not darker.
-        c += lighting_.sun_radiance * (m.specular * spec * (m.shininess + 8.0f) / 25.0f) * n_dot_l;
-      }
-    }
-    return c;
-  }
-
   const World& world_;
   const RayTable& rays_;
   Eigen::Matrix3f rotation_;
@@ -343,6 +372,7 @@ class Tracer {
   float cos_sun_radius_ = 1.0f;
   Eigen::Vector3f ambient_sky_;
   Eigen::Vector3f ambient_ground_;
+  ShadingConstants constants_;
 };
 
 // Averages `n` samples of one pixel, traced 16 at a time.
@@ -517,35 +547,77 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
     }
     return false;
   };
-  auto in_supersample_box = [&](int x, int y) {
-    for (const auto& b : options.supersample_boxes) {
-      if (x >= b[0] - 1.0 && x <= b[2] + 1.0 && y >= b[1] - 1.0 && y <= b[3] + 1.0) return true;
+  // The neighbour test of an interior pixel, on three row pointers (no bounds checks).
+  auto is_edge_interior = [&](int x, int y) {
+    const EdgeInfo* const row = &edge_info[static_cast<std::size_t>(y) * w + x];
+    const EdgeInfo* const above = row - w;
+    const EdgeInfo* const below = row + w;
+    const std::uint32_t key = row->key;
+    const bool other_key = (above[-1].key ^ key) | (above[0].key ^ key) | (above[1].key ^ key) |
+                           (row[-1].key ^ key) | (row[1].key ^ key) | (below[-1].key ^ key) |
+                           (below[0].key ^ key) | (below[1].key ^ key);
+    if (other_key) return true;  // another surface, or a ray against none
+    if (luminance_edges) {
+      const float l = row->luma, t = options.edge_luminance;
+      for (const EdgeInfo* n :
+           {above - 1, above, above + 1, row - 1, row + 1, below - 1, below, below + 1}) {
+        if (std::abs(n->luma - l) > t) return true;
+      }
     }
-    return false;
+    const float inv = row->inv_depth;
+    if (inv == 0.0f) return false;  // no surface: no depth test
+    const float limit = options.edge_depth * inv;
+    return std::abs(2.0f * inv - row[1].inv_depth - row[-1].inv_depth) > limit ||
+           std::abs(2.0f * inv - below[0].inv_depth - above[0].inv_depth) > limit ||
+           std::abs(2.0f * inv - below[1].inv_depth - above[-1].inv_depth) > limit ||
+           std::abs(2.0f * inv - above[1].inv_depth - below[-1].inv_depth) > limit;
   };
   tbb::parallel_for(
       tbb::blocked_range<int>(0, h, 4),
       [&](const auto& range) {
         RayCount count;
         std::uint64_t edges = 0, invalid = 0;
+        // The columns of a row inside a supersample box (grown by a pixel), as [x0, x1].
+        std::vector<std::array<int, 2>> spans;
         for (int y = range.begin(); y != range.end(); ++y) {
+          spans.clear();
+          for (const auto& b : options.supersample_boxes) {
+            if (!(y >= b[1] - 1.0 && y <= b[3] + 1.0)) continue;
+            const double x0 = std::max(std::ceil(b[0] - 1.0), -1.0);
+            const double x1 = std::min(std::floor(b[2] + 1.0), static_cast<double>(w));
+            if (x0 <= x1) spans.push_back({static_cast<int>(x0), static_cast<int>(x1)});
+          }
+          const std::size_t row = static_cast<std::size_t>(y) * w;
+          const Sample* const centre_row = &centre[row];
+          float* const depth_row = &result.depth.data[row];
+          std::uint16_t* const id_row = &result.ids.data[row];
+          std::uint16_t* const samples_row = &result.samples.data[row];
+          std::uint8_t* const rgb_row = &result.rgb.data[3 * row];
+          const bool interior_row = y > 0 && y < h - 1;
           for (int x = 0; x < w; ++x) {
-            const std::size_t pixel = static_cast<std::size_t>(y) * w + x;
-            const Sample& c = centre[pixel];
+            const Sample& c = centre_row[x];
             invalid += !c.valid;
-            result.depth.at(x, y) = c.depth;
-            result.ids.at(x, y) = c.car >= 0 ? static_cast<std::uint16_t>(c.car + 1) : 0;
+            depth_row[x] = c.depth;
+            id_row[x] = c.car >= 0 ? static_cast<std::uint16_t>(c.car + 1) : 0;
             int n = options.spp;
             if (!options.adaptive) {
               n = options.edge_spp;
-            } else if (in_supersample_box(x, y) || is_edge(x, y)) {
-              n = options.edge_spp;
-              ++edges;
+            } else {
+              bool edge = false;
+              for (const auto& span : spans) edge |= x >= span[0] && x <= span[1];
+              edge = edge ||
+                     (interior_row && x > 0 && x < w - 1 ? is_edge_interior(x, y) : is_edge(x, y));
+              if (edge) {
+                n = options.edge_spp;
+                ++edges;
+              }
             }
-            result.samples.at(x, y) = static_cast<std::uint16_t>(n);
+            samples_row[x] = static_cast<std::uint16_t>(n);
             const Eigen::Vector3f color =
-                n == 1 ? c.color : SuperSample(tracer, x, y, n, options.seed, pixel, count);
-            for (int k = 0; k < 3; ++k) result.rgb.at(x, y, k) = quantize(color[k]);
+                n == 1 ? c.color : SuperSample(tracer, x, y, n, options.seed, row + x, count);
+            rgb_row[3 * x] = quantize(color[0]);
+            rgb_row[3 * x + 1] = quantize(color[1]);
+            rgb_row[3 * x + 2] = quantize(color[2]);
           }
         }
         counters.Add(count);
