@@ -234,103 +234,100 @@ class Tracer {
                   options_.exposure,          L.draw_sky ? 1.0f : 0.0f};
   }
 
-  // Traces up to 16 image positions.
+  // Traces up to 16 image positions. Lane by lane in structure-of-arrays loops without
+  // branches where it can (the compiler vectorises them); the material lookups stay scalar.
   void Trace(const float* u, const float* v, int n, Sample* out, RayCount& count) const {
-    RayPacket16 packet;
-    int active = 0;
-    alignas(64) float cam_x[16], cam_y[16];
-    bool has_ray[16];
+    alignas(64) float cam_x[16] = {}, cam_y[16] = {};
+    bool has_ray[16] = {};  // false beyond n
     rays_.Rays(u, v, n, cam_x, cam_y, has_ray);
+    RayPacket16 packet;
+    const Eigen::Matrix3f& r = rotation_;
+    const float r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2);
+    const float r10 = r(1, 0), r11 = r(1, 1), r12 = r(1, 2);
+    const float r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2);
+    const float ox = origin_.x(), oy = origin_.y(), oz = origin_.z();
+    int active = 0;
     for (int i = 0; i < 16; ++i) {
-      packet.valid[i] = 0;
-      packet.ox[i] = origin_.x();
-      packet.oy[i] = origin_.y();
-      packet.oz[i] = origin_.z();
-      packet.dx[i] = packet.dy[i] = 0.0f;
-      packet.dz[i] = 1.0f;
+      const bool ok = has_ray[i];
+      const float x = cam_x[i], y = cam_y[i];
+      packet.valid[i] = ok ? -1 : 0;
+      packet.ox[i] = ox;
+      packet.oy[i] = oy;
+      packet.oz[i] = oz;
+      packet.dx[i] = ok ? r00 * x + r01 * y + r02 : 0.0f;  // rotation * (x, y, 1)
+      packet.dy[i] = ok ? r10 * x + r11 * y + r12 : 0.0f;
+      packet.dz[i] = ok ? r20 * x + r21 * y + r22 : 1.0f;
       packet.tnear[i] = 0.0f;
       packet.tfar[i] = kInf;
-      out[i] = Sample{};
-      if (i >= n || !has_ray[i]) continue;
-      const Eigen::Vector3f d = rotation_ * Eigen::Vector3f(cam_x[i], cam_y[i], 1.0f);
-      packet.dx[i] = d.x();
-      packet.dy[i] = d.y();
-      packet.dz[i] = d.z();
-      packet.valid[i] = -1;
-      out[i].valid = true;
-      ++active;
+      active += ok;
     }
-    if (active == 0) return;
+    if (active == 0) {
+      for (int i = 0; i < 16; ++i) out[i] = Sample{};
+      return;
+    }
     HitPacket16 hits;
     world_.Intersect16(packet, hits);
 
-    // Per lane: the normal facing the ray, the material, and a shadow ray towards the sun.
-    RayPacket16 shadow;
+    // The materials of the lanes that hit a surface.
     PacketLanes lanes;
-    float* const nx = lanes.nx;
-    float* const ny = lanes.ny;
-    float* const nz = lanes.nz;
-    float* const ar = lanes.ar;
-    float* const ag = lanes.ag;
-    float* const ab = lanes.ab;
-    float* const spec = lanes.spec;
-    float* const shin = lanes.shin;
-    float* const surface = lanes.surface;
-    float* const dist = lanes.dist;
-    int num_shadow = 0;
-    const Eigen::Vector3f& l = lighting_.sun_direction;
+    std::uint32_t material_of[16];
     for (int i = 0; i < 16; ++i) {
-      shadow.valid[i] = 0;
-      shadow.ox[i] = shadow.oy[i] = shadow.oz[i] = 0.0f;
-      shadow.dx[i] = l.x();
-      shadow.dy[i] = l.y();
-      shadow.dz[i] = l.z();
+      material_of[i] = 0;
+      lanes.ar[i] = lanes.ag[i] = lanes.ab[i] = lanes.spec[i] = 0.0f;
+      lanes.shin[i] = 1.0f;
+      const int car = hits.car[i];  // kNoHit also where the lane has no ray
+      if (car == kNoHit) continue;
+      const ShadingMaterial* material;
+      if (car >= 0) {
+        const auto& table = car < static_cast<int>(shading_.car_materials.size())
+                                ? shading_.car_materials[car]
+                                : shading_.car_materials[0];
+        material_of[i] = shading_.car_triangle_material[hits.primitive[i]];
+        material = &table[material_of[i]];
+      } else {
+        material_of[i] = shading_.static_triangle_material[hits.primitive[i]];
+        material = &shading_.static_materials[material_of[i]];
+      }
+      lanes.ar[i] = material->albedo.x();
+      lanes.ag[i] = material->albedo.y();
+      lanes.ab[i] = material->albedo.z();
+      lanes.spec[i] = material->specular;
+      lanes.shin[i] = material->shininess;
+    }
+    // The normal facing the ray, the hit's distance, and a shadow ray towards the sun (its
+    // origin lifted off the surface).
+    RayPacket16 shadow;
+    const Eigen::Vector3f& l = lighting_.sun_direction;
+    const float lx = l.x(), ly = l.y(), lz = l.z();
+    const bool shadows = options_.shadows;
+    int num_shadow = 0;
+    for (int i = 0; i < 16; ++i) {
+      const bool hit = hits.car[i] != kNoHit;
+      const float dx = packet.dx[i], dy = packet.dy[i], dz = packet.dz[i];
+      const float hx = hits.nx[i], hy = hits.ny[i], hz = hits.nz[i];
+      const bool flip = hx * dx + hy * dy + hz * dz > 0.0f;  // shade the side the ray sees
+      const float nx = hit ? (flip ? -hx : hx) : 0.0f;
+      const float ny = hit ? (flip ? -hy : hy) : 0.0f;
+      const float nz = hit ? (flip ? -hz : hz) : 1.0f;
+      lanes.nx[i] = nx;
+      lanes.ny[i] = ny;
+      lanes.nz[i] = nz;
+      const float t = hit ? hits.t[i] : 0.0f;
+      const float dist = t * std::sqrt(dx * dx + dy * dy + dz * dz);
+      lanes.dist[i] = dist;
+      lanes.surface[i] = hit ? 1.0f : 0.0f;
+      const bool cast = shadows && hit && nx * lx + ny * ly + nz * lz > 0.0f;
+      const float lift = 2e-3f + 2e-5f * dist;
+      shadow.valid[i] = cast ? -1 : 0;
+      shadow.ox[i] = cast ? ox + t * dx + nx * lift : 0.0f;
+      shadow.oy[i] = cast ? oy + t * dy + ny * lift : 0.0f;
+      shadow.oz[i] = cast ? oz + t * dz + nz * lift : 0.0f;
+      shadow.dx[i] = lx;
+      shadow.dy[i] = ly;
+      shadow.dz[i] = lz;
       shadow.tnear[i] = 0.0f;
       shadow.tfar[i] = kInf;
-      nx[i] = ny[i] = 0.0f;
-      nz[i] = 1.0f;
-      ar[i] = ag[i] = ab[i] = spec[i] = 0.0f;
-      shin[i] = 1.0f;
-      surface[i] = dist[i] = 0.0f;
-      if (!packet.valid[i] || hits.car[i] == kNoHit) continue;
-      const Eigen::Vector3f d(packet.dx[i], packet.dy[i], packet.dz[i]);
-      Eigen::Vector3f n(hits.nx[i], hits.ny[i], hits.nz[i]);
-      if (n.dot(d) > 0.0f) n = -n;  // shade the side the ray sees
-      nx[i] = n.x();
-      ny[i] = n.y();
-      nz[i] = n.z();
-      int material_index = 0;
-      const ShadingMaterial* material;
-      if (hits.car[i] >= 0) {
-        const auto& table = hits.car[i] < static_cast<int>(shading_.car_materials.size())
-                                ? shading_.car_materials[hits.car[i]]
-                                : shading_.car_materials[0];
-        material_index = shading_.car_triangle_material[hits.primitive[i]];
-        material = &table[material_index];
-      } else {
-        material_index = shading_.static_triangle_material[hits.primitive[i]];
-        material = &shading_.static_materials[material_index];
-      }
-      ar[i] = material->albedo.x();
-      ag[i] = material->albedo.y();
-      ab[i] = material->albedo.z();
-      spec[i] = material->specular;
-      shin[i] = material->shininess;
-      surface[i] = 1.0f;
-      dist[i] = hits.t[i] * d.norm();
-      out[i].car = static_cast<std::int16_t>(hits.car[i]);
-      out[i].depth = hits.t[i];
-      out[i].inv_depth = 1.0f / hits.t[i];
-      out[i].key = (static_cast<std::uint32_t>(hits.car[i] + 2) << 16) |
-                   static_cast<std::uint32_t>(material_index);
-      if (options_.shadows && n.dot(l) > 0.0f) {
-        const Eigen::Vector3f p = origin_ + hits.t[i] * d + n * (2e-3f + 2e-5f * dist[i]);
-        shadow.ox[i] = p.x();
-        shadow.oy[i] = p.y();
-        shadow.oz[i] = p.z();
-        shadow.valid[i] = -1;
-        ++num_shadow;
-      }
+      num_shadow += cast;
     }
     bool occluded[16] = {};
     if (num_shadow > 0) world_.Occluded16(shadow, occluded);
@@ -339,7 +336,7 @@ class Tracer {
 
     // Shading, lane by lane in structure-of-arrays form (ShadeLanes).
     for (int i = 0; i < 16; ++i) {
-      lanes.lit[i] = options_.shadows && occluded[i] ? 0.0f : 1.0f;
+      lanes.lit[i] = shadows && occluded[i] ? 0.0f : 1.0f;
       lanes.transmittance[i] =
           lanes.surface[i] > 0.0f ? std::exp(-lighting_.haze_per_m * lanes.dist[i]) : 1.0f;
       lanes.rx[i] = packet.dx[i];
@@ -349,9 +346,16 @@ class Tracer {
     alignas(64) float red[16], green[16], blue[16];
     ShadeLanes(constants_, lanes, red, green, blue);
     for (int i = 0; i < 16; ++i) {
-      if (!packet.valid[i]) continue;
-      out[i].color = Eigen::Vector3f(red[i], green[i], blue[i]);
-      out[i].luma = Luma(out[i].color);
+      Sample& o = out[i];
+      const bool valid = packet.valid[i] != 0;
+      const bool hit = hits.car[i] != kNoHit;
+      o.color = valid ? Eigen::Vector3f(red[i], green[i], blue[i]) : Eigen::Vector3f::Zero();
+      o.luma = valid ? Luma(o.color) : 0.0f;
+      o.depth = hits.t[i];  // +inf where nothing is hit
+      o.inv_depth = hit ? 1.0f / hits.t[i] : 0.0f;
+      o.key = hit ? (static_cast<std::uint32_t>(hits.car[i] + 2) << 16) | material_of[i] : 0u;
+      o.car = static_cast<std::int16_t>(hits.car[i]);
+      o.valid = valid;
     }
   }
 
