@@ -236,7 +236,9 @@ class Tracer {
 
   // Traces up to 16 image positions. Lane by lane in structure-of-arrays loops without
   // branches where it can (the compiler vectorises them); the material lookups stay scalar.
-  void Trace(const float* u, const float* v, int n, Sample* out, RayCount& count) const {
+  __attribute__((target_clones("avx2", "default"))) void Trace(const float* u, const float* v,
+                                                               int n, Sample* out,
+                                                               RayCount& count) const {
     alignas(64) float cam_x[16] = {}, cam_y[16] = {};
     bool has_ray[16] = {};  // false beyond n
     rays_.Rays(u, v, n, cam_x, cam_y, has_ray);
