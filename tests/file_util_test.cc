@@ -50,6 +50,21 @@ TEST_F(AtomicFileTest, PiecesAppearOnlyOnCommit) {
   EXPECT_EQ(ReadFile(path), "{\"a\":1}");
 }
 
+// Many pieces (more than one writev batch), empty ones among them, and a long one.
+TEST_F(AtomicFileTest, ManyPiecesAreWrittenInOrder) {
+  std::vector<std::string> texts;
+  std::string expected;
+  for (int i = 0; i < 1500; ++i) {
+    texts.push_back(i % 7 == 0 ? "" : std::to_string(i) + (i % 2 ? "," : "\n"));
+    if (i == 700) texts.back() = std::string(3 << 20, 'x');
+    expected += texts.back();
+  }
+  const std::vector<std::string_view> views(texts.begin(), texts.end());
+  const std::string path = (dir_ / "many.txt").string();
+  WriteTextAtomically(path, views);
+  EXPECT_EQ(ReadFile(path), expected);
+}
+
 TEST_F(AtomicFileTest, AbandonedFileLeavesTheOldOneAndNoTemporary) {
   const std::string path = (dir_ / "b.txt").string();
   WriteTextAtomically(path, "old");

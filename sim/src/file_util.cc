@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/uio.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -65,6 +66,40 @@ void AtomicFile::Append(std::string_view text) {
   }
 }
 
+void AtomicFile::Append(std::span<const std::string_view> pieces) {
+  if (fd_ < 0) throw std::logic_error("AtomicFile: " + path_ + " appended after Commit");
+  constexpr std::size_t kBatch = 512;  // below every system's IOV_MAX (1024 on Linux)
+  iovec iov[kBatch];
+  std::size_t next = 0;  // the first piece not yet in a batch
+  while (next < pieces.size()) {
+    std::size_t n = 0;
+    for (; n < kBatch && next + n < pieces.size(); ++n) {
+      iov[n].iov_base = const_cast<char*>(pieces[next + n].data());
+      iov[n].iov_len = pieces[next + n].size();
+    }
+    next += n;
+    // A short write leaves the batch part-written: go on from where it stopped.
+    iovec* first = iov;
+    while (n > 0) {
+      const ssize_t written = ::writev(fd_, first, static_cast<int>(n));
+      if (written < 0 && errno == EINTR) continue;
+      if (written < 0)
+        throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(errno));
+      std::size_t left = static_cast<std::size_t>(written);
+      while (n > 0 && left >= first->iov_len) {
+        left -= first->iov_len;
+        ++first;
+        --n;
+      }
+      if (n > 0 && written == 0) throw std::runtime_error("cannot write " + tmp_ + ": no progress");
+      if (n > 0) {
+        first->iov_base = static_cast<char*>(first->iov_base) + left;
+        first->iov_len -= left;
+      }
+    }
+  }
+}
+
 void AtomicFile::Commit() {
   if (fd_ < 0) throw std::logic_error("AtomicFile: " + path_ + " committed twice");
   const int closed = ::close(fd_);
@@ -77,7 +112,7 @@ void AtomicFile::Commit() {
 
 void WriteTextAtomically(const std::string& path, std::span<const std::string_view> pieces) {
   AtomicFile file(path);
-  for (const std::string_view text : pieces) file.Append(text);
+  file.Append(pieces);
   file.Commit();
 }
 

@@ -97,7 +97,8 @@ Labeler::HullShape Labeler::MakeHullShape(const std::vector<Eigen::Vector3d>& ve
     const auto& face = hull.faces[f];
     const Eigen::Vector3d a = vertices[face[0]], b = vertices[face[1]], c = vertices[face[2]];
     const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
-    shape.planes.emplace_back(n.x(), n.y(), n.z(), n.dot(a));
+    for (int k = 0; k < 3; ++k) shape.planes[k].push_back(n[k]);
+    shape.planes[3].push_back(n.dot(a));
     for (int k = 0; k < 3; ++k) {
       std::array<int, 2> e = {remap[face[k]], remap[face[(k + 1) % 3]]};
       if (e[0] > e[1]) std::swap(e[0], e[1]);
@@ -108,14 +109,46 @@ Labeler::HullShape Labeler::MakeHullShape(const std::vector<Eigen::Vector3d>& ve
   for (const auto& e : shape.edges) {
     const auto it = faces_of_edge.find(e[0] < e[1] ? e : std::array<int, 2>{e[1], e[0]});
     if (it == faces_of_edge.end() || it->second[1] < 0) {  // not a closed hull: no contours
-      shape.planes.clear();
-      shape.edge_faces.clear();
+      shape.planes = {};
+      shape.edge_faces = {};
       return shape;
     }
-    shape.edge_faces.push_back(it->second);
+    shape.edge_faces[0].push_back(it->second[0]);
+    shape.edge_faces[1].push_back(it->second[1]);
   }
   return shape;
 }
+
+namespace {
+
+// Which side of each face's plane `eye` is on: 1 in front, -1 behind, 0 within 1e-9 m.
+__attribute__((target_clones("avx2", "default"))) void ClassifyFaces(
+    const std::array<std::vector<double>, 4>& planes, const Eigen::Vector3d& eye, int* side) {
+  const double* const px = planes[0].data();
+  const double* const py = planes[1].data();
+  const double* const pz = planes[2].data();
+  const double* const pw = planes[3].data();
+  const std::size_t n = planes[0].size();
+  const double ex = eye.x(), ey = eye.y(), ez = eye.z();
+  for (std::size_t f = 0; f < n; ++f) {
+    const double d = px[f] * ex + py[f] * ey + pz[f] * ez - pw[f];
+    side[f] = (d > 1e-9) - (d < -1e-9);
+  }
+}
+
+// 1 for the edges of the contour: between faces on opposite sides, or along an edge-on face.
+__attribute__((target_clones("avx2", "default"))) void MarkContourEdges(
+    const std::array<std::vector<int>, 2>& edge_faces, const int* side, unsigned char* keep) {
+  const int* const f0 = edge_faces[0].data();
+  const int* const f1 = edge_faces[1].data();
+  const std::size_t n = edge_faces[0].size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const int a = side[f0[i]], b = side[f1[i]];
+    keep[i] = static_cast<unsigned char>((a != b) | (a == 0));
+  }
+}
+
+}  // namespace
 
 std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const Camera& camera,
                                                   const Eigen::Isometry3d& cam_from_car) const {
@@ -135,40 +168,34 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
   // The contour, when the hull's bounding sphere is in front of the near plane: the edges
   // whose faces turn opposite ways (or one edge-on) to the camera centre. Only their vertices
   // are transformed and projected.
-  if (options_.contour_silhouette && !shape.edge_faces.empty() &&
+  if (options_.contour_silhouette && !shape.edge_faces[0].empty() &&
       (cam_from_car * shape.centre).z() - shape.radius >= near) {
     const Eigen::Vector3d eye = cam_from_car.inverse().translation();
     // Scratch reused per thread (referenced once: each thread_local access costs a lookup).
     struct Scratch {
-      std::vector<signed char> side;
-      std::vector<int> contour_edges, contour, vertex_slot;
+      std::vector<int> side, contour_edges, contour, vertex_slot;
+      std::vector<unsigned char> keep;
       std::vector<Eigen::Vector3d> cam;
     };
     thread_local Scratch scratch;
+    std::vector<int>& side = scratch.side;
+    std::vector<unsigned char>& keep = scratch.keep;
+    std::vector<int>& contour_edges = scratch.contour_edges;
     std::vector<int>& contour = scratch.contour;
     std::vector<int>& vertex_slot = scratch.vertex_slot;
     std::vector<Eigen::Vector3d>& cam = scratch.cam;
-    // Raw pointers and sizes: the stores into the byte arrays below would otherwise make the
-    // compiler reload every vector's data and size on each iteration.
-    const std::size_t num_faces = shape.planes.size(), num_edges = shape.edges.size();
-    scratch.side.resize(num_faces);
-    scratch.contour_edges.resize(num_edges);
-    signed char* const face_side = scratch.side.data();
-    const Eigen::Vector4d* const planes = shape.planes.data();
-    const double ex = eye.x(), ey = eye.y(), ez = eye.z();
-    for (std::size_t f = 0; f < num_faces; ++f) {
-      const Eigen::Vector4d& p = planes[f];
-      const double d = p.x() * ex + p.y() * ey + p.z() * ez - p.w();
-      face_side[f] = static_cast<signed char>((d > 1e-9) - (d < -1e-9));
-    }
-    // The contour edges, gathered without a branch per edge (about one edge in ten).
-    const std::array<int, 2>* const edge_faces = shape.edge_faces.data();
-    int* const contour_edges = scratch.contour_edges.data();
+    const std::size_t num_faces = shape.planes[0].size(), num_edges = shape.edges.size();
+    side.resize(num_faces);
+    keep.resize(num_edges);
+    contour_edges.resize(num_edges);
+    ClassifyFaces(shape.planes, eye, side.data());
+    MarkContourEdges(shape.edge_faces, side.data(), keep.data());
+    // The contour edges (about one in ten), gathered without a branch per edge.
+    int* const gathered = contour_edges.data();
     std::size_t num_contour = 0;
     for (std::size_t i = 0; i < num_edges; ++i) {
-      const signed char a = face_side[edge_faces[i][0]], b = face_side[edge_faces[i][1]];
-      contour_edges[num_contour] = static_cast<int>(i);
-      num_contour += (a != b) | (a == 0);
+      gathered[num_contour] = static_cast<int>(i);
+      num_contour += keep[i];
     }
     contour.clear();
     cam.clear();
@@ -186,7 +213,7 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
       return vertex_slot[v];
     };
     for (std::size_t c = 0; c < num_contour; ++c) {
-      const std::array<int, 2>& e = shape.edges[static_cast<std::size_t>(contour_edges[c])];
+      const std::array<int, 2>& e = shape.edges[static_cast<std::size_t>(gathered[c])];
       contour.push_back(slot(e[0]));
       contour.push_back(slot(e[1]));
     }

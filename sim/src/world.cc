@@ -135,7 +135,11 @@ struct World::Impl {
   SceneHandle static_scene;
   SceneHandle car_scene;
   SceneHandle top;
-  std::vector<GeometryHandle> car_instances;  // geometry ID i + 1 is car i
+  GeometryHandle static_instance;
+  // A pool of car instances, kept between frames; the first `attached` are in `top` (geometry
+  // ID i + 1 is car i).
+  std::vector<GeometryHandle> car_instances;
+  std::size_t attached = 0;
   std::vector<Eigen::Matrix3f> car_rotation;  // world_from_car rotations, for normals
   std::size_t geometry_bytes = 0;
   std::string last_error;  // written by RecordDeviceError
@@ -159,6 +163,14 @@ World::World(const TriangleMesh& static_mesh, const TriangleMesh& car_mesh,
   impl_->geometry_bytes =
       (static_mesh.vertices.size() + car_mesh.vertices.size()) * 3 * sizeof(float) +
       (static_mesh.triangles.size() + car_mesh.triangles.size()) * 3 * sizeof(unsigned);
+  // The top-level scene lives as long as the world: a frame only moves, adds or removes car
+  // instances and commits it again (a rebuild over N + 1 instances).
+  impl_->top.reset(rtcNewScene(device));
+  rtcSetSceneFlags(impl_->top.get(), RTC_SCENE_FLAG_ROBUST);
+  impl_->static_instance.reset(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE));
+  rtcSetGeometryInstancedScene(impl_->static_instance.get(), impl_->static_scene.get());
+  SetInstanceTransform(impl_->static_instance.get(), Eigen::Isometry3d::Identity());
+  rtcAttachGeometryByID(impl_->top.get(), impl_->static_instance.get(), kStaticInstanceId);
   SetCars({});
 }
 
@@ -166,25 +178,27 @@ World::~World() = default;
 
 void World::SetCars(std::span<const Eigen::Isometry3d> world_from_car) {
   RTCDevice device = impl_->device.get();
+  RTCScene top = impl_->top.get();
   world_from_car_.assign(world_from_car.begin(), world_from_car.end());
-  // A fresh top-level scene: N + 1 instances, so the rebuild is trivial.
-  impl_->top.reset(rtcNewScene(device));
-  rtcSetSceneFlags(impl_->top.get(), RTC_SCENE_FLAG_ROBUST);
-  GeometryHandle static_instance(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE));
-  rtcSetGeometryInstancedScene(static_instance.get(), impl_->static_scene.get());
-  SetInstanceTransform(static_instance.get(), Eigen::Isometry3d::Identity());
-  rtcAttachGeometryByID(impl_->top.get(), static_instance.get(), kStaticInstanceId);
-  impl_->car_instances.clear();
-  impl_->car_rotation.clear();
-  for (std::size_t i = 0; i < world_from_car_.size(); ++i) {
-    GeometryHandle inst(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE));
-    rtcSetGeometryInstancedScene(inst.get(), impl_->car_scene.get());
-    SetInstanceTransform(inst.get(), world_from_car_[i]);
-    rtcAttachGeometryByID(impl_->top.get(), inst.get(), static_cast<unsigned>(i + 1));
-    impl_->car_rotation.push_back(world_from_car_[i].linear().cast<float>());
-    impl_->car_instances.push_back(std::move(inst));
+  const std::size_t n = world_from_car_.size();
+  std::vector<GeometryHandle>& pool = impl_->car_instances;
+  for (std::size_t i = pool.size(); i < n; ++i) {
+    pool.emplace_back(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE));
+    rtcSetGeometryInstancedScene(pool.back().get(), impl_->car_scene.get());
   }
-  rtcCommitScene(impl_->top.get());
+  for (std::size_t i = n; i < impl_->attached; ++i) {
+    rtcDetachGeometry(top, static_cast<unsigned>(i + 1));
+  }
+  impl_->car_rotation.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    SetInstanceTransform(pool[i].get(), world_from_car_[i]);
+    if (i >= impl_->attached) {
+      rtcAttachGeometryByID(top, pool[i].get(), static_cast<unsigned>(i + 1));
+    }
+    impl_->car_rotation.push_back(world_from_car_[i].linear().cast<float>());
+  }
+  impl_->attached = n;
+  rtcCommitScene(top);
   CheckDevice(device, "placing the cars", &impl_->last_error);
 }
 

@@ -33,6 +33,8 @@ class AtomicFile {
   AtomicFile& operator=(const AtomicFile&) = delete;
 
   void Append(std::string_view text);
+  // The pieces one after the other, gathered into few system calls (writev).
+  void Append(std::span<const std::string_view> pieces);
   void Commit();
 
  private:

@@ -78,9 +78,10 @@ class Labeler {
     std::vector<Eigen::Vector3d> points;
     std::vector<std::array<int, 2>> edges;  // into points
     // With an exact hull: each face's outward plane (n, d: n.x = d on the face), and the two
-    // faces of each edge. Empty otherwise.
-    std::vector<Eigen::Vector4d> planes;
-    std::vector<std::array<int, 2>> edge_faces;
+    // faces of each edge, in structure-of-arrays form (the contour tests run on SIMD
+    // registers). Empty otherwise.
+    std::array<std::vector<double>, 4> planes;  // n.x, n.y, n.z, d of each face
+    std::array<std::vector<int>, 2> edge_faces;
     Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // a sphere holding every point
     double radius = 0.0;
   };
