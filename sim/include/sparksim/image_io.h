@@ -1,6 +1,8 @@
 // Image files, all through OpenImageIO: RGB (PNG or JPEG), depth (float EXR), instance ids
 // (16-bit PNG). The format follows the extension; files are written atomically, and carry a
-// description (JSON text: camera, seed, ...) in their metadata ("ImageDescription").
+// description (JSON text: camera, seed, ...) in their metadata ("ImageDescription"). No file
+// holds the time it was written (OpenEXR's capDate is fixed at "0000:00:00 00:00:00", EXIF's
+// "unknown"), so the same frame is the same bytes.
 #pragma once
 
 #include <cstdint>
