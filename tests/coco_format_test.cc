@@ -4,6 +4,11 @@
 #include "sparksim/coco_format.h"
 
 #include <gtest/gtest.h>
+#include <tbb/task_group.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -174,6 +179,38 @@ TEST(CocoFormatTest, LargeFilesWrittenInChunksAreTheSameFile) {
     ASSERT_EQ(j["annotations"][i]["image_id"], i < 2 * 2048 ? i / 2 + 1 : i / 2 + 2049);
   }
   EXPECT_EQ(nlohmann::ordered_json::parse(text).dump(), text);
+}
+
+// Streamed beside a task that fails, the file is either complete or the writing throws: a
+// pipeline cancelled from outside must not pass for a finished one.
+TEST(CocoFormatTest, CancelledStreamingThrowsInsteadOfTruncating) {
+  CocoKeypointsWriter writer;
+  for (int i = 1; i <= 20000; ++i) writer.AddImage(i, "x.png", TwoCarsAndOneOutOfView());
+  std::string text;
+  bool returned = false;
+  std::atomic<bool> started{false};
+  tbb::task_group tasks;
+  tasks.run([&] {
+    writer.WriteJson([&](std::string_view piece) {
+      text += piece;
+      started = true;
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+    });
+    returned = true;
+  });
+  tasks.run([&] {
+    // Fails once the writing is under way (or after a second, on a busy machine).
+    for (int i = 0; i < 1000 && !started; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    throw std::runtime_error("a failing neighbour");
+  });
+  EXPECT_THROW(tasks.wait(), std::runtime_error);
+  if (returned) {  // complete before the cancel came (a cut one may still parse: [] lists)
+    const Json j = Json::parse(text);
+    EXPECT_EQ(j["images"].size(), 20000u);
+    EXPECT_EQ(j["annotations"].size(), 40000u);
+  }
 }
 
 TEST(CocoFormatTest, EmptyWriterIsAValidFile) {

@@ -2,6 +2,8 @@
 #include "sparksim/world.h"
 
 #include <cmath>
+#include <memory>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -63,6 +65,59 @@ TEST(WorldTest, CarsAreInstancesOfOneMesh) {
   ASSERT_TRUE(moved.has_value());
   EXPECT_EQ(moved->car, 0);
   EXPECT_NEAR(moved->t, 19.5f, 1e-5f);
+}
+
+// Car counts that go up and down reuse the pooled instances: the cars hit are those of the
+// last SetCars, numbered in its order, and no removed car lingers.
+TEST(WorldTest, CarsComeAndGoBetweenFrames) {
+  TriangleMesh car;
+  AddBox(car, {-1, -0.5f, 0}, {1, 0.5f, 1});
+  World world(TriangleMesh{}, car);
+  const auto at = [](double x) {
+    Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+    p.translation() = Eigen::Vector3d(x, 0, 0);
+    return p;
+  };
+  const auto first_hit = [&](float from_x) {
+    const std::optional<RayHit> hit = world.Intersect({from_x, 0, 0.5f}, {1, 0, 0}, 0.0f, 1e9f);
+    return hit ? std::optional<std::pair<int, float>>({hit->car, hit->t}) : std::nullopt;
+  };
+  world.SetCars(std::vector<Eigen::Isometry3d>{at(10), at(20), at(30)});
+  EXPECT_EQ(first_hit(25)->first, 2);
+  world.SetCars(std::vector<Eigen::Isometry3d>{at(40)});
+  EXPECT_EQ(world.num_cars(), 1);
+  EXPECT_EQ(first_hit(0)->first, 0);
+  EXPECT_NEAR(first_hit(0)->second, 39.0f, 1e-5f);  // cars 1 and 2 are gone
+  world.SetCars({});
+  EXPECT_FALSE(first_hit(0).has_value());
+  world.SetCars(std::vector<Eigen::Isometry3d>{at(50), at(5)});
+  EXPECT_EQ(first_hit(0)->first, 1);
+  EXPECT_NEAR(first_hit(0)->second, 4.0f, 1e-5f);
+  EXPECT_EQ(first_hit(10)->first, 0);
+}
+
+// Worlds sharing one set of meshes (one per thread) place their cars independently.
+TEST(WorldTest, SharedGeometryWorldsHaveTheirOwnCars) {
+  TriangleMesh ground, car;
+  AddGroundSquare(ground, 1000.0f);
+  AddBox(car, {-1, -0.5f, 0}, {1, 0.5f, 1});
+  auto base = std::make_unique<World>(ground, car);
+  World a(*base, World::ShareGeometry{});
+  World b(*base, World::ShareGeometry{});
+  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+  p.translation() = Eigen::Vector3d(10, 0, 0);
+  a.SetCars(std::vector<Eigen::Isometry3d>{p});
+  base.reset();  // the shared meshes live on with the worlds that use them
+  EXPECT_EQ(a.geometry_bytes(), b.geometry_bytes());
+  const std::optional<RayHit> in_a = a.Intersect({0, 0, 0.5f}, {1, 0, 0}, 0.0f, 1e9f);
+  ASSERT_TRUE(in_a.has_value());
+  EXPECT_EQ(in_a->car, 0);
+  EXPECT_NEAR(in_a->t, 9.0f, 1e-5f);
+  EXPECT_FALSE(b.Intersect({0, 0, 0.5f}, {1, 0, 0}, 0.0f, 1e9f).has_value());
+  const std::optional<RayHit> ground_in_b = b.Intersect({0, 0, 2}, {1, 0, -0.1f}, 0.0f, 1e9f);
+  ASSERT_TRUE(ground_in_b.has_value());
+  EXPECT_EQ(ground_in_b->car, -1);
+  EXPECT_NEAR(ground_in_b->t, 20.0f, 1e-4f);
 }
 
 TEST(WorldTest, PacketsAgreeWithSingleRays) {

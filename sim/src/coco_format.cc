@@ -35,19 +35,20 @@ void CocoKeypointsWriter::AddImage(std::int64_t image_id, const std::string& fil
 
 void CocoKeypointsWriter::Add(PreparedImage prepared) {
   const std::int64_t image_id = prepared.image.id;
-  if (images_.empty() || image_id > max_image_id_) {
-    if (!image_ids_.empty()) image_ids_.insert(image_id);
-    max_image_id_ = image_id;
-  } else {
+  const bool in_order = images_.empty() || image_id > max_image_id_;
+  if (!in_order) {
     if (image_ids_.empty()) {
       for (const PreparedImage& i : images_) image_ids_.insert(i.image.id);
     }
-    if (!image_ids_.insert(image_id).second) {
+    if (image_ids_.count(image_id)) {
       throw std::invalid_argument("COCO: image id " + std::to_string(image_id) + " added twice");
     }
   }
-  num_annotations_ += prepared.annotations.size();
-  images_.push_back(std::move(prepared));
+  const std::size_t annotations = prepared.annotations.size();
+  images_.push_back(std::move(prepared));  // first: a failure here leaves the writer as it was
+  if (!image_ids_.empty() || !in_order) image_ids_.insert(image_id);
+  max_image_id_ = std::max(max_image_id_, image_id);
+  num_annotations_ += annotations;
 }
 
 CocoKeypointsWriter::PreparedImage CocoKeypointsWriter::Prepare(std::int64_t image_id,
@@ -231,7 +232,7 @@ void CocoKeypointsWriter::WriteJson(const std::function<void(std::string_view)>&
   // Chunks rendered in parallel, handed to the sink in order, "[a,b]" each written without its
   // brackets; a chunk of images without cars in view renders "[]" and adds nothing.
   const auto stream = [&](bool annotations) {
-    std::size_t next = 0;
+    std::size_t next = 0, delivered = 0;
     bool first = true;
     tbb::parallel_pipeline(
         static_cast<std::size_t>(2 * tbb::this_task_arena::max_concurrency()),
@@ -259,11 +260,15 @@ void CocoKeypointsWriter::WriteJson(const std::function<void(std::string_view)>&
                 }) &
             tbb::make_filter<std::string, void>(tbb::filter_mode::serial_in_order,
                                                 [&](const std::string& t) {
+                                                  ++delivered;
                                                   if (t.size() == 2) return;
                                                   if (!first) sink(",");
                                                   first = false;
                                                   sink(std::string_view(t).substr(1, t.size() - 2));
                                                 }));
+    // A pipeline cancelled from outside (a failing task beside this one) returns early
+    // without an exception: never hand on a truncated file as complete.
+    if (delivered != chunks) throw std::runtime_error("COCO: writing was cancelled");
   };
   const std::size_t images_at = all.find(kMarker);
   const std::size_t annotations_at = all.find(kMarker, images_at + kMarker.size());

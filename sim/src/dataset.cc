@@ -160,10 +160,8 @@ void PrepareOutput(const DatasetOptions& o, const std::string& config_text) {
   if (!fs::exists(config_path)) WriteTextAtomically(config_path, config_text);
 }
 
-// Per-thread state: one stage per scene (Embree worlds are moved per frame, so each thread
-// needs its own) and image buffers reused from frame to frame.
+// Per-thread image buffers, reused from frame to frame.
 struct Workspace {
-  std::vector<std::unique_ptr<Stage>> stages;
   RenderResult image;
   RenderResult kitti_image;
 };
@@ -346,6 +344,7 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
   const std::vector<Scene>& scenes = source.scenes();
 
   tbb::enumerable_thread_specific<Workspace> workspaces;
+  StagePool stages(scenes, car);  // Embree worlds are moved per frame: a stage per thread
   std::atomic<std::int64_t> cars_labelled{0};
   // An unsharded run merges at its end: what it needs of the frames written now is kept.
   std::vector<std::optional<MergeFrame>> known;
@@ -360,10 +359,7 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
     const FramePlan plan = source.Plan(k, o.seed);
     CheckInput(plan.scene >= 0 && plan.scene < static_cast<int>(scenes.size()), source_file, 0,
                "scene", "frame " + std::to_string(k) + " names no scene");
-    if (ws.stages.empty()) ws.stages.resize(scenes.size());
-    std::unique_ptr<Stage>& stage_ptr = ws.stages[plan.scene];
-    if (!stage_ptr) stage_ptr = std::make_unique<Stage>(scenes[plan.scene], car);
-    Stage& stage = *stage_ptr;
+    Stage& stage = stages.Local(plan.scene);
     PlacedFrame placed;
     try {
       placed = PlaceFrame(stage, plan, camera);

@@ -45,7 +45,10 @@ AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
     fs::create_directories(target.parent_path());
     fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   }
-  if (fd_ < 0) throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(errno));
+  if (fd_ < 0) {
+    const int err = errno;
+    throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(err));
+  }
 }
 
 AtomicFile::~AtomicFile() {
@@ -60,7 +63,11 @@ void AtomicFile::Append(std::string_view text) {
   while (left > 0) {
     const ssize_t n = ::write(fd_, data, left);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(errno));
+    if (n < 0) {
+      const int err = errno;
+      throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(err));
+    }
+    if (n == 0) throw std::runtime_error("cannot write " + tmp_ + ": no progress");
     data += n;
     left -= static_cast<std::size_t>(n);
   }
@@ -83,8 +90,10 @@ void AtomicFile::Append(std::span<const std::string_view> pieces) {
     while (n > 0) {
       const ssize_t written = ::writev(fd_, first, static_cast<int>(n));
       if (written < 0 && errno == EINTR) continue;
-      if (written < 0)
-        throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(errno));
+      if (written < 0) {
+        const int err = errno;
+        throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(err));
+      }
       std::size_t left = static_cast<std::size_t>(written);
       while (n > 0 && left >= first->iov_len) {
         left -= first->iov_len;
@@ -105,7 +114,8 @@ void AtomicFile::Commit() {
   const int closed = ::close(fd_);
   fd_ = -1;
   if (closed != 0 || ::rename(tmp_.c_str(), path_.c_str()) != 0) {
-    throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+    const int err = errno;
+    throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(err));
   }
   tmp_.clear();
 }

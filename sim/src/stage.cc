@@ -1,6 +1,11 @@
 #include "sparksim/stage.h"
 
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/task_arena.h>
+
+#include <mutex>
 #include <stdexcept>
+#include <string>
 
 namespace sparksim {
 
@@ -26,15 +31,16 @@ Lighting LightingFromScene(const Scene& scene, const Sun& sun) {
 Stage::Stage(Scene scene, CarAsset car, const StageOptions& options)
     : scene_(std::move(scene)),
       car_(std::move(car)),
-      geometry_(BuildTrackGeometry(scene_, options.geometry)),
-      world_(geometry_.mesh, car_.mesh, options.world),
+      geometry_(
+          std::make_shared<const StaticGeometry>(BuildTrackGeometry(scene_, options.geometry))),
+      world_(geometry_->mesh, car_.mesh, options.world),
       lighting_(LightingFromScene(scene_)) {
   options.Check();
-  for (const SceneMaterial& m : geometry_.materials) {
+  for (const SceneMaterial& m : geometry_->materials) {
     shading_.static_materials.push_back(
         ShadingMaterial::FromPbr(m.base_color, 0.08f * m.specular, m.roughness));
   }
-  shading_.static_triangle_material = geometry_.triangle_material;
+  shading_.static_triangle_material = geometry_->triangle_material;
   for (std::size_t i = 0; i < car_.materials.size(); ++i) {
     const Material& m = car_.materials[i];
     car_materials_.push_back(
@@ -49,6 +55,53 @@ Stage::Stage(Scene scene, CarAsset car, const StageOptions& options)
     }
   }
   shading_.car_materials = {car_materials_};
+}
+
+Stage::Stage(const Stage& other, ShareGeometry)
+    : scene_(other.scene_),
+      car_(other.car_),
+      geometry_(other.geometry_),
+      world_(other.world_, World::ShareGeometry{}),
+      shading_(other.shading_),
+      car_materials_(other.car_materials_),
+      livery_material_(other.livery_material_),
+      lighting_(other.lighting_) {
+  shading_.car_materials = {car_materials_};
+}
+
+struct StagePool::Impl {
+  std::vector<Scene> scenes;
+  CarAsset car;
+  std::vector<std::once_flag> built;
+  std::vector<std::unique_ptr<Stage>> shared;
+  tbb::enumerable_thread_specific<std::vector<std::unique_ptr<Stage>>> local;
+};
+
+StagePool::StagePool(const std::vector<Scene>& scenes, const CarAsset& car)
+    : impl_(new Impl{scenes,
+                     car,
+                     std::vector<std::once_flag>(scenes.size()),
+                     std::vector<std::unique_ptr<Stage>>(scenes.size()),
+                     {}}) {}
+
+StagePool::~StagePool() = default;
+
+Stage& StagePool::Local(int scene) {
+  Impl& p = *impl_;
+  const auto i = static_cast<std::size_t>(scene);
+  if (i >= p.scenes.size()) throw std::out_of_range("StagePool: no scene " + std::to_string(scene));
+  std::vector<std::unique_ptr<Stage>>& mine = p.local.local();
+  if (mine.empty()) mine.resize(p.scenes.size());
+  if (!mine[i]) {
+    // Isolated: while Embree's parallel build runs, this thread takes none of the caller's
+    // other tasks (which could ask for the same stage and wait on it).
+    std::call_once(p.built[i], [&] {
+      tbb::this_task_arena::isolate(
+          [&] { p.shared[i] = std::make_unique<Stage>(p.scenes[i], p.car); });
+    });
+    mine[i] = std::make_unique<Stage>(*p.shared[i], Stage::ShareGeometry{});
+  }
+  return *mine[i];
 }
 
 void Stage::SetCars(const std::vector<CarPlacement>& cars) {

@@ -189,7 +189,7 @@ SweepResult RunSweep(const SweepConfig& c, const SweepOptions& options) {
   if (options.threads > 0) {
     limit.emplace(tbb::global_control::max_allowed_parallelism, options.threads);
   }
-  tbb::enumerable_thread_specific<std::unique_ptr<Stage>> stages;
+  StagePool stages({scene}, car);  // a stage per thread (each moves its own cars)
   tbb::enumerable_thread_specific<std::unique_ptr<OnnxYoloPose>> networks;
   std::unique_ptr<RayTable> rays;
   if (!c.network.empty()) {
@@ -202,18 +202,17 @@ SweepResult RunSweep(const SweepConfig& c, const SweepOptions& options) {
   const double found_iou = KeypointAccuracyOptions{}.min_iou;
   const Eigen::Vector3d mount = camera.vehicle_from_cam.translation();
   tbb::parallel_for(std::size_t{0}, geometry.size(), [&](std::size_t g) {
-    std::unique_ptr<Stage>& stage = stages.local();
-    if (!stage) stage = std::make_unique<Stage>(scene, car);
+    Stage& stage = stages.Local(0);
     const Geometry& geo = geometry[g];
     // The box centre `range` from the camera: along the track by the remaining distance.
     const double dy = geo.lateral - mount.y(), dz = 0.5 * car.dims.height - mount.z();
     const double along = std::sqrt(std::max(0.0, geo.range * geo.range - dy * dy - dz * dz));
-    const Eigen::Isometry3d world_from_ego = stage->WorldFromCarOnTrack(c.ego_s, c.ego_d, 0.0);
-    stage->SetCars({{stage->WorldFromCarOnTrack(c.ego_s + mount.x() + along, c.ego_d + geo.lateral,
-                                                geo.heading * kDeg),
-                     {}}});
+    const Eigen::Isometry3d world_from_ego = stage.WorldFromCarOnTrack(c.ego_s, c.ego_d, 0.0);
+    stage.SetCars({{stage.WorldFromCarOnTrack(c.ego_s + mount.x() + along, c.ego_d + geo.lateral,
+                                              geo.heading * kDeg),
+                    {}}});
     const Eigen::Isometry3d world_from_cam = world_from_ego * camera.vehicle_from_cam;
-    FrameLabels labels = labeler.Label(stage->world(), cam, world_from_cam);
+    FrameLabels labels = labeler.Label(stage.world(), cam, world_from_cam);
     labels.vehicle_from_cam = camera.vehicle_from_cam;
     labels.frame = static_cast<std::int64_t>(g);
     const CarLabel& truth = labels.cars.at(0);
@@ -227,7 +226,7 @@ SweepResult RunSweep(const SweepConfig& c, const SweepOptions& options) {
       RenderOptions ro = c.render;
       ro.seed = HashCombine(c.seed, HashCombine(g, static_cast<std::uint64_t>(r)));
       RenderResult image =
-          Render(stage->world(), *rays, world_from_cam, stage->shading(), stage->lighting(), ro);
+          Render(stage.world(), *rays, world_from_cam, stage.shading(), stage.lighting(), ro);
       const cv::Mat rgb(image.rgb.height, image.rgb.width, CV_8UC3, image.rgb.data.data());
       for (KeypointDetection& k : net->Detect(rgb)) {
         if (BoxIou(k.box, truth.box2d) >= found_iou) rendered[r].push_back(k);

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 
@@ -14,8 +16,15 @@ namespace {
 
 // Embree reports errors through a C callback, which must not throw: the message is kept
 // and CheckDevice() rethrows it once the call has returned.
+struct ErrorLog {
+  std::mutex mutex;  // the worlds sharing a device may run on several threads
+  std::string last;
+};
+
 void RecordDeviceError(void* user, RTCError /*code*/, const char* message) {
-  *static_cast<std::string*>(user) = message ? message : "unknown error";
+  ErrorLog& log = *static_cast<ErrorLog*>(user);
+  const std::lock_guard<std::mutex> lock(log.mutex);
+  log.last = message ? message : "unknown error";
 }
 
 struct DeviceDeleter {
@@ -31,12 +40,16 @@ using DeviceHandle = std::unique_ptr<RTCDeviceTy, DeviceDeleter>;
 using SceneHandle = std::unique_ptr<RTCSceneTy, SceneDeleter>;
 using GeometryHandle = std::unique_ptr<RTCGeometryTy, GeometryDeleter>;
 
-void CheckDevice(RTCDevice device, const char* what, std::string* last_error = nullptr) {
+void CheckDevice(RTCDevice device, const char* what, ErrorLog* log = nullptr) {
   const RTCError err = rtcGetDeviceError(device);
   if (err != RTC_ERROR_NONE) {
+    std::string message;
+    if (log) {
+      const std::lock_guard<std::mutex> lock(log->mutex);
+      message = log->last;
+    }
     throw std::runtime_error(std::string("Embree error ") + std::to_string(static_cast<int>(err)) +
-                             " while " + what +
-                             (last_error && !last_error->empty() ? ": " + *last_error : ""));
+                             " while " + what + (message.empty() ? "" : ": " + message));
   }
 }
 
@@ -130,10 +143,18 @@ void WorldOptions::Check() const {
   if (build_threads < 0) throw std::invalid_argument("WorldOptions: build_threads must be >= 0");
 }
 
-struct World::Impl {
+// What worlds built from the same meshes share: the device and the two meshes' scenes (their
+// BVHs), read-only once built (Embree traverses a scene from any thread).
+struct World::Geometry {
+  ErrorLog errors;  // declared first: the device's error callback points at it
   DeviceHandle device;
   SceneHandle static_scene;
   SceneHandle car_scene;
+  std::size_t bytes = 0;
+};
+
+struct World::Impl {
+  std::shared_ptr<const Geometry> geometry;
   SceneHandle top;
   GeometryHandle static_instance;
   // A pool of car instances, kept between frames; the first `attached` are in `top` (geometry
@@ -141,8 +162,9 @@ struct World::Impl {
   std::vector<GeometryHandle> car_instances;
   std::size_t attached = 0;
   std::vector<Eigen::Matrix3f> car_rotation;  // world_from_car rotations, for normals
-  std::size_t geometry_bytes = 0;
-  std::string last_error;  // written by RecordDeviceError
+
+  RTCDevice device() const { return geometry->device.get(); }
+  ErrorLog* errors() const { return const_cast<ErrorLog*>(&geometry->errors); }
 };
 
 // Geometry IDs in the top-level scene: 0 is the static scene's instance, 1 + i is car i.
@@ -152,23 +174,35 @@ World::World(const TriangleMesh& static_mesh, const TriangleMesh& car_mesh,
              const WorldOptions& options)
     : impl_(std::make_unique<Impl>()) {
   options.Check();
+  auto geometry = std::make_shared<Geometry>();
   const std::string config =
       options.build_threads > 0 ? "threads=" + std::to_string(options.build_threads) : "";
-  impl_->device.reset(rtcNewDevice(config.c_str()));
-  if (!impl_->device) throw std::runtime_error("Embree: cannot create a device");
-  rtcSetDeviceErrorFunction(impl_->device.get(), RecordDeviceError, &impl_->last_error);
-  RTCDevice device = impl_->device.get();
-  impl_->static_scene = BuildMeshScene(device, static_mesh);
-  impl_->car_scene = BuildMeshScene(device, car_mesh);
-  impl_->geometry_bytes =
+  geometry->device.reset(rtcNewDevice(config.c_str()));
+  if (!geometry->device) throw std::runtime_error("Embree: cannot create a device");
+  RTCDevice device = geometry->device.get();
+  rtcSetDeviceErrorFunction(device, RecordDeviceError, &geometry->errors);
+  geometry->static_scene = BuildMeshScene(device, static_mesh);
+  geometry->car_scene = BuildMeshScene(device, car_mesh);
+  geometry->bytes =
       (static_mesh.vertices.size() + car_mesh.vertices.size()) * 3 * sizeof(float) +
       (static_mesh.triangles.size() + car_mesh.triangles.size()) * 3 * sizeof(unsigned);
+  impl_->geometry = std::move(geometry);
+  MakeTopScene();
+}
+
+World::World(const World& other, ShareGeometry) : impl_(std::make_unique<Impl>()) {
+  impl_->geometry = other.impl_->geometry;
+  MakeTopScene();
+}
+
+void World::MakeTopScene() {
   // The top-level scene lives as long as the world: a frame only moves, adds or removes car
   // instances and commits it again (a rebuild over N + 1 instances).
+  RTCDevice device = impl_->device();
   impl_->top.reset(rtcNewScene(device));
   rtcSetSceneFlags(impl_->top.get(), RTC_SCENE_FLAG_ROBUST);
   impl_->static_instance.reset(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE));
-  rtcSetGeometryInstancedScene(impl_->static_instance.get(), impl_->static_scene.get());
+  rtcSetGeometryInstancedScene(impl_->static_instance.get(), impl_->geometry->static_scene.get());
   SetInstanceTransform(impl_->static_instance.get(), Eigen::Isometry3d::Identity());
   rtcAttachGeometryByID(impl_->top.get(), impl_->static_instance.get(), kStaticInstanceId);
   SetCars({});
@@ -177,14 +211,14 @@ World::World(const TriangleMesh& static_mesh, const TriangleMesh& car_mesh,
 World::~World() = default;
 
 void World::SetCars(std::span<const Eigen::Isometry3d> world_from_car) {
-  RTCDevice device = impl_->device.get();
+  RTCDevice device = impl_->device();
   RTCScene top = impl_->top.get();
   world_from_car_.assign(world_from_car.begin(), world_from_car.end());
   const std::size_t n = world_from_car_.size();
   std::vector<GeometryHandle>& pool = impl_->car_instances;
   for (std::size_t i = pool.size(); i < n; ++i) {
     pool.emplace_back(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE));
-    rtcSetGeometryInstancedScene(pool.back().get(), impl_->car_scene.get());
+    rtcSetGeometryInstancedScene(pool.back().get(), impl_->geometry->car_scene.get());
   }
   for (std::size_t i = n; i < impl_->attached; ++i) {
     rtcDetachGeometry(top, static_cast<unsigned>(i + 1));
@@ -199,7 +233,7 @@ void World::SetCars(std::span<const Eigen::Isometry3d> world_from_car) {
   }
   impl_->attached = n;
   rtcCommitScene(top);
-  CheckDevice(device, "placing the cars", &impl_->last_error);
+  CheckDevice(device, "placing the cars", impl_->errors());
 }
 
 namespace {
@@ -288,9 +322,9 @@ bool World::HitsCarAlone(int car, const Eigen::Vector3f& origin, const Eigen::Ve
   const Eigen::Isometry3d& world_from = world_from_car_.at(car);
   const Eigen::Vector3f o = (world_from.inverse() * origin.cast<double>()).cast<float>();
   const Eigen::Vector3f d = (world_from.linear().transpose() * dir.cast<double>()).cast<float>();
-  return AnyHit(impl_->car_scene.get(), o, d, tnear, tfar);
+  return AnyHit(impl_->geometry->car_scene.get(), o, d, tnear, tfar);
 }
 
-std::size_t World::geometry_bytes() const { return impl_->geometry_bytes; }
+std::size_t World::geometry_bytes() const { return impl_->geometry->bytes; }
 
 }  // namespace sparksim

@@ -3,6 +3,7 @@
 // shading tables and the lighting; a frame only moves the cars.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -32,10 +33,14 @@ struct CarPlacement {
 class Stage {
  public:
   Stage(Scene scene, CarAsset car, const StageOptions& options = {});
+  // A stage on the same scene and car that shares `other`'s track geometry and BVHs (built
+  // once) and places cars of its own: one stage per thread.
+  struct ShareGeometry {};
+  Stage(const Stage& other, ShareGeometry);
 
   const Scene& scene() const { return scene_; }
   const CarAsset& car() const { return car_; }
-  const StaticGeometry& geometry() const { return geometry_; }
+  const StaticGeometry& geometry() const { return *geometry_; }
   const World& world() const { return world_; }
   const ShadingTables& shading() const { return shading_; }
   const Lighting& lighting() const { return lighting_; }
@@ -49,12 +54,30 @@ class Stage {
  private:
   Scene scene_;
   CarAsset car_;
-  StaticGeometry geometry_;
+  std::shared_ptr<const StaticGeometry> geometry_;  // shared by the stages made from this one
   World world_;
   ShadingTables shading_;
   std::vector<ShadingMaterial> car_materials_;  // the asset's own
   int livery_material_ = -1;                    // index of `livery_primary`, if any
   Lighting lighting_;
+};
+
+// Stages for parallel work over several scenes: for each scene, one stage built on first use
+// (its track geometry and BVHs, once for all threads) and, for each thread, a stage sharing it
+// that places the thread's own cars. Local() is safe to call from any thread.
+class StagePool {
+ public:
+  StagePool(const std::vector<Scene>& scenes, const CarAsset& car);
+  ~StagePool();
+  StagePool(const StagePool&) = delete;
+  StagePool& operator=(const StagePool&) = delete;
+
+  // The calling thread's stage for scene `scene` (an index into the constructor's list).
+  Stage& Local(int scene);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 // Lighting of a scene (sun, sky, haze) for the renderer; the second form with another sun.

@@ -65,6 +65,11 @@ class World {
   World(const TriangleMesh& static_mesh, const TriangleMesh& car_mesh,
         const WorldOptions& options = {});
   ~World();
+  // A world with the meshes of `other` (the same device and BVHs, built once), and cars of its
+  // own: one world per thread, each placing its own cars. The shared part lives as long as
+  // any world using it.
+  struct ShareGeometry {};
+  World(const World& other, ShareGeometry);
   World(const World&) = delete;
   World& operator=(const World&) = delete;
 
@@ -92,7 +97,9 @@ class World {
   std::size_t geometry_bytes() const;
 
  private:
+  struct Geometry;
   struct Impl;
+  void MakeTopScene();
   std::unique_ptr<Impl> impl_;
   std::vector<Eigen::Isometry3d> world_from_car_;
 };
