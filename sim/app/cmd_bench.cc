@@ -308,6 +308,8 @@ void BM_Dataset(benchmark::State& state, bool labels_only, std::int64_t frames, 
   o.jpeg_quality = 95;
   o.existing = ExistingOutput::kForce;
   std::int64_t written = 0, cars = 0;
+  // What earlier benchmarks wrote is flushed first, so its writeback does not land in this one.
+  ::sync();
   for (auto _ : state) {
     const DatasetRunStats stats = RunDataset(*source, config, asset, o);
     written += stats.frames_written;
