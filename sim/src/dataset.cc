@@ -3,6 +3,7 @@
 #include <embree3/rtcore_config.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
@@ -340,11 +341,16 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
     rays = std::make_unique<RayTable>(cam);
   }
   if (images && o.formats.kitti) kitti_rays = std::make_unique<RayTable>(kitti_cam);
-  const Labeler labeler(car);
   const std::vector<Scene>& scenes = source.scenes();
+  // Embree worlds are moved per frame: a stage per thread, sharing each scene's geometry.
+  StagePool stages(scenes, car);
+  // Set-up in parallel: the labeler's hulls and every scene's track and BVHs (a shard of a
+  // few frames may not use them all; a run of thousands does).
+  std::optional<Labeler> labeler_storage;
+  tbb::parallel_invoke([&] { labeler_storage.emplace(car); }, [&] { stages.BuildAll(); });
+  const Labeler& labeler = *labeler_storage;
 
   tbb::enumerable_thread_specific<Workspace> workspaces;
-  StagePool stages(scenes, car);  // Embree worlds are moved per frame: a stage per thread
   std::atomic<std::int64_t> cars_labelled{0};
   // An unsharded run merges at its end: what it needs of the frames written now is kept.
   std::vector<std::optional<MergeFrame>> known;

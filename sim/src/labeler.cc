@@ -1,5 +1,7 @@
 #include "sparksim/labeler.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -59,8 +61,14 @@ Labeler::Labeler(const CarAsset& car, const LabelOptions& options) : car_(car), 
   std::vector<Eigen::Vector3d> vertices;
   vertices.reserve(car.mesh.vertices.size());
   for (const Eigen::Vector3f& v : car.mesh.vertices) vertices.push_back(v.cast<double>());
-  car_hull_ = MakeHullShape(vertices);
-  for (const MeshPart& part : car.parts) {
+  // The whole car's hull and each part's, in parallel (a run's set-up waits for them).
+  part_hulls_.resize(car.parts.size());
+  tbb::parallel_for(std::size_t{0}, car.parts.size() + 1, [&](std::size_t i) {
+    if (i == car.parts.size()) {
+      car_hull_ = MakeHullShape(vertices);
+      return;
+    }
+    const MeshPart& part = car.parts[i];
     std::vector<char> used(vertices.size(), 0);
     std::vector<Eigen::Vector3d> part_vertices;
     for (std::uint32_t t = part.first_triangle; t < part.first_triangle + part.num_triangles; ++t) {
@@ -70,8 +78,8 @@ Labeler::Labeler(const CarAsset& car, const LabelOptions& options) : car_(car), 
         used[v] = 1;
       }
     }
-    part_hulls_.push_back(MakeHullShape(part_vertices));
-  }
+    part_hulls_[i] = MakeHullShape(part_vertices);
+  });
   car_.mesh = TriangleMesh{};  // only the keypoints and dims are needed from here on
 }
 

@@ -1,6 +1,7 @@
 #include "sparksim/stage.h"
 
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <mutex>
@@ -86,6 +87,25 @@ StagePool::StagePool(const std::vector<Scene>& scenes, const CarAsset& car)
 
 StagePool::~StagePool() = default;
 
+namespace {
+
+// Builds pool.shared[i] once. Isolated: while Embree's parallel build runs, this thread takes
+// none of the caller's other tasks (which could ask for the same stage and wait on it).
+template <typename Impl>
+void BuildShared(Impl& p, std::size_t i) {
+  std::call_once(p.built[i], [&] {
+    tbb::this_task_arena::isolate(
+        [&] { p.shared[i] = std::make_unique<Stage>(p.scenes[i], p.car); });
+  });
+}
+
+}  // namespace
+
+void StagePool::BuildAll() {
+  tbb::parallel_for(std::size_t{0}, impl_->scenes.size(),
+                    [&](std::size_t i) { BuildShared(*impl_, i); });
+}
+
 Stage& StagePool::Local(int scene) {
   Impl& p = *impl_;
   const auto i = static_cast<std::size_t>(scene);
@@ -93,12 +113,7 @@ Stage& StagePool::Local(int scene) {
   std::vector<std::unique_ptr<Stage>>& mine = p.local.local();
   if (mine.empty()) mine.resize(p.scenes.size());
   if (!mine[i]) {
-    // Isolated: while Embree's parallel build runs, this thread takes none of the caller's
-    // other tasks (which could ask for the same stage and wait on it).
-    std::call_once(p.built[i], [&] {
-      tbb::this_task_arena::isolate(
-          [&] { p.shared[i] = std::make_unique<Stage>(p.scenes[i], p.car); });
-    });
+    BuildShared(p, i);
     mine[i] = std::make_unique<Stage>(*p.shared[i], Stage::ShareGeometry{});
   }
   return *mine[i];

@@ -72,6 +72,9 @@ class StagePool {
   StagePool(const StagePool&) = delete;
   StagePool& operator=(const StagePool&) = delete;
 
+  // Builds every scene's shared stage now, the scenes in parallel (else each is built by the
+  // first Local() that asks for it).
+  void BuildAll();
   // The calling thread's stage for scene `scene` (an index into the constructor's list).
   Stage& Local(int scene);
 
