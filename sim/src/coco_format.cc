@@ -46,7 +46,7 @@ void CocoKeypointsWriter::Add(PreparedImage prepared) {
   }
   const std::size_t annotations = prepared.annotations.size();
   images_.push_back(std::move(prepared));  // first: a failure here leaves the writer as it was
-  if (!image_ids_.empty() || !in_order) image_ids_.insert(image_id);
+  if (!image_ids_.empty()) image_ids_.insert(image_id);  // built (always so when out of order)
   max_image_id_ = std::max(max_image_id_, image_id);
   num_annotations_ += annotations;
 }

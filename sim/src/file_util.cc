@@ -57,20 +57,7 @@ AtomicFile::~AtomicFile() {
 }
 
 void AtomicFile::Append(std::string_view text) {
-  if (fd_ < 0) throw std::logic_error("AtomicFile: " + path_ + " appended after Commit");
-  const char* data = text.data();
-  std::size_t left = text.size();
-  while (left > 0) {
-    const ssize_t n = ::write(fd_, data, left);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const int err = errno;
-      throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(err));
-    }
-    if (n == 0) throw std::runtime_error("cannot write " + tmp_ + ": no progress");
-    data += n;
-    left -= static_cast<std::size_t>(n);
-  }
+  Append(std::span<const std::string_view>(&text, 1));
 }
 
 void AtomicFile::Append(std::span<const std::string_view> pieces) {

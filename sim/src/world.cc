@@ -146,7 +146,9 @@ void WorldOptions::Check() const {
 // What worlds built from the same meshes share: the device and the two meshes' scenes (their
 // BVHs), read-only once built (Embree traverses a scene from any thread).
 struct World::Geometry {
-  ErrorLog errors;  // declared first: the device's error callback points at it
+  // Declared first: the device's error callback points at it. Written from any thread (under
+  // its mutex) while the rest is read-only.
+  mutable ErrorLog errors;
   DeviceHandle device;
   SceneHandle static_scene;
   SceneHandle car_scene;
@@ -164,7 +166,7 @@ struct World::Impl {
   std::vector<Eigen::Matrix3f> car_rotation;  // world_from_car rotations, for normals
 
   RTCDevice device() const { return geometry->device.get(); }
-  ErrorLog* errors() const { return const_cast<ErrorLog*>(&geometry->errors); }
+  ErrorLog* errors() const { return &geometry->errors; }
 };
 
 // Geometry IDs in the top-level scene: 0 is the static scene's instance, 1 + i is car i.
