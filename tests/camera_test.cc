@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -110,6 +111,55 @@ TEST_P(CameraSetTest, RayTableInterpolatesTheExactInverse) {
   // Measured: 1.4e-4 px (pinhole: float storage) to 1.6e-3 px (rational model: bilinear
   // interpolation of its stronger curvature).
   EXPECT_LE(max_error, 2.5e-3) << GetParam().name;
+}
+
+// The bound holds the projection of every point of the rectangle (a 33 x 33 grid, edges and
+// corners included) for rectangles across the image, and is tight for a small one (about
+// 5 x 3 px): beyond the grid's own box by the margin and less than its size (|x| times the
+// spread of the distortion factor over the rectangle: under 10 % with the shipped lens, mild
+// barrel; up to 55 % with the rational model far off-centre).
+TEST_P(CameraSetTest, BoundProjectionHoldsEveryPointOfTheRectangle) {
+  const bool shipped = std::string(GetParam().name) == "mild_barrel";
+  const Camera camera(Intrinsics(GetParam().dist));
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> centre(-0.65, 0.65), size(0.0, 0.25);
+  int bounded = 0;
+  for (int i = 0; i < 300; ++i) {
+    const bool small = i % 3 == 0;
+    const Eigen::Vector2d c(centre(rng), 0.6 * centre(rng));
+    const Eigen::Vector2d half =
+        small ? Eigen::Vector2d(0.002, 0.001) : Eigen::Vector2d(size(rng), size(rng));
+    const Eigen::AlignedBox2d xy(c - half, c + half);
+    const std::optional<Eigen::AlignedBox2d> bound = camera.BoundProjection(xy, 1e-3);
+    if (!bound) {
+      // Only where the rectangle reaches the edge of the valid region.
+      ASSERT_GE((c.cwiseAbs() + half).norm(), camera.valid_radius() * (1.0 - 1e-6)) << i;
+      continue;
+    }
+    ++bounded;
+    Eigen::AlignedBox2d points;
+    for (int a = 0; a <= 32; ++a) {
+      for (int b = 0; b <= 32; ++b) {
+        const Eigen::Vector2d q =
+            xy.min() + (xy.max() - xy.min()).cwiseProduct(Eigen::Vector2d(a / 32.0, b / 32.0));
+        const Projection p = camera.Project(Eigen::Vector3d(q.x(), q.y(), 1.0));
+        ASSERT_TRUE(bound->contains(p.uv)) << i << " " << a << " " << b;
+        points.extend(p.uv);
+      }
+    }
+    if (small) {
+      for (int k = 0; k < 2; ++k) {
+        const double slack = 1e-3 + (points.max()[k] - points.min()[k]);
+        EXPECT_LT(points.min()[k] - bound->min()[k], slack) << i;
+        EXPECT_LT(bound->max()[k] - points.max()[k], slack) << i;
+        if (shipped) {
+          EXPECT_LT(bound->max()[k] - points.max()[k],
+                    1e-3 + 0.1 * (points.max()[k] - points.min()[k]));
+        }
+      }
+    }
+  }
+  EXPECT_GT(bounded, 200);
 }
 
 INSTANTIATE_TEST_SUITE_P(DistortionSets, CameraSetTest, ::testing::ValuesIn(Sets()),

@@ -338,6 +338,44 @@ TEST(LabelerTest, ContourSilhouetteGivesTheBoxOfTheWholeHull) {
   EXPECT_GT(across, 50);
 }
 
+// Across the image border the box is the union of the parts' clipped silhouettes. Skipping the
+// parts whose image bound adds nothing leaves it bit for bit the same, over random poses that
+// cross the border at 2-60 m (beside the camera, half behind it, at the top and bottom edges),
+// under three lenses; and most parts are skipped.
+TEST(LabelerTest, SkippingCoveredPartsLeavesTheBoxOfCarsAcrossTheBorderUnchanged) {
+  World world(Ground(), Eav24().mesh);
+  LabelOptions every_part;
+  every_part.skip_covered_parts = false;
+  const Labeler skipping(Eav24()), exhaustive(Eav24(), every_part);
+  CameraIntrinsics strong = DefaultIntrinsics();
+  strong.dist = {-0.3, 0.09, 0.0, 0.0, 0.0};
+  CameraIntrinsics tangential = DefaultIntrinsics();
+  tangential.dist = {-0.12, 0.03, 0.0025, -0.0018, 0.0};
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int across = 0;
+  for (const CameraIntrinsics& in : {DefaultIntrinsics(), strong, tangential}) {
+    const Camera camera(in);
+    for (int i = 0; i < 400; ++i) {
+      const double ahead = -2.0 + 62.0 * unit(rng);
+      // The image's half-width at this depth is 0.7 of it: lateral offsets around the border.
+      const double side = (0.45 + 0.5 * unit(rng)) * std::max(std::abs(ahead), 2.0);
+      const Eigen::Isometry3d pose =
+          CarPose(ahead, unit(rng) < 0.5 ? side : -side, 2.0 * M_PI * unit(rng));
+      world.SetCars(std::vector<Eigen::Isometry3d>{pose});
+      const Eigen::Isometry3d world_from_cam = WorldFromCam(0.3 + 2.0 * unit(rng), 0.3 * unit(rng));
+      const CarLabel a = skipping.Label(world, camera, world_from_cam).cars[0];
+      const CarLabel b = exhaustive.Label(world, camera, world_from_cam).cars[0];
+      ASSERT_EQ(a.in_view, b.in_view) << i;
+      ASSERT_EQ(a.truncation, b.truncation) << i;
+      if (!a.in_view || a.truncation == 0.0) continue;
+      ++across;
+      for (int k = 0; k < 4; ++k) ASSERT_EQ(a.box2d[k], b.box2d[k]) << i << " " << k;
+    }
+  }
+  EXPECT_GT(across, 300);
+}
+
 TEST(LabelerTest, CarBehindTheCameraIsAllZeroAndFinite) {
   World world(Ground(), Eav24().mesh);
   world.SetCars(std::vector<Eigen::Isometry3d>{CarPose(-12.0, 1.0, 0.3)});

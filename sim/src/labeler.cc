@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <stdexcept>
@@ -14,6 +15,9 @@ namespace sparksim {
 namespace {
 
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Widening of a hull's image bound (Labeler::BoundHullImage), px.
+constexpr double kBoundMarginPx = 0.05;
 
 // Projects a camera-frame point for the silhouette. Points beyond the lens model's valid
 // radius are moved onto its boundary along their own direction (the distortion is monotonic up
@@ -92,7 +96,7 @@ Labeler::HullShape Labeler::MakeHullShape(const std::vector<Eigen::Vector3d>& ve
     shape.points.push_back(vertices[v]);
   }
   for (const auto& e : hull.edges) shape.edges.push_back({remap[e[0]], remap[e[1]]});
-  Eigen::AlignedBox3d bounds;
+  Eigen::AlignedBox3d& bounds = shape.bounds;
   for (const Eigen::Vector3d& p : shape.points) bounds.extend(p);
   shape.centre = bounds.center();
   for (const Eigen::Vector3d& p : shape.points) {
@@ -261,6 +265,22 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
   return image_points;
 }
 
+std::optional<Eigen::AlignedBox2d> Labeler::BoundHullImage(
+    const HullShape& shape, const Camera& camera, const Eigen::Isometry3d& cam_from_car) const {
+  // Every point ProjectHull projects (vertices, edge samples) lies in the bounding box. With
+  // the box in front of the near plane, no point is clipped, and the pinhole image of the box
+  // is the convex hull of its corners' images.
+  Eigen::AlignedBox2d xy;
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3d p =
+        cam_from_car * shape.bounds.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c));
+    if (!(p.z() >= options_.near_plane_m)) return std::nullopt;
+    xy.extend(Eigen::Vector2d(p.x() / p.z(), p.y() / p.z()));
+  }
+  // The margin covers rounding, the points' conversion to float and the clipping's arithmetic.
+  return camera.BoundProjection(xy, kBoundMarginPx);
+}
+
 double Labeler::SurfaceTolerance(double distance_m) const {
   return options_.surface_tolerance_m + options_.surface_tolerance_per_m * distance_m;
 }
@@ -391,8 +411,31 @@ CarLabel Labeler::LabelCar(const World& world, const Camera& camera,
     const float inside_area = clip_to_image(image_points, &total, whole_inside);
     label.truncation =
         inside_area > 0.0f && total > 0.0 ? std::clamp(1.0 - inside_area / total, 0.0, 1.0) : 1.0;
-    Eigen::AlignedBox2d clipped;
+    // The parts' boxes are a union: a part whose bound within the image lies inside the union
+    // so far changes nothing, nor does one whose bound misses the image. Parts without a bound
+    // come first, then the others by the size of their bound, so most small ones are skipped.
+    struct PartBound {
+      const HullShape* part;
+      std::optional<Eigen::AlignedBox2d> bound;  // inside the image
+      double area;
+    };
+    thread_local std::vector<PartBound> parts;
+    parts.clear();
     for (const HullShape& part : part_hulls_) {
+      std::optional<Eigen::AlignedBox2d> bound;
+      if (options_.skip_covered_parts) bound = BoundHullImage(part, camera, label.cam_from_car);
+      if (bound) {
+        *bound = bound->intersection(image);
+        if (bound->isEmpty()) continue;
+      }
+      parts.push_back({&part, bound, bound ? bound->volume() : kInf});
+    }
+    std::stable_sort(parts.begin(), parts.end(),
+                     [](const PartBound& a, const PartBound& b) { return a.area > b.area; });
+    Eigen::AlignedBox2d clipped;
+    for (const PartBound& candidate : parts) {
+      if (candidate.bound && clipped.contains(*candidate.bound)) continue;
+      const HullShape& part = *candidate.part;
       const std::vector<Eigen::Vector2d> part_points =
           ProjectHull(part, camera, label.cam_from_car);
       Eigen::AlignedBox2d part_box;

@@ -1,5 +1,6 @@
 #include "sparksim/geometry/camera.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <numbers>
@@ -25,6 +26,29 @@ Radial RadialFactor(const std::array<double, 8>& k, double r2) {
   const double dden = k[5] + 2.0 * k[6] * r2 + 3.0 * k[7] * r4;
   const double inv_den = 1.0 / den;
   return {num * inv_den, (dnum * den - num * dden) * inv_den * inv_den};
+}
+
+// A closed interval, for enclosures of the distortion over a rectangle.
+struct Interval {
+  double lo, hi;
+};
+Interval operator+(Interval a, Interval b) { return {a.lo + b.lo, a.hi + b.hi}; }
+Interval operator+(double k, Interval a) { return {k + a.lo, k + a.hi}; }
+Interval operator*(double k, Interval a) {
+  return k >= 0.0 ? Interval{k * a.lo, k * a.hi} : Interval{k * a.hi, k * a.lo};
+}
+Interval operator*(Interval a, Interval b) {
+  const double p[] = {a.lo * b.lo, a.lo * b.hi, a.hi * b.lo, a.hi * b.hi};
+  return {*std::min_element(p, p + 4), *std::max_element(p, p + 4)};
+}
+Interval Square(Interval a) {
+  if (a.lo >= 0.0) return {a.lo * a.lo, a.hi * a.hi};
+  if (a.hi <= 0.0) return {a.hi * a.hi, a.lo * a.lo};
+  return {0.0, std::max(a.lo * a.lo, a.hi * a.hi)};
+}
+// 1 + r2 (a + r2 (b + r2 c)), Horner's rule (an enclosure on intervals).
+Interval RadialPolynomial(Interval r2, double a, double b, double c) {
+  return 1.0 + r2 * (a + r2 * (b + c * r2));
 }
 
 }  // namespace
@@ -88,6 +112,26 @@ Eigen::Matrix2d Camera::DistortJacobian(const Eigen::Vector2d& xy) const {
   j(1, 0) = 2.0 * x * y * dg + 2.0 * p1 * x + 2.0 * p2 * y;
   j(1, 1) = g + 2.0 * y * y * dg + 6.0 * p1 * y + 2.0 * p2 * x;
   return j;
+}
+
+std::optional<Eigen::AlignedBox2d> Camera::BoundProjection(const Eigen::AlignedBox2d& xy,
+                                                           double margin_px) const {
+  const Interval x{xy.min().x(), xy.max().x()}, y{xy.min().y(), xy.max().y()};
+  const Interval r2 = Square(x) + Square(y);
+  // Strictly inside the valid disc (where Project flags in_model), with room for rounding.
+  if (!(r2.hi * (1.0 + 1e-9) < valid_radius_ * valid_radius_)) return std::nullopt;
+  const Interval num = RadialPolynomial(r2, k_[0], k_[1], k_[4]);
+  const Interval den = RadialPolynomial(r2, k_[5], k_[6], k_[7]);
+  if (!(den.lo > 0.0)) return std::nullopt;
+  const Interval g = num * Interval{1.0 / den.hi, 1.0 / den.lo};
+  const Interval xy2 = 2.0 * (x * y);
+  const Interval dx = x * g + k_[2] * xy2 + k_[3] * (r2 + 2.0 * Square(x));
+  const Interval dy = y * g + k_[2] * (r2 + 2.0 * Square(y)) + k_[3] * xy2;
+  const double fx = intrinsics_.fx, fy = intrinsics_.fy;
+  return Eigen::AlignedBox2d(Eigen::Vector2d(fx * dx.lo + intrinsics_.cx - margin_px,
+                                             fy * dy.lo + intrinsics_.cy - margin_px),
+                             Eigen::Vector2d(fx * dx.hi + intrinsics_.cx + margin_px,
+                                             fy * dy.hi + intrinsics_.cy + margin_px));
 }
 
 Projection Camera::Project(const Eigen::Vector3d& point_in_cam) const {

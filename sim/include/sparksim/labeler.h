@@ -42,6 +42,9 @@ struct LabelOptions {
   double edge_step_per_depth = 0.05;      // hull-edge sampling step / depth (with distortion)
   bool contour_silhouette = true;  // project the hull's contour only (false: every vertex and
                                    // edge; the same box, slower; for tests)
+  bool skip_covered_parts = true;  // across the image border, skip the parts whose image bound
+                                   // adds nothing to the box (false: every part; the same box,
+                                   // slower; for tests)
 
   void Check() const;
 };
@@ -84,8 +87,13 @@ class Labeler {
     std::array<std::vector<int>, 2> edge_faces;
     Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // a sphere holding every point
     double radius = 0.0;
+    Eigen::AlignedBox3d bounds;  // the points' bounding box
   };
   static HullShape MakeHullShape(const std::vector<Eigen::Vector3d>& vertices);
+  // A pixel box holding every image point ProjectHull gives for `shape`, or nullopt when a
+  // corner of its bounding box is behind the near plane or the box leaves the lens model.
+  std::optional<Eigen::AlignedBox2d> BoundHullImage(const HullShape& shape, const Camera& camera,
+                                                    const Eigen::Isometry3d& cam_from_car) const;
   // Image points bounding the projection of `shape` (near-plane clipped, edges sampled under
   // distortion); empty when the shape is entirely behind the camera. When the whole hull is
   // in front of the near plane (its bounding sphere is) and within the lens model, only its

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 
 namespace sparksim {
@@ -90,6 +91,13 @@ class Camera {
   // Largest undistorted normalised radius of the valid region (infinity for a pinhole
   // without a fold).
   double valid_radius() const { return valid_radius_; }
+
+  // A pixel box holding the projection of every point whose normalised coordinates
+  // (X/Z, Y/Z) lie in the rectangle `xy` (interval arithmetic on the model, then widened by
+  // `margin_px`, which also covers rounding), or nullopt when the rectangle reaches the edge of
+  // the valid region. Loose by the spread of the distortion factor over the rectangle.
+  std::optional<Eigen::AlignedBox2d> BoundProjection(const Eigen::AlignedBox2d& xy,
+                                                     double margin_px) const;
 
   // True when (u, v) lies on the image: -0.5 <= u < width - 0.5, -0.5 <= v < height - 0.5.
   bool InImage(const Eigen::Vector2d& uv) const;
