@@ -1,11 +1,15 @@
-// The Embree world: closest hits, instancing, normals and occlusion on hand-built scenes.
+// The Embree world: closest hits, instancing, normals and occlusion on hand-built scenes, single
+// rays against packets.
 #include "sparksim/world.h"
 
+#include <array>
 #include <cmath>
 #include <memory>
+#include <random>
 #include <utility>
 
 #include <gtest/gtest.h>
+#include <tbb/parallel_for.h>
 
 #include "test_meshes.h"
 
@@ -120,12 +124,18 @@ TEST(WorldTest, SharedGeometryWorldsHaveTheirOwnCars) {
   EXPECT_NEAR(ground_in_b->t, 20.0f, 1e-4f);
 }
 
-TEST(WorldTest, PacketsAgreeWithSingleRays) {
+// A world of a 500 m ground square and cars the size of the EAV24's box.
+std::unique_ptr<World> BoxCarsOnGround() {
   TriangleMesh ground;
   AddGroundSquare(ground, 500.0f);
   TriangleMesh car;
   AddBox(car, {-2.6f, -0.95f, 0}, {2.6f, 0.95f, 0.96f});
-  World world(ground, car);
+  return std::make_unique<World>(ground, car);
+}
+
+TEST(WorldTest, PacketsAgreeWithSingleRays) {
+  const std::unique_ptr<World> owned = BoxCarsOnGround();
+  World& world = *owned;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   pose.translation() = Eigen::Vector3d(30, 1, 0);
   world.SetCars(std::vector<Eigen::Isometry3d>{pose});
@@ -163,6 +173,80 @@ TEST(WorldTest, PacketsAgreeWithSingleRays) {
     car_hits += single->car == 0;
   }
   EXPECT_GE(car_hits, 3);
+}
+
+// Single rays trace each object in its own frame (no top-level BVH); packets go through the
+// top-level BVH, built on the first packet after SetCars, also when many threads trace at once.
+// Both see the same scene: over random rays through four turned cars on the ground (apart:
+// overlapping cars would tie), the same object, triangle and distance; and after the cars move,
+// the packets see the new places.
+TEST(WorldTest, SingleRaysAndPacketsSeeTheSameCarsFromEveryThread) {
+  const std::unique_ptr<World> owned = BoxCarsOnGround();
+  World& world = *owned;
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const auto place = [&] {
+    std::vector<Eigen::Isometry3d> cars;
+    for (int i = 0; i < 4; ++i) {
+      Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+      // 10 m apart along x, so that no two cars overlap.
+      p.translation() =
+          Eigen::Vector3d(10.0 * (i + 1) - 2.0 + 4.0 * unit(rng), -8.0 + 16.0 * unit(rng), 0.0);
+      p.linear() =
+          Eigen::AngleAxisd(2.0 * M_PI * unit(rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      cars.push_back(p);
+    }
+    world.SetCars(cars);
+  };
+  constexpr int kPackets = 256;
+  std::vector<RayPacket16> packets(kPackets);
+  for (RayPacket16& rays : packets) {
+    for (int i = 0; i < 16; ++i) {
+      rays.ox[i] = static_cast<float>(-2.0 + 4.0 * unit(rng));
+      rays.oy[i] = static_cast<float>(-2.0 + 4.0 * unit(rng));
+      rays.oz[i] = static_cast<float>(0.3 + 1.5 * unit(rng));
+      const Eigen::Vector3f d = Eigen::Vector3f(1.0f, static_cast<float>(unit(rng) - 0.5),
+                                                static_cast<float>(-0.1 * unit(rng)))
+                                    .normalized();
+      rays.dx[i] = d.x();
+      rays.dy[i] = d.y();
+      rays.dz[i] = d.z();
+      rays.tnear[i] = 0.0f;
+      rays.tfar[i] = static_cast<float>(10.0 + 60.0 * unit(rng));
+      rays.valid[i] = -1;
+    }
+  }
+  for (int round = 0; round < 3; ++round) {
+    place();
+    std::vector<HitPacket16> hits(kPackets);
+    std::vector<std::array<bool, 16>> occluded(kPackets);
+    tbb::parallel_for(0, kPackets, [&](int k) {
+      world.Intersect16(packets[k], hits[k]);
+      world.Occluded16(packets[k], occluded[k].data());
+    });
+    int car_hits = 0, ground_hits = 0;
+    for (int k = 0; k < kPackets; ++k) {
+      const RayPacket16& rays = packets[k];
+      for (int i = 0; i < 16; ++i) {
+        const Eigen::Vector3f o(rays.ox[i], rays.oy[i], rays.oz[i]);
+        const Eigen::Vector3f d(rays.dx[i], rays.dy[i], rays.dz[i]);
+        const std::optional<RayHit> single = world.Intersect(o, d, 0.0f, rays.tfar[i]);
+        ASSERT_EQ(single.has_value(), hits[k].car[i] != kNoHit) << round << " " << k << " " << i;
+        ASSERT_EQ(world.Occluded(o, d, 0.0f, rays.tfar[i]), occluded[k][i]);
+        ASSERT_EQ(occluded[k][i], single.has_value());
+        if (!single) continue;
+        ASSERT_EQ(single->car, hits[k].car[i]) << round << " " << k << " " << i;
+        ASSERT_EQ(single->primitive, hits[k].primitive[i]);
+        ASSERT_NEAR(single->t, hits[k].t[i], 1e-5f * single->t);
+        ASSERT_NEAR(
+            single->normal.dot(Eigen::Vector3f(hits[k].nx[i], hits[k].ny[i], hits[k].nz[i])), 1.0f,
+            1e-5f);
+        (single->car >= 0 ? car_hits : ground_hits)++;
+      }
+    }
+    EXPECT_GT(car_hits, 200) << round;
+    EXPECT_GT(ground_hits, 200) << round;
+  }
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 
 #include <embree3/rtcore.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -152,6 +153,8 @@ struct World::Geometry {
   DeviceHandle device;
   SceneHandle static_scene;
   SceneHandle car_scene;
+  Eigen::Vector3d car_centre = Eigen::Vector3d::Zero();  // a sphere holding the car mesh
+  double car_radius = 0.0;
   std::size_t bytes = 0;
 };
 
@@ -164,7 +167,26 @@ struct World::Impl {
   std::vector<GeometryHandle> car_instances;
   std::size_t attached = 0;
   std::vector<Eigen::Matrix3f> car_rotation;  // world_from_car rotations, for normals
+  // Each car's frame for single rays: car_from_world, and its bounding sphere's centre in the
+  // world frame.
+  std::vector<Eigen::Isometry3d> car_from_world;
+  std::vector<Eigen::Vector3d> car_centre;
+  // The top-level BVH is built on the first packet query after SetCars (single rays do without
+  // it), under the mutex when several threads render at once.
+  std::atomic<bool> top_committed{false};
+  std::mutex commit_mutex;
 
+  RTCScene Top() {
+    if (!top_committed.load(std::memory_order_acquire)) {
+      const std::lock_guard<std::mutex> lock(commit_mutex);
+      if (!top_committed.load(std::memory_order_relaxed)) {
+        rtcCommitScene(top.get());
+        CheckDevice(device(), "placing the cars", errors());
+        top_committed.store(true, std::memory_order_release);
+      }
+    }
+    return top.get();
+  }
   RTCDevice device() const { return geometry->device.get(); }
   ErrorLog* errors() const { return &geometry->errors; }
 };
@@ -185,6 +207,15 @@ World::World(const TriangleMesh& static_mesh, const TriangleMesh& car_mesh,
   rtcSetDeviceErrorFunction(device, RecordDeviceError, &geometry->errors);
   geometry->static_scene = BuildMeshScene(device, static_mesh);
   geometry->car_scene = BuildMeshScene(device, car_mesh);
+  Eigen::AlignedBox3d car_bounds;
+  for (const Eigen::Vector3f& v : car_mesh.vertices) car_bounds.extend(v.cast<double>());
+  if (!car_bounds.isEmpty()) {
+    geometry->car_centre = car_bounds.center();
+    for (const Eigen::Vector3f& v : car_mesh.vertices) {
+      geometry->car_radius =
+          std::max(geometry->car_radius, (v.cast<double>() - geometry->car_centre).norm());
+    }
+  }
   geometry->bytes =
       (static_mesh.vertices.size() + car_mesh.vertices.size()) * 3 * sizeof(float) +
       (static_mesh.triangles.size() + car_mesh.triangles.size()) * 3 * sizeof(unsigned);
@@ -226,15 +257,19 @@ void World::SetCars(std::span<const Eigen::Isometry3d> world_from_car) {
     rtcDetachGeometry(top, static_cast<unsigned>(i + 1));
   }
   impl_->car_rotation.clear();
+  impl_->car_from_world.clear();
+  impl_->car_centre.clear();
   for (std::size_t i = 0; i < n; ++i) {
     SetInstanceTransform(pool[i].get(), world_from_car_[i]);
     if (i >= impl_->attached) {
       rtcAttachGeometryByID(top, pool[i].get(), static_cast<unsigned>(i + 1));
     }
     impl_->car_rotation.push_back(world_from_car_[i].linear().cast<float>());
+    impl_->car_from_world.push_back(world_from_car_[i].inverse());
+    impl_->car_centre.push_back(world_from_car_[i] * impl_->geometry->car_centre);
   }
   impl_->attached = n;
-  rtcCommitScene(top);
+  impl_->top_committed.store(false, std::memory_order_release);
   CheckDevice(device, "placing the cars", impl_->errors());
 }
 
@@ -247,32 +282,79 @@ int CarFromInstance(unsigned inst_id) {
 
 }  // namespace
 
-std::optional<RayHit> World::Intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
-                                       float tnear, float tfar) const {
+// Single rays are traced against the static scene and, in their own frames, against the cars
+// their segment passes near (a bounding-sphere test), without the top-level BVH.
+bool World::MayHitCar(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
+                      float tnear, float tfar) const {
+  const Eigen::Vector3d o = origin.cast<double>(), d = dir.cast<double>();
+  const double dd = d.squaredNorm();
+  if (!(dd > 0.0)) return true;
+  // A margin for Embree's conservative float traversal.
+  const double r = impl_->geometry->car_radius * (1.0 + 1e-6) + 1e-4;
+  const Eigen::Vector3d to_centre = impl_->car_centre[car] - o;
+  const double t_mid = to_centre.dot(d) / dd;  // closest approach to the centre
+  const double miss2 = (to_centre - t_mid * d).squaredNorm();
+  if (miss2 > r * r) return false;
+  const double half = std::sqrt((r * r - miss2) / dd);
+  return t_mid + half >= tnear && t_mid - half <= tfar;
+}
+
+namespace {
+
+// rtcIntersect1 of `scene`; true on a hit (in `rh`).
+bool IntersectScene(RTCScene scene, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
+                    float tnear, float tfar, RTCRayHit& rh) {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-  RTCRayHit rh;
   rh.ray = MakeRay(origin, dir, tnear, tfar);
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(impl_->top.get(), &context, &rh);
-  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
-  RayHit hit;
-  hit.t = rh.ray.tfar;
-  hit.car = CarFromInstance(rh.hit.instID[0]);
-  hit.primitive = rh.hit.primID;
-  hit.u = rh.hit.u;
-  hit.v = rh.hit.v;
-  // Embree reports the normal in the instanced object's space.
-  Eigen::Vector3f n(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
-  if (hit.car >= 0) n = impl_->car_rotation[hit.car] * n;
-  hit.normal = n.normalized();
-  return hit;
+  rtcIntersect1(scene, &context, &rh);
+  return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+}
+
+}  // namespace
+
+std::optional<RayHit> World::Intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
+                                       float tnear, float tfar) const {
+  std::optional<RayHit> best;
+  const auto take = [&](const RTCRayHit& rh, int car, const Eigen::Vector3f& n) {
+    RayHit& hit = best.emplace();
+    hit.t = rh.ray.tfar;
+    hit.car = car;
+    hit.primitive = rh.hit.primID;
+    hit.u = rh.hit.u;
+    hit.v = rh.hit.v;
+    hit.normal = n.normalized();
+    tfar = hit.t;
+  };
+  RTCRayHit rh;
+  // The cars first: a hit on one shortens the ray through the static scene.
+  for (int car = 0; car < num_cars(); ++car) {
+    if (!MayHitCar(car, origin, dir, tnear, tfar)) continue;
+    const Eigen::Isometry3d& car_from_world = impl_->car_from_world[car];
+    const Eigen::Vector3f o = (car_from_world * origin.cast<double>()).cast<float>();
+    const Eigen::Vector3f d = (car_from_world.linear() * dir.cast<double>()).cast<float>();
+    if (IntersectScene(impl_->geometry->car_scene.get(), o, d, tnear, tfar, rh)) {
+      // Embree reports the normal in the car's frame.
+      take(rh, car,
+           impl_->car_rotation[car] * Eigen::Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+    }
+  }
+  if (IntersectScene(impl_->geometry->static_scene.get(), origin, dir, tnear, tfar, rh)) {
+    take(rh, -1, Eigen::Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+  }
+  return best;
 }
 
 bool World::Occluded(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
                      float tfar) const {
-  return AnyHit(impl_->top.get(), origin, dir, tnear, tfar);
+  for (int car = 0; car < num_cars(); ++car) {
+    if (MayHitCar(car, origin, dir, tnear, tfar) && HitsCarAlone(car, origin, dir, tnear, tfar)) {
+      return true;
+    }
+  }
+  return AnyHit(impl_->geometry->static_scene.get(), origin, dir, tnear, tfar);
 }
 
 void World::Intersect16(const RayPacket16& rays, HitPacket16& hits) const {
@@ -285,7 +367,7 @@ void World::Intersect16(const RayPacket16& rays, HitPacket16& hits) const {
     rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
   }
-  rtcIntersect16(rays.valid, impl_->top.get(), &context, &rh);
+  rtcIntersect16(rays.valid, impl_->Top(), &context, &rh);
   for (int i = 0; i < 16; ++i) {
     if (!rays.valid[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) {
       hits.t[i] = std::numeric_limits<float>::infinity();
@@ -312,7 +394,7 @@ void World::Occluded16(const RayPacket16& rays, bool occluded[16]) const {
   rtcInitIntersectContext(&context);
   alignas(64) RTCRay16 ray;
   FillRay16(rays, ray);
-  rtcOccluded16(rays.valid, impl_->top.get(), &context, &ray);
+  rtcOccluded16(rays.valid, impl_->Top(), &context, &ray);
   for (int i = 0; i < 16; ++i) {
     occluded[i] = rays.valid[i] && ray.tfar[i] == -std::numeric_limits<float>::infinity();
   }
@@ -321,9 +403,9 @@ void World::Occluded16(const RayPacket16& rays, bool occluded[16]) const {
 bool World::HitsCarAlone(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
                          float tnear, float tfar) const {
   // The ray in the car's frame, traced against the car's own scene.
-  const Eigen::Isometry3d& world_from = world_from_car_.at(car);
-  const Eigen::Vector3f o = (world_from.inverse() * origin.cast<double>()).cast<float>();
-  const Eigen::Vector3f d = (world_from.linear().transpose() * dir.cast<double>()).cast<float>();
+  const Eigen::Isometry3d& car_from_world = impl_->car_from_world.at(car);
+  const Eigen::Vector3f o = (car_from_world * origin.cast<double>()).cast<float>();
+  const Eigen::Vector3f d = (car_from_world.linear() * dir.cast<double>()).cast<float>();
   return AnyHit(impl_->geometry->car_scene.get(), o, d, tnear, tfar);
 }
 

@@ -73,7 +73,8 @@ class World {
   World(const World&) = delete;
   World& operator=(const World&) = delete;
 
-  // Places the cars for the next queries (rebuilds only the small top-level BVH).
+  // Places the cars for the next queries. The small top-level BVH over the instances is rebuilt
+  // by the first packet query after it; single rays do without.
   void SetCars(std::span<const Eigen::Isometry3d> world_from_car);
   int num_cars() const { return static_cast<int>(world_from_car_.size()); }
   const Eigen::Isometry3d& world_from_car(int i) const { return world_from_car_[i]; }
@@ -100,6 +101,9 @@ class World {
   struct Geometry;
   struct Impl;
   void MakeTopScene();
+  // False when the segment [tnear, tfar] of the ray certainly misses car `car`.
+  bool MayHitCar(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
+                 float tfar) const;
   std::unique_ptr<Impl> impl_;
   std::vector<Eigen::Isometry3d> world_from_car_;
 };
