@@ -220,8 +220,11 @@ double Camera::ComputeValidRadius() const {
     return j.determinant() > 0.0 && radial_growth > 0.0 && std::isfinite(d.x()) &&
            std::isfinite(d.y());
   };
+  // Without tangential terms the model is symmetric about the centre: one direction stands
+  // for all.
+  const int directions = k_[2] == 0.0 && k_[3] == 0.0 ? 1 : kDirections;
   double radius = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < kDirections; ++a) {
+  for (int a = 0; a < directions; ++a) {
     const double angle = 2.0 * std::numbers::pi * a / kDirections;
     if (!ok(0.0, angle)) return 0.0;
     double good = 0.0;
