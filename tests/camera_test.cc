@@ -212,6 +212,24 @@ TEST(CameraTest, StrongBarrelWithoutHigherTermsReportsRaysOutsideTheValidRegion)
   EXPECT_FALSE(table.Ray(-0.5, -0.5).has_value());
 }
 
+// A rectangle reaching the edge of the valid region has no bound; one just inside it has.
+TEST(CameraTest, BoundProjectionStopsAtTheValidRadius) {
+  CameraIntrinsics in;
+  in.dist = {-0.35, 0.0, 0.0, 0.0, 0.0};  // r (1 - 0.35 r^2) folds at r = 1 / sqrt(1.05)
+  const Camera camera(in);
+  const double r = camera.valid_radius();
+  ASSERT_NEAR(r, 1.0 / std::sqrt(1.05), 1e-6);
+  const Eigen::Vector2d half(0.01, 0.01);
+  for (const double angle : {0.0, 0.7, 2.0, 4.0}) {
+    const Eigen::Vector2d dir(std::cos(angle), std::sin(angle));
+    const Eigen::Vector2d inside = dir * (r - 0.05), across = dir * r;
+    EXPECT_TRUE(camera.BoundProjection(Eigen::AlignedBox2d(inside - half, inside + half), 0.0))
+        << angle;
+    EXPECT_FALSE(camera.BoundProjection(Eigen::AlignedBox2d(across - half, across + half), 0.0))
+        << angle;
+  }
+}
+
 TEST(CameraTest, ImageBorderFollowsThePixelCentreConvention) {
   const Camera camera(Intrinsics({}));
   EXPECT_TRUE(camera.InImage({-0.5, -0.5}));

@@ -341,7 +341,8 @@ TEST(LabelerTest, ContourSilhouetteGivesTheBoxOfTheWholeHull) {
 // Across the image border the box is the union of the parts' clipped silhouettes. Skipping the
 // parts whose image bound adds nothing leaves it bit for bit the same, over random poses that
 // cross the border at 2-60 m (beside the camera, half behind it, at the top and bottom edges),
-// under three lenses; and most parts are skipped.
+// under five lenses, one of them folding inside the image's corners (parts beyond its valid
+// radius have no bound).
 TEST(LabelerTest, SkippingCoveredPartsLeavesTheBoxOfCarsAcrossTheBorderUnchanged) {
   World world(Ground(), Eav24().mesh);
   LabelOptions every_part;
@@ -351,12 +352,16 @@ TEST(LabelerTest, SkippingCoveredPartsLeavesTheBoxOfCarsAcrossTheBorderUnchanged
   strong.dist = {-0.3, 0.09, 0.0, 0.0, 0.0};
   CameraIntrinsics tangential = DefaultIntrinsics();
   tangential.dist = {-0.12, 0.03, 0.0025, -0.0018, 0.0};
+  CameraIntrinsics folding = DefaultIntrinsics();  // valid only out to r = 0.976 (about 44 deg)
+  folding.dist = {-0.35, 0.0, 0.0, 0.0, 0.0};
+  CameraIntrinsics rational = DefaultIntrinsics();
+  rational.dist = {0.25, -0.08, 0.001, 0.0015, 0.01, 0.6, -0.05, 0.02};
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   int across = 0;
-  for (const CameraIntrinsics& in : {DefaultIntrinsics(), strong, tangential}) {
+  for (const CameraIntrinsics& in : {DefaultIntrinsics(), strong, tangential, folding, rational}) {
     const Camera camera(in);
-    for (int i = 0; i < 400; ++i) {
+    for (int i = 0; i < 300; ++i) {
       const double ahead = -2.0 + 62.0 * unit(rng);
       // The image's half-width at this depth is 0.7 of it: lateral offsets around the border.
       const double side = (0.45 + 0.5 * unit(rng)) * std::max(std::abs(ahead), 2.0);
@@ -373,7 +378,7 @@ TEST(LabelerTest, SkippingCoveredPartsLeavesTheBoxOfCarsAcrossTheBorderUnchanged
       for (int k = 0; k < 4; ++k) ASSERT_EQ(a.box2d[k], b.box2d[k]) << i << " " << k;
     }
   }
-  EXPECT_GT(across, 300);
+  EXPECT_GT(across, 400);
 }
 
 TEST(LabelerTest, CarBehindTheCameraIsAllZeroAndFinite) {

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
 #include <utility>
@@ -124,12 +125,13 @@ TEST(WorldTest, SharedGeometryWorldsHaveTheirOwnCars) {
   EXPECT_NEAR(ground_in_b->t, 20.0f, 1e-4f);
 }
 
-// A world of a 500 m ground square and cars the size of the EAV24's box.
+// A world of a 500 m ground square and cars the size of the EAV24's box, 2 cm above the ground
+// (a bottom face on the ground would tie with it).
 std::unique_ptr<World> BoxCarsOnGround() {
   TriangleMesh ground;
   AddGroundSquare(ground, 500.0f);
   TriangleMesh car;
-  AddBox(car, {-2.6f, -0.95f, 0}, {2.6f, 0.95f, 0.96f});
+  AddBox(car, {-2.6f, -0.95f, 0.02f}, {2.6f, 0.95f, 0.96f});
   return std::make_unique<World>(ground, car);
 }
 
@@ -185,13 +187,13 @@ TEST(WorldTest, SingleRaysAndPacketsSeeTheSameCarsFromEveryThread) {
   World& world = *owned;
   std::mt19937_64 rng(17);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const auto place = [&] {
+  const auto place = [&](bool in_line) {
     std::vector<Eigen::Isometry3d> cars;
     for (int i = 0; i < 4; ++i) {
       Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
       // 10 m apart along x, so that no two cars overlap.
-      p.translation() =
-          Eigen::Vector3d(10.0 * (i + 1) - 2.0 + 4.0 * unit(rng), -8.0 + 16.0 * unit(rng), 0.0);
+      p.translation() = Eigen::Vector3d(10.0 * (i + 1) - 2.0 + 4.0 * unit(rng),
+                                        in_line ? 0.0 : -8.0 + 16.0 * unit(rng), 0.0);
       p.linear() =
           Eigen::AngleAxisd(2.0 * M_PI * unit(rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
       cars.push_back(p);
@@ -200,52 +202,68 @@ TEST(WorldTest, SingleRaysAndPacketsSeeTheSameCarsFromEveryThread) {
   };
   constexpr int kPackets = 256;
   std::vector<RayPacket16> packets(kPackets);
-  for (RayPacket16& rays : packets) {
+  // Three kinds of rays: forward from behind the first car (the cars in the order of their
+  // indices), backward from beyond the last (in the reverse order: the nearest car must win
+  // over the one listed first), and from among the cars, with and without a far end (origins
+  // inside a car's bounding sphere; tnear above zero).
+  for (int k = 0; k < kPackets; ++k) {
+    RayPacket16& rays = packets[k];
+    const int kind = k % 3;
     for (int i = 0; i < 16; ++i) {
-      rays.ox[i] = static_cast<float>(-2.0 + 4.0 * unit(rng));
-      rays.oy[i] = static_cast<float>(-2.0 + 4.0 * unit(rng));
+      const double x0 = kind == 0 ? -2.0 : kind == 1 ? 52.0 : 8.0 + 36.0 * unit(rng);
+      const double y_spread = kind == 2 ? 10.0 : 2.0;
+      rays.ox[i] = static_cast<float>(x0 + 4.0 * (unit(rng) - 0.5));
+      rays.oy[i] = static_cast<float>(y_spread * (2.0 * unit(rng) - 1.0));
       rays.oz[i] = static_cast<float>(0.3 + 1.5 * unit(rng));
-      const Eigen::Vector3f d = Eigen::Vector3f(1.0f, static_cast<float>(unit(rng) - 0.5),
-                                                static_cast<float>(-0.1 * unit(rng)))
-                                    .normalized();
+      const double forward = kind == 0 ? 1.0 : kind == 1 ? -1.0 : 2.0 * unit(rng) - 1.0;
+      const Eigen::Vector3f d =
+          Eigen::Vector3f(static_cast<float>(forward), static_cast<float>(unit(rng) - 0.5),
+                          static_cast<float>(-0.1 * unit(rng)))
+              .normalized();
       rays.dx[i] = d.x();
       rays.dy[i] = d.y();
       rays.dz[i] = d.z();
-      rays.tnear[i] = 0.0f;
-      rays.tfar[i] = static_cast<float>(10.0 + 60.0 * unit(rng));
+      rays.tnear[i] = kind == 2 ? static_cast<float>(0.5 * unit(rng)) : 0.0f;
+      rays.tfar[i] = kind == 2 && i % 2 ? std::numeric_limits<float>::infinity()
+                                        : static_cast<float>(10.0 + 60.0 * unit(rng));
       rays.valid[i] = -1;
     }
   }
   for (int round = 0; round < 3; ++round) {
-    place();
+    place(round == 0);  // first in a line along x: rays pass through several cars
     std::vector<HitPacket16> hits(kPackets);
     std::vector<std::array<bool, 16>> occluded(kPackets);
     tbb::parallel_for(0, kPackets, [&](int k) {
       world.Intersect16(packets[k], hits[k]);
       world.Occluded16(packets[k], occluded[k].data());
     });
-    int car_hits = 0, ground_hits = 0;
+    int car_hits = 0, ground_hits = 0, last_car_from_behind = 0;
     for (int k = 0; k < kPackets; ++k) {
       const RayPacket16& rays = packets[k];
       for (int i = 0; i < 16; ++i) {
         const Eigen::Vector3f o(rays.ox[i], rays.oy[i], rays.oz[i]);
         const Eigen::Vector3f d(rays.dx[i], rays.dy[i], rays.dz[i]);
-        const std::optional<RayHit> single = world.Intersect(o, d, 0.0f, rays.tfar[i]);
+        const std::optional<RayHit> single = world.Intersect(o, d, rays.tnear[i], rays.tfar[i]);
         ASSERT_EQ(single.has_value(), hits[k].car[i] != kNoHit) << round << " " << k << " " << i;
-        ASSERT_EQ(world.Occluded(o, d, 0.0f, rays.tfar[i]), occluded[k][i]);
+        ASSERT_EQ(world.Occluded(o, d, rays.tnear[i], rays.tfar[i]), occluded[k][i]);
         ASSERT_EQ(occluded[k][i], single.has_value());
         if (!single) continue;
         ASSERT_EQ(single->car, hits[k].car[i]) << round << " " << k << " " << i;
         ASSERT_EQ(single->primitive, hits[k].primitive[i]);
-        ASSERT_NEAR(single->t, hits[k].t[i], 1e-5f * single->t);
+        // The ray in the car's frame: float rounding of coordinates of tens of metres.
+        ASSERT_NEAR(single->t, hits[k].t[i], 1e-5f * single->t + 2e-5f);
         ASSERT_NEAR(
             single->normal.dot(Eigen::Vector3f(hits[k].nx[i], hits[k].ny[i], hits[k].nz[i])), 1.0f,
             1e-5f);
         (single->car >= 0 ? car_hits : ground_hits)++;
+        last_car_from_behind += k % 3 == 1 && single->car == 3;
       }
     }
     EXPECT_GT(car_hits, 200) << round;
     EXPECT_GT(ground_hits, 200) << round;
+    if (round == 0) {
+      EXPECT_GT(last_car_from_behind, 100);
+    }
   }
 }
 
