@@ -3,9 +3,15 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <bit>
+#include <charconv>
+#include <cmath>
 #include <filesystem>
+#include <random>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "sparksim/geometry/json_writer.h"
@@ -131,6 +137,51 @@ TEST(JsonWriterTest, DrainedPiecesMakeTheWholeText) {
     const std::string text = std::move(whole).Finish();
     EXPECT_EQ(streamed, text) << "indent " << indent;
     EXPECT_EQ(nlohmann::ordered_json::parse(text).dump(indent), text);
+  }
+}
+
+// Values formatted again come from the per-thread memo of recent texts: over 4,000 values of
+// every kind (more than the memo holds, so entries are replaced), each written three times in
+// shuffled order, every text is the one a fresh thread writes and reads back to the same bits.
+TEST(JsonWriterTest, RepeatedDoublesGiveTheSameText) {
+  std::mt19937_64 rng(8);
+  std::vector<double> values = {0.66,
+                                -0.29999997854232785,
+                                5.232999801635742,
+                                959.5,
+                                -0.0,
+                                0.0,
+                                1e-5,
+                                123456789012345.6,
+                                1e15,
+                                -2.5e-300,
+                                1371.0};
+  while (values.size() < 4000) {
+    const double any = std::bit_cast<double>(static_cast<std::uint64_t>(rng()));
+    if (std::isfinite(any)) values.push_back(any);
+    values.push_back(std::uniform_real_distribution<double>(-2000.0, 2000.0)(rng));
+    values.push_back(std::round(std::uniform_real_distribution<double>(-1e6, 1e6)(rng)) / 8.0);
+  }
+  const auto format = [](double v) {
+    char text[64];
+    return std::string(text, FormatJsonDouble(text, v));
+  };
+  std::vector<std::string> reference(values.size());
+  std::thread([&] {  // its own memo, each value written once
+    for (std::size_t i = 0; i < values.size(); ++i) reference[i] = format(values[i]);
+  })
+      .join();
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    double back = 0.0;
+    std::from_chars(reference[i].data(), reference[i].data() + reference[i].size(), back);
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(back), std::bit_cast<std::uint64_t>(values[i]))
+        << reference[i];
+  }
+  for (int pass = 0; pass < 3; ++pass) {
+    std::vector<std::size_t> order(values.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::shuffle(order.begin(), order.end(), rng);
+    for (const std::size_t i : order) ASSERT_EQ(format(values[i]), reference[i]) << pass;
   }
 }
 

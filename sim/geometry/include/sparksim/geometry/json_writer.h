@@ -25,7 +25,8 @@ namespace sparksim {
 bool IsValidUtf8(std::string_view s);
 
 // Writes `v` at `p` as nlohmann would (see above) and returns the end; `p` needs 40 characters
-// of room.
+// of room. The texts of recent values are kept per thread (256 of them, by their bits) and
+// copied when a value comes again.
 char* FormatJsonDouble(char* p, double v);
 
 class JsonWriter {
