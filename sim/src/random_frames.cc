@@ -211,6 +211,13 @@ struct CentrePath {
     return i;
   }
 
+  // CellAt(t), trying `hint` first (the cell of a nearby t): the cells tile [0, length), so the
+  // one holding t is the answer.
+  int CellAt(double t, int hint) const {
+    if (hint >= 0 && hint < num_cells() && nodes[hint].s0 <= t && t < nodes[hint].s1) return hint;
+    return CellAt(t);
+  }
+
   // P(t, d) for t in [s0, s1) of cell `cell` (and s1 for fitted cells).
   Eigen::Vector3d Centre(const Track& track, int cell, double t, double d) const {
     const Fit& fit = fits[cell];
@@ -478,9 +485,9 @@ std::shared_ptr<const CentrePath> BuildCentrePath(const Track& track, double rai
 
 // The track coordinates (s, d) of `point`, by Newton's method on point = A(s) + d Y(s) + h Z(s)
 // (CentrePath) from (s, d, h) = guess; nullopt when it leaves the fitted cells (or an open
-// track) or does not converge.
+// track) or does not converge. `cell_hint`: a cell near the guess (-1: none).
 std::optional<Eigen::Vector2d> ProjectNear(const CentrePath& path, const Eigen::Vector3d& point,
-                                           Eigen::Vector3d guess) {
+                                           Eigen::Vector3d guess, int cell_hint) {
   for (int iteration = 0; iteration < 10; ++iteration) {
     double& s = guess.x();
     if (path.closed) {
@@ -489,7 +496,7 @@ std::optional<Eigen::Vector2d> ProjectNear(const CentrePath& path, const Eigen::
     } else if (!(s >= 0.0 && s <= path.length)) {
       return std::nullopt;
     }
-    const int cell = path.CellAt(s);
+    const int cell = cell_hint = path.CellAt(s, cell_hint);
     if (!path.fits[cell].fitted) return std::nullopt;
     std::array<double, 9> v, dv;
     path.Axes(cell, s, &v, &dv);
@@ -576,8 +583,8 @@ bool Overlaps(const PlaceContext& c, const Eigen::Isometry3d& world_from_car) {
 
 // Whether the whole footprint of the car at (s, d) with yaw `yaw` lies on the road: a quick
 // bound, then every corner, mapped to the track near the car (ProjectNear) and, unless that
-// finds it clearly on the road, with Track::ProjectToTrack.
-bool OnRoad(const PlaceContext& c, double s, double d, double yaw,
+// finds it clearly on the road, with Track::ProjectToTrack. `cell` holds s.
+bool OnRoad(const PlaceContext& c, double s, int cell, double d, double yaw,
             const Eigen::Isometry3d& world_from_car) {
   const double half = c.track->half_width();
   const double cos_yaw = std::cos(yaw), sin_yaw = std::sin(yaw);
@@ -588,7 +595,7 @@ bool OnRoad(const PlaceContext& c, double s, double d, double yaw,
       const Eigen::Vector3d corner = world_from_car * Eigen::Vector3d(x, y, 0);
       const Eigen::Vector3d guess(s + x * cos_yaw - y * sin_yaw, d + x * sin_yaw + y * cos_yaw,
                                   -c.path->raise);
-      const std::optional<Eigen::Vector2d> near = ProjectNear(*c.path, corner, guess);
+      const std::optional<Eigen::Vector2d> near = ProjectNear(*c.path, corner, guess, cell);
       if (near && std::abs(near->y()) <= half - kRoadBand) continue;
       if (!(std::abs(c.track->ProjectToTrack(corner).d) <= half)) return false;
     }
@@ -615,7 +622,7 @@ bool Accept(const PlaceContext& c, double s, double d, double heading, double ra
     world_from_track.linear() << y.cross(z), y, z;
     world_from_track.translation() = Eigen::Vector3d(v[0], v[1], v[2]) + d * y - path.raise * z;
     const Eigen::Isometry3d world_from_car = CarPose(c, world_from_track, heading, &yaw);
-    if (Overlaps(c, world_from_car) || !OnRoad(c, s, d, yaw, world_from_car)) return false;
+    if (Overlaps(c, world_from_car) || !OnRoad(c, s, cell, d, yaw, world_from_car)) return false;
   }
   // Then on the exact pose: at the range, in view, clear of the other cars and, when the
   // interpolation did not check it (it is within 1e-10 m of the exact pose, well inside
@@ -624,7 +631,7 @@ bool Accept(const PlaceContext& c, double s, double d, double heading, double ra
   const Eigen::Vector3d exact_centre = world_from_car * Eigen::Vector3d(0, 0, 0.5 * c.height);
   if (!(std::abs((exact_centre - c.view->eye).norm() - range) < 1e-6)) return false;
   if (!InView(c, exact_centre) || Overlaps(c, world_from_car)) return false;
-  if (!fitted && !OnRoad(c, s, d, yaw, world_from_car)) return false;
+  if (!fitted && !OnRoad(c, s, cell, d, yaw, world_from_car)) return false;
   *pose = {c.track->WrapS(s), d, yaw};
   return true;
 }
@@ -717,7 +724,7 @@ class CrossingWalk {
           if (!path_.closed) return false;
           next_offset = offset + path_.length;  // the next lap (beyond the closure gap)
         } else {
-          next = std::max(ci + 1, path_.CellAt(target - offset));  // ahead despite rounding
+          next = std::max(ci + 1, path_.CellAt(target - offset, ci + 1));  // ahead despite rounding
         }
         const double next_p = path_.nodes[next].s0 + next_offset;
         const Eigen::Vector3d next_centre = path_.NodeCentre(next, d_);
