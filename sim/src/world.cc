@@ -3,6 +3,7 @@
 
 #include <embree3/rtcore.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -291,12 +292,11 @@ bool World::MayHitCar(int car, const Eigen::Vector3f& origin, const Eigen::Vecto
   if (!(dd > 0.0)) return true;
   // A margin for Embree's conservative float traversal.
   const double r = impl_->geometry->car_radius * (1.0 + 1e-6) + 1e-4;
+  // The point of the segment nearest the centre.
   const Eigen::Vector3d to_centre = impl_->car_centre[car] - o;
-  const double t_mid = to_centre.dot(d) / dd;  // closest approach to the centre
-  const double miss2 = (to_centre - t_mid * d).squaredNorm();
-  if (miss2 > r * r) return false;
-  const double half = std::sqrt((r * r - miss2) / dd);
-  return t_mid + half >= tnear && t_mid - half <= tfar;
+  const double t = std::clamp(to_centre.dot(d) / dd, static_cast<double>(tnear),
+                              static_cast<double>(tfar));
+  return (to_centre - t * d).squaredNorm() <= r * r;
 }
 
 namespace {
