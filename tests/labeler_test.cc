@@ -40,11 +40,14 @@ Eigen::Isometry3d WorldFromCam(double height, double pitch_rad = 0.0) {
   return pose;
 }
 
-CameraIntrinsics DefaultIntrinsics() {
+// The default camera with the distortion `dist`.
+CameraIntrinsics Lens(std::vector<double> dist) {
   CameraIntrinsics in;
-  in.dist = {-0.08, 0.012, 0.0, 0.0, 0.0};
+  in.dist = std::move(dist);
   return in;
 }
+
+CameraIntrinsics DefaultIntrinsics() { return Lens({-0.08, 0.012, 0.0, 0.0, 0.0}); }
 
 TriangleMesh Ground() {
   TriangleMesh ground;
@@ -309,14 +312,11 @@ TEST(LabelerTest, ContourSilhouetteGivesTheBoxOfTheWholeHull) {
   LabelOptions full;
   full.contour_silhouette = false;
   const Labeler contour(Eav24()), every(Eav24(), full);
-  CameraIntrinsics strong = DefaultIntrinsics();
-  strong.dist = {-0.3, 0.09, 0.0, 0.0, 0.0};
-  CameraIntrinsics pinhole = DefaultIntrinsics();
-  pinhole.dist = {0.0, 0.0, 0.0, 0.0, 0.0};
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   int in_view = 0, across = 0;
-  for (const CameraIntrinsics& in : {DefaultIntrinsics(), strong, pinhole}) {
+  for (const CameraIntrinsics& in :
+       {DefaultIntrinsics(), Lens({-0.3, 0.09, 0.0, 0.0, 0.0}), Lens({0.0, 0.0, 0.0, 0.0, 0.0})}) {
     const Camera camera(in);
     for (int i = 0; i < 300; ++i) {
       const double range = 3.0 + 117.0 * unit(rng);
@@ -348,18 +348,15 @@ TEST(LabelerTest, SkippingCoveredPartsLeavesTheBoxOfCarsAcrossTheBorderUnchanged
   LabelOptions every_part;
   every_part.skip_covered_parts = false;
   const Labeler skipping(Eav24()), exhaustive(Eav24(), every_part);
-  CameraIntrinsics strong = DefaultIntrinsics();
-  strong.dist = {-0.3, 0.09, 0.0, 0.0, 0.0};
-  CameraIntrinsics tangential = DefaultIntrinsics();
-  tangential.dist = {-0.12, 0.03, 0.0025, -0.0018, 0.0};
-  CameraIntrinsics folding = DefaultIntrinsics();  // valid only out to r = 0.976 (about 44 deg)
-  folding.dist = {-0.35, 0.0, 0.0, 0.0, 0.0};
-  CameraIntrinsics rational = DefaultIntrinsics();
-  rational.dist = {0.25, -0.08, 0.001, 0.0015, 0.01, 0.6, -0.05, 0.02};
+  const std::vector<CameraIntrinsics> lenses = {
+      DefaultIntrinsics(), Lens({-0.3, 0.09, 0.0, 0.0, 0.0}),       // strong barrel
+      Lens({-0.12, 0.03, 0.0025, -0.0018, 0.0}),                    // tangential terms
+      Lens({-0.35, 0.0, 0.0, 0.0, 0.0}),                            // valid out to r = 0.976
+      Lens({0.25, -0.08, 0.001, 0.0015, 0.01, 0.6, -0.05, 0.02})};  // rational
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   int across = 0;
-  for (const CameraIntrinsics& in : {DefaultIntrinsics(), strong, tangential, folding, rational}) {
+  for (const CameraIntrinsics& in : lenses) {
     const Camera camera(in);
     for (int i = 0; i < 300; ++i) {
       const double ahead = -2.0 + 62.0 * unit(rng);
