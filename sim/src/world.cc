@@ -12,6 +12,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace sparksim {
 namespace {
@@ -190,6 +191,15 @@ struct World::Impl {
   }
   RTCDevice device() const { return geometry->device.get(); }
   ErrorLog* errors() const { return &geometry->errors; }
+
+  // A ray (origin, direction) moved into car `car`'s frame, in which its scene is traced.
+  std::pair<Eigen::Vector3f, Eigen::Vector3f> RayInCar(std::size_t car,
+                                                       const Eigen::Vector3f& origin,
+                                                       const Eigen::Vector3f& dir) const {
+    const Eigen::Isometry3d& from_world = car_from_world.at(car);
+    return {(from_world * origin.cast<double>()).cast<float>(),
+            (from_world.linear() * dir.cast<double>()).cast<float>()};
+  }
 };
 
 // Geometry IDs in the top-level scene: 0 is the static scene's instance, 1 + i is car i.
@@ -231,7 +241,8 @@ World::World(const World& other, ShareGeometry) : impl_(std::make_unique<Impl>()
 
 void World::MakeTopScene() {
   // The top-level scene lives as long as the world: a frame only moves, adds or removes car
-  // instances and commits it again (a rebuild over N + 1 instances).
+  // instances, and the first packet query after it commits the scene again (a rebuild over
+  // N + 1 instances).
   RTCDevice device = impl_->device();
   impl_->top.reset(rtcNewScene(device));
   rtcSetSceneFlags(impl_->top.get(), RTC_SCENE_FLAG_ROBUST);
@@ -294,8 +305,8 @@ bool World::MayHitCar(int car, const Eigen::Vector3f& origin, const Eigen::Vecto
   const double r = impl_->geometry->car_radius * (1.0 + 1e-6) + 1e-4;
   // The point of the segment nearest the centre.
   const Eigen::Vector3d to_centre = impl_->car_centre[car] - o;
-  const double t = std::clamp(to_centre.dot(d) / dd, static_cast<double>(tnear),
-                              static_cast<double>(tfar));
+  const double t =
+      std::clamp(to_centre.dot(d) / dd, static_cast<double>(tnear), static_cast<double>(tfar));
   return (to_centre - t * d).squaredNorm() <= r * r;
 }
 
@@ -332,9 +343,7 @@ std::optional<RayHit> World::Intersect(const Eigen::Vector3f& origin, const Eige
   // The cars first: a hit on one shortens the ray through the static scene.
   for (int car = 0; car < num_cars(); ++car) {
     if (!MayHitCar(car, origin, dir, tnear, tfar)) continue;
-    const Eigen::Isometry3d& car_from_world = impl_->car_from_world[car];
-    const Eigen::Vector3f o = (car_from_world * origin.cast<double>()).cast<float>();
-    const Eigen::Vector3f d = (car_from_world.linear() * dir.cast<double>()).cast<float>();
+    const auto [o, d] = impl_->RayInCar(static_cast<std::size_t>(car), origin, dir);
     if (IntersectScene(impl_->geometry->car_scene.get(), o, d, tnear, tfar, rh)) {
       // Embree reports the normal in the car's frame.
       take(rh, car,
@@ -403,9 +412,7 @@ void World::Occluded16(const RayPacket16& rays, bool occluded[16]) const {
 bool World::HitsCarAlone(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
                          float tnear, float tfar) const {
   // The ray in the car's frame, traced against the car's own scene.
-  const Eigen::Isometry3d& car_from_world = impl_->car_from_world.at(car);
-  const Eigen::Vector3f o = (car_from_world * origin.cast<double>()).cast<float>();
-  const Eigen::Vector3f d = (car_from_world.linear() * dir.cast<double>()).cast<float>();
+  const auto [o, d] = impl_->RayInCar(static_cast<std::size_t>(car), origin, dir);
   return AnyHit(impl_->geometry->car_scene.get(), o, d, tnear, tfar);
 }
 
