@@ -4,11 +4,9 @@
 #include "sparksim/coco_format.h"
 
 #include <gtest/gtest.h>
-#include <tbb/task_group.h>
 
-#include <atomic>
-#include <chrono>
-#include <thread>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -138,9 +136,9 @@ TEST(CocoFormatTest, OutputIsDeterministicWithAFixedKeyOrder) {
   };
   const std::string text = make();
   EXPECT_EQ(text, make());
-  EXPECT_LT(text.find("\"info\""), text.find("\"images\""));
-  EXPECT_LT(text.find("\"images\""), text.find("\"annotations\""));
-  EXPECT_LT(text.find("\"annotations\""), text.find("\"categories\""));
+  EXPECT_LT(text.find("\"info\""), text.find("\"categories\""));
+  EXPECT_LT(text.find("\"categories\""), text.find("\"annotations\""));
+  EXPECT_LT(text.find("\"annotations\""), text.find("\"images\""));
   const std::size_t first = text.find("{\"id\":1,\"image_id\":1,\"category_id\":1,\"bbox\":");
   EXPECT_NE(first, std::string::npos) << text.substr(0, 400);
   EXPECT_NE(text.find("\"iscrowd\":0,\"keypoints\":["), std::string::npos);
@@ -156,19 +154,37 @@ TEST(CocoFormatTest, OutputIsDeterministicWithAFixedKeyOrder) {
   EXPECT_EQ(Ordered::parse(text).dump(2), writer.ToJson(2));
 }
 
-// Large one-line files are written in parallel chunks of 2048 images: the same file as the
-// sequential indented writer's, ids consecutive across chunk boundaries, and a chunk whose
-// images have no car in view leaves no stray comma.
-TEST(CocoFormatTest, LargeFilesWrittenInChunksAreTheSameFile) {
+// A stream hands a large file on in pieces of about a megabyte as the images come: together
+// they are the writer's file, ids consecutive, images without cars in view adding no stray
+// comma. Adding after Finish is an error.
+TEST(CocoFormatTest, StreamWritesTheWritersFileInPieces) {
   CocoKeypointsWriter writer;
+  std::vector<std::string> pieces;
+  std::size_t pieces_before_finish = 0;
+  CocoKeypointsStream stream([&](std::string_view piece) { pieces.emplace_back(piece); });
   FrameLabels empty = TwoCarsAndOneOutOfView();
   empty.cars.clear();
   for (int i = 1; i <= 7000; ++i) {
-    const bool second_chunk = i > 2048 && i <= 2 * 2048;
-    writer.AddImage(i, "x.png", second_chunk ? empty : TwoCarsAndOneOutOfView());
+    const bool without_cars = i > 2048 && i <= 2 * 2048;
+    const CocoKeypointsWriter::PreparedImage image =
+        writer.Prepare(i, "x.png", without_cars ? empty : TwoCarsAndOneOutOfView());
+    stream.Add(image);
+    writer.Add(image);
   }
-  ASSERT_EQ(writer.num_annotations(), 2 * (7000 - 2048));
+  pieces_before_finish = pieces.size();
+  stream.Finish();
+  EXPECT_GE(pieces_before_finish, 2u);  // about 2.5 MB of annotations
+  for (std::size_t i = 0; i + 1 < pieces_before_finish; ++i) {
+    EXPECT_GE(pieces[i].size(), 1u << 20);
+    EXPECT_LT(pieces[i].size(), (1u << 20) + 8192);
+  }
+  std::string streamed;
+  for (const std::string& p : pieces) streamed += p;
   const std::string text = writer.ToJson();
+  EXPECT_EQ(streamed, text);
+  EXPECT_EQ(stream.num_images(), 7000);
+  EXPECT_EQ(stream.num_annotations(), writer.num_annotations());
+  ASSERT_EQ(writer.num_annotations(), 2 * (7000 - 2048));
   const Json j = Json::parse(text);
   EXPECT_EQ(j, Json::parse(writer.ToJson(2)));
   ASSERT_EQ(j["images"].size(), 7000u);
@@ -179,38 +195,8 @@ TEST(CocoFormatTest, LargeFilesWrittenInChunksAreTheSameFile) {
     ASSERT_EQ(j["annotations"][i]["image_id"], i < 2 * 2048 ? i / 2 + 1 : i / 2 + 2049);
   }
   EXPECT_EQ(nlohmann::ordered_json::parse(text).dump(), text);
-}
-
-// Streamed beside a task that fails, the file is either complete or the writing throws: a
-// pipeline cancelled from outside must not pass for a finished one.
-TEST(CocoFormatTest, CancelledStreamingThrowsInsteadOfTruncating) {
-  CocoKeypointsWriter writer;
-  for (int i = 1; i <= 20000; ++i) writer.AddImage(i, "x.png", TwoCarsAndOneOutOfView());
-  std::string text;
-  bool returned = false;
-  std::atomic<bool> started{false};
-  tbb::task_group tasks;
-  tasks.run([&] {
-    writer.WriteJson([&](std::string_view piece) {
-      text += piece;
-      started = true;
-      std::this_thread::sleep_for(std::chrono::microseconds(500));
-    });
-    returned = true;
-  });
-  tasks.run([&] {
-    // Fails once the writing is under way (or after a second, on a busy machine).
-    for (int i = 0; i < 1000 && !started; ++i) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    }
-    throw std::runtime_error("a failing neighbour");
-  });
-  EXPECT_THROW(tasks.wait(), std::runtime_error);
-  if (returned) {  // complete before the cancel came (a cut one may still parse: [] lists)
-    const Json j = Json::parse(text);
-    EXPECT_EQ(j["images"].size(), 20000u);
-    EXPECT_EQ(j["annotations"].size(), 40000u);
-  }
+  EXPECT_THROW(stream.Add(writer.Prepare(7001, "y.png", empty)), std::logic_error);
+  EXPECT_THROW(stream.Finish(), std::logic_error);
 }
 
 TEST(CocoFormatTest, EmptyWriterIsAValidFile) {

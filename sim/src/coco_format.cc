@@ -1,8 +1,5 @@
 #include "sparksim/coco_format.h"
 
-#include <tbb/parallel_pipeline.h>
-#include <tbb/task_arena.h>
-
 #include <algorithm>
 #include <stdexcept>
 
@@ -96,40 +93,6 @@ CocoKeypointsWriter::PreparedImage CocoKeypointsWriter::Prepare(std::int64_t ima
   return prepared;
 }
 
-void CocoKeypointsWriter::WriteAnnotation(JsonWriter& w, const Annotation& a,
-                                          std::size_t id) const {
-  w.BeginObject();
-  w.Key("id");
-  w.Integer(id);
-  w.Key("image_id");
-  w.Integer(a.image_id);
-  w.Key("category_id");
-  w.Integer(1);
-  w.Key("bbox");
-  w.BeginArray();
-  for (const double v : a.bbox) w.Double(v);
-  w.EndArray();
-  w.Key("area");
-  w.Double(a.bbox[2] * a.bbox[3]);
-  w.Key("iscrowd");
-  w.Integer(0);
-  w.Key("keypoints");
-  w.BeginArray();
-  for (int k = 0; k < kNumKeypoints; ++k) {
-    if (a.vis[k] == kOutside) {  // 0, 0, 0
-      for (int i = 0; i < 3; ++i) w.Integer(0);
-      continue;
-    }
-    w.Double(a.uv[2 * k]);
-    w.Double(a.uv[2 * k + 1]);
-    w.Integer(a.vis[k]);
-  }
-  w.EndArray();
-  w.Key("num_keypoints");
-  w.Integer(a.num_keypoints);
-  w.EndObject();
-}
-
 std::string CocoKeypointsWriter::ToJson(int indent) const {
   std::string text;
   WriteJson([&](std::string_view piece) { text += piece; }, indent);
@@ -138,34 +101,20 @@ std::string CocoKeypointsWriter::ToJson(int indent) const {
 
 void CocoKeypointsWriter::WriteJson(const std::function<void(std::string_view)>& sink,
                                     int indent) const {
-  // One-line files: the images and the annotations (most of the file) are rendered in chunks
-  // of images, in parallel, and stand between the text around them (split at markers).
-  constexpr std::size_t kChunk = 2048;  // images
-  const std::size_t chunks = (images_.size() + kChunk - 1) / kChunk;
-  const bool in_chunks = indent < 0 && chunks > 1;
-  constexpr std::string_view kMarker = "\x01";
-  const auto write_images = [&](JsonWriter& w, std::size_t begin, std::size_t end) {
-    for (std::size_t i = begin; i < end; ++i) {
-      const Image& image = images_[i].image;
-      w.BeginObject();
-      w.Key("id");
-      w.Integer(image.id);
-      w.Key("file_name");
-      w.String(image.file_name);
-      w.Key("width");
-      w.Integer(image.width);
-      w.Key("height");
-      w.Integer(image.height);
-      w.EndObject();
-    }
-  };
-  const auto write_annotations = [&](JsonWriter& w, std::size_t begin, std::size_t end,
-                                     std::size_t id) {
-    for (std::size_t i = begin; i < end; ++i) {
-      for (const Annotation& a : images_[i].annotations) WriteAnnotation(w, a, id++);
-    }
-  };
-  JsonWriter w(1024 + (in_chunks ? 0 : 100 * images_.size() + 640 * num_annotations_), indent);
+  CocoKeypointsStream stream(sink, indent);
+  for (const PreparedImage& image : images_) stream.Add(image);
+  stream.Finish();
+}
+
+namespace {
+
+constexpr std::size_t kFlushBytes = 1 << 20;
+
+}  // namespace
+
+CocoKeypointsStream::CocoKeypointsStream(Sink sink, int indent)
+    : sink_(std::move(sink)), w_(kFlushBytes + 8192, indent) {
+  JsonWriter& w = w_;
   w.BeginObject();
   w.Key("info");
   w.BeginObject();
@@ -176,22 +125,6 @@ void CocoKeypointsWriter::WriteJson(const std::function<void(std::string_view)>&
   w.Key("contributor");
   w.PlainString("sparksim");
   w.EndObject();
-  w.Key("images");
-  w.BeginArray();
-  if (in_chunks) {
-    w.Raw(kMarker);
-  } else {
-    write_images(w, 0, images_.size());
-  }
-  w.EndArray();
-  w.Key("annotations");
-  w.BeginArray();
-  if (in_chunks) {
-    w.Raw(kMarker);
-  } else {
-    write_annotations(w, 0, images_.size(), 1);
-  }
-  w.EndArray();
   w.Key("categories");
   w.BeginArray();
   w.BeginObject();
@@ -216,68 +149,78 @@ void CocoKeypointsWriter::WriteJson(const std::function<void(std::string_view)>&
   w.EndArray();
   w.EndObject();
   w.EndArray();
+  w.Key("annotations");
+  w.BeginArray();
+}
+
+void CocoKeypointsStream::Flush(std::size_t at_least) {
+  if (w_.size() >= at_least) sink_(w_.Drain());
+}
+
+void CocoKeypointsStream::Add(const CocoKeypointsWriter::PreparedImage& image) {
+  if (finished_) throw std::logic_error("CocoKeypointsStream: Add after Finish");
+  JsonWriter& w = w_;
+  for (const CocoKeypointsWriter::Annotation& a : image.annotations) {
+    w.BeginObject();
+    w.Key("id");
+    w.Integer(next_id_++);
+    w.Key("image_id");
+    w.Integer(a.image_id);
+    w.Key("category_id");
+    w.Integer(1);
+    w.Key("bbox");
+    w.BeginArray();
+    for (const double v : a.bbox) w.Double(v);
+    w.EndArray();
+    w.Key("area");
+    w.Double(a.bbox[2] * a.bbox[3]);
+    w.Key("iscrowd");
+    w.Integer(0);
+    w.Key("keypoints");
+    w.BeginArray();
+    for (int k = 0; k < kNumKeypoints; ++k) {
+      if (a.vis[k] == kOutside) {  // 0, 0, 0
+        for (int i = 0; i < 3; ++i) w.Integer(0);
+        continue;
+      }
+      w.Double(a.uv[2 * k]);
+      w.Double(a.uv[2 * k + 1]);
+      w.Integer(a.vis[k]);
+    }
+    w.EndArray();
+    w.Key("num_keypoints");
+    w.Integer(a.num_keypoints);
+    w.EndObject();
+  }
+  images_.push_back(image.image);
+  ++num_images_;
+  Flush(kFlushBytes);
+}
+
+void CocoKeypointsStream::Finish() {
+  if (finished_) throw std::logic_error("CocoKeypointsStream: Finish twice");
+  finished_ = true;
+  JsonWriter& w = w_;
+  w.EndArray();
+  w.Key("images");
+  w.BeginArray();
+  for (const CocoKeypointsWriter::Image& image : images_) {
+    w.BeginObject();
+    w.Key("id");
+    w.Integer(image.id);
+    w.Key("file_name");
+    w.String(image.file_name);
+    w.Key("width");
+    w.Integer(image.width);
+    w.Key("height");
+    w.Integer(image.height);
+    w.EndObject();
+    Flush(kFlushBytes);
+  }
+  w.EndArray();
   w.EndObject();
-  const std::string all = std::move(w).Finish();
-  if (!in_chunks) {
-    sink(all);
-    return;
-  }
-  // first_id[c]: the id of chunk c's first annotation.
-  std::vector<std::size_t> first_id(chunks + 1, 1);
-  for (std::size_t c = 0; c < chunks; ++c) {
-    first_id[c + 1] = first_id[c];
-    const std::size_t end = std::min(images_.size(), (c + 1) * kChunk);
-    for (std::size_t i = c * kChunk; i < end; ++i) first_id[c + 1] += images_[i].annotations.size();
-  }
-  // Chunks rendered in parallel, handed to the sink in order, "[a,b]" each written without its
-  // brackets; a chunk of images without cars in view renders "[]" and adds nothing.
-  const auto stream = [&](bool annotations) {
-    std::size_t next = 0, delivered = 0;
-    bool first = true;
-    tbb::parallel_pipeline(
-        static_cast<std::size_t>(2 * tbb::this_task_arena::max_concurrency()),
-        tbb::make_filter<void, std::size_t>(tbb::filter_mode::serial_in_order,
-                                            [&](tbb::flow_control& fc) -> std::size_t {
-                                              if (next == chunks) fc.stop();
-                                              return next++;
-                                            }) &
-            tbb::make_filter<std::size_t, std::string>(
-                tbb::filter_mode::parallel,
-                [&](std::size_t c) {
-                  const std::size_t begin = c * kChunk;
-                  const std::size_t end = std::min(images_.size(), begin + kChunk);
-                  JsonWriter chunk(annotations ? 600 * (first_id[c + 1] - first_id[c]) + 16
-                                               : 100 * (end - begin),
-                                   -1);
-                  chunk.BeginArray();
-                  if (annotations) {
-                    write_annotations(chunk, begin, end, first_id[c]);
-                  } else {
-                    write_images(chunk, begin, end);
-                  }
-                  chunk.EndArray();
-                  return std::move(chunk).Finish();
-                }) &
-            tbb::make_filter<std::string, void>(tbb::filter_mode::serial_in_order,
-                                                [&](const std::string& t) {
-                                                  ++delivered;
-                                                  if (t.size() == 2) return;
-                                                  if (!first) sink(",");
-                                                  first = false;
-                                                  sink(std::string_view(t).substr(1, t.size() - 2));
-                                                }));
-    // A pipeline cancelled from outside (a failing task beside this one) returns early
-    // without an exception: never hand on a truncated file as complete.
-    if (delivered != chunks) throw std::runtime_error("COCO: writing was cancelled");
-  };
-  const std::size_t images_at = all.find(kMarker);
-  const std::size_t annotations_at = all.find(kMarker, images_at + kMarker.size());
-  const std::string_view text = all;
-  sink(text.substr(0, images_at));
-  stream(false);
-  sink(text.substr(images_at + kMarker.size(), annotations_at - images_at - kMarker.size()));
-  stream(true);
-  sink(text.substr(annotations_at + kMarker.size()));
+  Flush(0);
+  images_ = {};
 }
 
 }  // namespace sparksim

@@ -6,7 +6,6 @@
 #include <tbb/parallel_invoke.h>
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
-#include <tbb/task_group.h>
 
 #include <OpenImageIO/oiioversion.h>
 #include <algorithm>
@@ -14,11 +13,13 @@
 #include <cmath>
 #include <exception>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <opencv2/core/version.hpp>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 
@@ -191,9 +192,99 @@ MergeFrame MakeMergeFrame(const FrameLabels& labels, std::int64_t k, std::int64_
   return f;
 }
 
-// MergeDataset, with the frames this process has just written given in `known` (moved out):
-// only the others are read back.
-std::int64_t Merge(const std::string& out, std::vector<std::optional<MergeFrame>>* known);
+// Consecutive frames [first, first + count) on their way through ForEachUnit: a pack, or 64
+// frames when unpacked.
+struct Unit {
+  std::int64_t first = 0, count = 0;
+  std::vector<MergeFrame> frames;  // what the merge needs of them (when merging)
+  std::exception_ptr error;
+};
+
+// The units of [0, num_frames) through `make`, in parallel with a few units in flight, then
+// `take`, in frame order. An error in `make` is raised when its unit's turn comes, so the first
+// bad frame in frame order is the one reported.
+void ForEachUnit(std::int64_t num_frames, std::int64_t unit_frames,
+                 const std::function<void(Unit&)>& make, const std::function<void(Unit&)>& take) {
+  std::int64_t next = 0;
+  tbb::parallel_pipeline(static_cast<std::size_t>(2 * tbb::this_task_arena::max_concurrency() + 2),
+                         tbb::make_filter<void, std::shared_ptr<Unit>>(
+                             tbb::filter_mode::serial_in_order,
+                             [&](tbb::flow_control& fc) -> std::shared_ptr<Unit> {
+                               if (next >= num_frames) {
+                                 fc.stop();
+                                 return nullptr;
+                               }
+                               auto u = std::make_shared<Unit>();
+                               u->first = next;
+                               u->count = std::min(unit_frames, num_frames - next);
+                               next += u->count;
+                               return u;
+                             }) &
+                             tbb::make_filter<std::shared_ptr<Unit>, std::shared_ptr<Unit>>(
+                                 tbb::filter_mode::parallel,
+                                 [&](std::shared_ptr<Unit> u) {
+                                   try {
+                                     make(*u);
+                                   } catch (...) {
+                                     u->error = std::current_exception();
+                                   }
+                                   return u;
+                                 }) &
+                             tbb::make_filter<std::shared_ptr<Unit>, void>(
+                                 tbb::filter_mode::serial_in_order, [&](std::shared_ptr<Unit> u) {
+                                   if (u->error) {
+                                     std::rethrow_exception(u->error);
+                                   }
+                                   take(*u);
+                                 }));
+}
+
+// The files made of every frame: manifest.json, splits/, COCO's annotations/, KITTI's
+// ImageSets/ and data.yaml. They are written as the frames come, in frame order (memory holds
+// a few units and COCO's image entries), and committed by Finish, the manifest last.
+class MergeWriter {
+ public:
+  // Reads `out`/dataset.json.
+  explicit MergeWriter(std::string out);
+
+  std::int64_t num_frames() const { return num_frames_; }
+  int pack() const { return pack_; }
+  bool coco() const { return formats_.coco; }
+  std::int64_t unit_frames() const { return pack_ > 1 ? pack_ : 64; }
+
+  // The unit's frames (u.frames, moved out), in frame order.
+  void Add(Unit& u);
+  // Throws std::logic_error unless every frame was added.
+  void Finish();
+
+ private:
+  struct Split {
+    std::int64_t count = 0;
+    std::string names;  // frame names not yet written to the lists
+    std::unique_ptr<AtomicFile> list, kitti_list;
+    std::unique_ptr<AtomicFile> coco_file;
+    std::unique_ptr<CocoKeypointsStream> coco;
+  };
+  Split& SplitNamed(const std::string& split);
+  void FlushNames(Split& s, std::size_t at_least);
+  void WriteRecord(std::int64_t k, const MergeFrame& r);
+
+  static constexpr std::size_t kFlush = 1 << 20;
+  std::string out_;
+  Json config_;
+  std::int64_t num_frames_ = 0;
+  DatasetFormats formats_;
+  bool labels_only_ = false, overlay_ = false;
+  int pack_ = 1;
+  std::map<std::string, Split> splits_;
+  std::unique_ptr<AtomicFile> manifest_;
+  JsonWriter manifest_text_{kFlush + 8192, 1};  // nlohmann's dump(1) layout
+  std::int64_t next_ = 0;                       // the next frame to add
+};
+
+// Fills the frames of `u` not marked in `have` (all when it is empty) from their labels files.
+void ReadFrames(const std::string& out, const MergeWriter& merge, const std::vector<char>& have,
+                Unit& u);
 
 }  // namespace
 
@@ -310,20 +401,24 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
   const std::string config_text = RunConfigJson(source, source_file, asset_path, o).dump(2) + "\n";
   PrepareOutput(o, config_text);
 
-  // The packs (frames, unpacked) this run produces, by their first frame.
-  std::vector<std::int64_t> packs;
+  // The packs this run makes (a pack of one frame when unpacked): this shard's, less those an
+  // earlier run completed (--resume).
+  const std::int64_t num_packs = (o.num_frames + o.pack - 1) / o.pack;
+  std::vector<char> todo(static_cast<std::size_t>(num_packs), 0);
   DatasetRunStats stats;
   const auto pack_size = [&](std::int64_t first) {
     return std::min<std::int64_t>(o.pack, o.num_frames - first);
   };
-  for (std::int64_t first = 0; first < o.num_frames; first += o.pack) {
+  for (std::int64_t p = 0; p < num_packs; ++p) {
+    const std::int64_t first = p * o.pack;
     if (!o.shard.Owns(first, o.pack)) continue;
     const std::string gt = Join(o.out, FrameLabelsLocation(first, o.num_frames, o.pack).file);
     if (o.existing == ExistingOutput::kResume && fs::exists(gt)) {
       stats.frames_skipped += pack_size(first);
       continue;
     }
-    packs.push_back(first);
+    todo[static_cast<std::size_t>(p)] = 1;
+    stats.frames_written += pack_size(first);
   }
   const bool packed = o.pack > 1;
   const JsonLayout layout = packed ? JsonLayout::kOneLine : JsonLayout::kIndented;
@@ -352,15 +447,16 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
 
   tbb::enumerable_thread_specific<Workspace> workspaces;
   std::atomic<std::int64_t> cars_labelled{0};
-  // An unsharded run merges at its end: what it needs of the frames written now is kept.
-  std::vector<std::optional<MergeFrame>> known;
-  if (o.shard.count == 1) known.resize(static_cast<std::size_t>(o.num_frames));
+  // An unsharded run merges as it goes: the frames pass to the merge in frame order.
+  std::optional<MergeWriter> merge;
+  if (o.shard.count == 1) merge.emplace(o.out);
   const CocoKeypointsWriter coco_preparer;
-  // One frame: every file but its labels.json (and KITTI's), whose text it returns.
+  // One frame: every file but its labels.json (and KITTI's), whose text it returns, and what
+  // the merge needs of it (when `merge_frame` is given).
   struct FrameText {
     std::string gt, kitti_gt;
   };
-  const auto process = [&](std::int64_t k) -> FrameText {
+  const auto process = [&](std::int64_t k, MergeFrame* merge_frame) -> FrameText {
     Workspace& ws = workspaces.local();
     const FramePlan plan = source.Plan(k, o.seed);
     CheckInput(plan.scene >= 0 && plan.scene < static_cast<int>(scenes.size()), source_file, 0,
@@ -433,28 +529,16 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
     for (const CarLabel& c : labels.cars) in_view += c.in_view ? 1 : 0;
     cars_labelled += in_view;
     text.gt = FrameLabelsToJson(labels, layout);
-    if (!known.empty()) {
-      known[static_cast<std::size_t>(k)] =
+    if (merge_frame) {
+      *merge_frame =
           MakeMergeFrame(labels, k, o.num_frames, o.formats.coco ? &coco_preparer : nullptr);
     }
     return text;
   };
 
-  // Packs run in parallel, and the frames of a pack too, each frame on its thread's
-  // workspace; a frame's own parallel work (rendering) is isolated so that a waiting thread
-  // never starts another frame on the same workspace. The labels files come last: a pack's
-  // completion mark.
-  const auto run_pack = [&](std::int64_t first) {
-    const std::int64_t n = pack_size(first);
-    std::vector<FrameText> texts(static_cast<std::size_t>(n));
-    tbb::parallel_for(
-        tbb::blocked_range<std::int64_t>(0, n, 1),
-        [&](const tbb::blocked_range<std::int64_t>& range) {
-          for (std::int64_t i = range.begin(); i != range.end(); ++i) {
-            tbb::this_task_arena::isolate([&] { texts[i] = process(first + i); });
-          }
-        },
-        tbb::simple_partitioner());
+  // The labels files of the frames [first, first + texts.size()), a pack or (unpacked) one
+  // frame: its completion mark.
+  const auto write_labels = [&](std::int64_t first, std::span<const FrameText> texts) {
     const auto write = [&](const std::string& dir, std::string FrameText::*member) {
       const std::string path =
           Join(o.out, FrameLabelsLocation(first, o.num_frames, o.pack, dir).file);
@@ -473,31 +557,83 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
     if (o.formats.kitti) write("kitti/gt", &FrameText::kitti_gt);
     write("gt", &FrameText::gt);
   };
-  tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, packs.size(), 1),
-      [&](const tbb::blocked_range<std::size_t>& range) {
-        for (std::size_t i = range.begin(); i != range.end(); ++i) run_pack(packs[i]);
-      },
-      tbb::simple_partitioner());
-  for (const std::int64_t first : packs) stats.frames_written += pack_size(first);
+  // Units (a pack, or 64 frames unpacked) run in parallel, and the frames of a unit too, each
+  // frame on its thread's workspace; a frame's own parallel work (rendering) is isolated so
+  // that a waiting thread never starts another frame on the same workspace. Frames an earlier
+  // run completed are read back for the merge.
+  const auto make = [&](Unit& u) {
+    std::vector<std::int64_t> frames;  // made now
+    std::vector<char> made(static_cast<std::size_t>(u.count), 0);
+    for (std::int64_t k = u.first; k < u.first + u.count; ++k) {
+      if (!todo[static_cast<std::size_t>(k / o.pack)]) continue;
+      frames.push_back(k);
+      made[static_cast<std::size_t>(k - u.first)] = 1;
+    }
+    if (merge) u.frames.resize(static_cast<std::size_t>(u.count));
+    std::vector<FrameText> texts(frames.size());
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, frames.size(), 1),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          for (std::size_t i = range.begin(); i != range.end(); ++i) {
+            const std::int64_t k = frames[i];
+            MergeFrame* merge_frame =
+                merge ? &u.frames[static_cast<std::size_t>(k - u.first)] : nullptr;
+            tbb::this_task_arena::isolate([&] { texts[i] = process(k, merge_frame); });
+            if (!packed) write_labels(k, std::span<const FrameText>(&texts[i], 1));
+          }
+        },
+        tbb::simple_partitioner());
+    if (packed && !frames.empty()) write_labels(u.first, texts);
+    if (merge) ReadFrames(o.out, *merge, made, u);
+  };
+  ForEachUnit(o.num_frames, packed ? o.pack : 64, make, [&](Unit& u) {
+    if (merge) merge->Add(u);
+  });
   stats.cars_labelled = cars_labelled;
-  if (o.shard.count == 1) {
-    Merge(o.out, &known);
+  if (merge) {
+    merge->Finish();
     stats.finalized = true;
   }
   return stats;
 }
 
-std::int64_t MergeDataset(const std::string& out) { return Merge(out, nullptr); }
+std::int64_t MergeDataset(const std::string& out) {
+  MergeWriter merge(out);
+  ForEachUnit(
+      merge.num_frames(), merge.unit_frames(), [&](Unit& u) { ReadFrames(out, merge, {}, u); },
+      [&](Unit& u) { merge.Add(u); });
+  merge.Finish();
+  return merge.num_frames();
+}
 
 namespace {
 
-// manifest.json in nlohmann's dump(1) layout, written straight and streamed to `file`
-// (millions of records).
-void WriteManifest(AtomicFile& file, const Json& config,
-                   const std::map<std::string, std::vector<std::string>>& split_frames,
-                   const std::vector<MergeFrame>& records, bool labels_only, bool overlay,
-                   const DatasetFormats& formats, int pack) {
+MergeWriter::MergeWriter(std::string out) : out_(std::move(out)) {
+  const std::string config_path = Join(out_, "dataset.json");
+  CheckInput(fs::exists(config_path), out_, 0, "dataset.json",
+             "not a dataset directory (no dataset.json)");
+  try {
+    config_ = Json::parse(ReadFile(config_path));
+  } catch (const Json::exception& e) {
+    throw InputError(config_path, 0, "", std::string("malformed JSON: ") + e.what());
+  }
+  const auto get = [&](const char* key) -> const Json& {
+    CheckInput(config_.contains(key), config_path, 0, key, "missing");
+    return config_.at(key);
+  };
+  num_frames_ = get("num_frames").get<std::int64_t>();
+  for (const Json& f : get("formats")) {
+    formats_.yolo |= f == "yolo";
+    formats_.kitti |= f == "kitti";
+    formats_.coco |= f == "coco";
+  }
+  labels_only_ = get("labels_only").get<bool>();
+  overlay_ = get("overlay").get<bool>();
+  pack_ = config_.value("pack", 1);  // absent in datasets written before packs
+  CheckInput(pack_ >= 1, config_path, 0, "pack", "must be >= 1");
+
+  // manifest.json: the header, then the frames as they come; the split counts at the end.
+  manifest_ = std::make_unique<AtomicFile>(Join(out_, "manifest.json"));
   Json header;
   header["format"] = "sparksim-dataset-manifest";
   header["version"] = 1;
@@ -505,12 +641,8 @@ void WriteManifest(AtomicFile& file, const Json& config,
                         {"embree", RTC_VERSION_STRING},
                         {"opencv", CV_VERSION},
                         {"openimageio", OIIO_VERSION_STRING}};
-  header["config"] = config;
-  Json counts;
-  for (const auto& [split, names] : split_frames) counts[split] = names.size();
-  header["split_counts"] = counts;
-  constexpr std::size_t kFlush = 1 << 20;
-  JsonWriter w(kFlush + 8192, 1);
+  header["config"] = config_;
+  JsonWriter& w = manifest_text_;
   w.BeginObject();
   for (auto it = header.begin(); it != header.end(); ++it) {
     w.Key(it.key());
@@ -518,246 +650,122 @@ void WriteManifest(AtomicFile& file, const Json& config,
   }
   w.Key("frames");
   w.BeginArray();
-  const std::int64_t num_frames = static_cast<std::int64_t>(records.size());
-  for (std::int64_t k = 0; k < num_frames; ++k) {
-    const MergeFrame& r = records[static_cast<std::size_t>(k)];
-    const std::string name = FrameName(k, num_frames);
-    const LabelsLocation gt = FrameLabelsLocation(k, num_frames, pack);
-    w.BeginObject();
-    w.Key("frame");
-    w.Integer(k);
-    w.Key("name");
-    w.PlainString(name);
-    w.Key("split");
-    w.String(r.split);
-    w.Key("scene");
-    w.String(r.scene);
-    w.Key("time_s");
-    w.Double(r.time_s);
-    w.Key("cars");
-    w.Integer(r.cars);
-    w.Key("cars_in_view");
-    w.Integer(r.in_view);
-    w.Key("files");
-    w.BeginArray();
-    w.String(gt.file);
-    if (!labels_only && (formats.yolo || formats.coco)) {
-      w.String("images/" + r.split + "/" + name + ".jpg");
-    }
-    if (formats.yolo) w.String("labels/" + r.split + "/" + name + ".txt");
-    if (overlay) w.String("overlays/" + r.split + "/" + name + ".jpg");
-    if (formats.kitti) {
-      if (!labels_only) w.PlainString("kitti/image_2/" + name + ".png");
-      w.PlainString("kitti/label_2/" + name + ".txt");
-      w.PlainString("kitti/calib/" + name + ".txt");
-      w.PlainString(FrameLabelsLocation(k, num_frames, pack, "kitti/gt").file);
-    }
-    w.EndArray();
-    if (gt.line > 0) {  // the frame's line in its gt pack
-      w.Key("gt_line");
-      w.Integer(gt.line);
-    }
-    w.EndObject();
-    if (w.size() >= kFlush) file.Append(w.Drain());
-  }
-  w.EndArray();
-  w.EndObject();
-  file.Append(w.Drain());
-  file.Append("\n");
 }
 
-std::int64_t Merge(const std::string& out, std::vector<std::optional<MergeFrame>>* known) {
-  const std::string config_path = Join(out, "dataset.json");
-  CheckInput(fs::exists(config_path), out, 0, "dataset.json",
-             "not a dataset directory (no dataset.json)");
-  Json config;
-  try {
-    config = Json::parse(ReadFile(config_path));
-  } catch (const Json::exception& e) {
-    throw InputError(config_path, 0, "", std::string("malformed JSON: ") + e.what());
+MergeWriter::Split& MergeWriter::SplitNamed(const std::string& split) {
+  const auto it = splits_.find(split);
+  if (it != splits_.end()) return it->second;
+  Split& s = splits_[split];
+  s.list = std::make_unique<AtomicFile>(Join(out_, "splits/" + split + ".txt"));
+  if (formats_.kitti) {
+    s.kitti_list = std::make_unique<AtomicFile>(Join(out_, "kitti/ImageSets/" + split + ".txt"));
   }
-  const auto get = [&](const char* key) -> const Json& {
-    CheckInput(config.contains(key), config_path, 0, key, "missing");
-    return config.at(key);
-  };
-  const std::int64_t num_frames = get("num_frames").get<std::int64_t>();
-  DatasetFormats formats;
-  for (const Json& f : get("formats")) {
-    formats.yolo |= f == "yolo";
-    formats.kitti |= f == "kitti";
-    formats.coco |= f == "coco";
+  if (formats_.coco) {
+    s.coco_file =
+        std::make_unique<AtomicFile>(Join(out_, "annotations/keypoints_" + split + ".json"));
+    s.coco = std::make_unique<CocoKeypointsStream>(
+        [file = s.coco_file.get()](std::string_view text) { file->Append(text); });
   }
-  const bool labels_only = get("labels_only").get<bool>();
-  const bool overlay = get("overlay").get<bool>();
-  const int pack = config.value("pack", 1);  // absent in datasets written before packs
-  CheckInput(pack >= 1, config_path, 0, "pack", "must be >= 1");
+  return s;
+}
 
-  std::map<std::string, std::vector<std::string>> split_frames;
-  std::map<std::string, CocoKeypointsWriter> coco;
-  // The manifest's per-frame records (the files are derived from the name and split).
-  std::vector<MergeFrame> records;
-  records.reserve(static_cast<std::size_t>(num_frames));
-  // Frames are read and parsed in parallel (those this process wrote are known already), a
-  // unit (a pack, or 64 frame files) at a time, and consumed in order (bounded memory: a few
-  // units in flight). A unit's error is raised when its turn comes, so the first bad frame in
-  // frame order is the one reported.
-  struct Unit {
-    std::int64_t first = 0, count = 0;
-    std::vector<MergeFrame> frames;
-    std::exception_ptr error;
-  };
-  const CocoKeypointsWriter coco_preparer;
-  const auto parse = [&](Unit& u) {
-    u.frames.resize(static_cast<std::size_t>(u.count));
-    const auto missing = [&](const std::string& gt, std::int64_t frame) {
-      return InputError(
-          gt, 0, "",
-          (pack > 1 ? "the pack of frames " + std::to_string(frame) + ".." +
-                          std::to_string(std::min(frame + pack, num_frames) - 1)
-                    : "frame " + std::to_string(frame)) +
-              " is missing: run the remaining shards, or the run again with --resume");
-    };
-    const auto take = [&](std::int64_t i, const FrameLabels& labels) {
-      u.frames[static_cast<std::size_t>(i)] =
-          MakeMergeFrame(labels, u.first + i, num_frames, formats.coco ? &coco_preparer : nullptr);
-    };
-    std::vector<char> got(static_cast<std::size_t>(u.count), 0);
-    if (known) {  // frames this process wrote: all of a pack, or per frame
-      bool all = true;
-      for (std::int64_t i = 0; i < u.count; ++i) {
-        std::optional<MergeFrame>& f = (*known)[static_cast<std::size_t>(u.first + i)];
-        if (f) {
-          u.frames[static_cast<std::size_t>(i)] = std::move(*f);
-          f.reset();
-          got[static_cast<std::size_t>(i)] = 1;
-        } else {
-          all = false;
-        }
-      }
-      if (all) return;
-    }
-    if (pack == 1) {
-      for (std::int64_t i = 0; i < u.count; ++i) {
-        if (got[static_cast<std::size_t>(i)]) continue;
-        const std::string gt = Join(out, FrameLabelsLocation(u.first + i, num_frames, 1).file);
-        if (!fs::exists(gt)) throw missing(gt, u.first + i);
-        try {
-          take(i, FrameLabelsFromJson(ReadFile(gt)));
-        } catch (const std::invalid_argument& e) {
-          throw InputError(gt, 0, "", e.what());
-        }
-      }
-      return;
-    }
-    const std::string gt = Join(out, FrameLabelsLocation(u.first, num_frames, pack).file);
-    if (!fs::exists(gt)) throw missing(gt, u.first);
-    const std::string text = ReadFile(gt);
-    const std::vector<std::string_view> lines = PackLines(text);
-    if (static_cast<std::int64_t>(lines.size()) < u.count) {
-      throw InputError(gt, static_cast<int>(lines.size()) + 1, "",
-                       "the pack ends after " + std::to_string(lines.size()) + " of its " +
-                           std::to_string(u.count) + " frames");
-    }
-    const bool torn_tail = !text.empty() && text.back() != '\n';
-    CheckInput(static_cast<std::int64_t>(lines.size()) == u.count && !torn_tail, gt,
-               static_cast<int>(u.count) + 1, "",
-               "the pack holds more than its " + std::to_string(u.count) + " frames");
-    for (std::int64_t i = 0; i < u.count; ++i) {
-      const int line = static_cast<int>(i) + 1;
-      FrameLabels labels;
-      try {
-        labels = FrameLabelsFromJson(std::string(lines[static_cast<std::size_t>(i)]));
-        if (labels.frame != u.first + i) {
-          throw InputError(
-              gt, line, "frame",
-              "is " + std::to_string(labels.frame) + ", expected " + std::to_string(u.first + i));
-        }
-        take(i, labels);
-      } catch (const std::invalid_argument& e) {
-        throw InputError(gt, line, "", e.what());
-      }
-    }
-  };
-  const std::int64_t unit_frames = pack > 1 ? pack : 64;
-  std::int64_t next = 0;
-  tbb::parallel_pipeline(
-      static_cast<std::size_t>(2 * tbb::this_task_arena::max_concurrency() + 2),
-      tbb::make_filter<void, std::shared_ptr<Unit>>(
-          tbb::filter_mode::serial_in_order,
-          [&](tbb::flow_control& fc) -> std::shared_ptr<Unit> {
-            if (next >= num_frames) {
-              fc.stop();
-              return nullptr;
-            }
-            auto u = std::make_shared<Unit>();
-            u->first = next;
-            u->count = std::min(unit_frames, num_frames - next);
-            next += u->count;
-            return u;
-          }) &
-          tbb::make_filter<std::shared_ptr<Unit>, std::shared_ptr<Unit>>(
-              tbb::filter_mode::parallel,
-              [&](std::shared_ptr<Unit> u) {
-                try {
-                  parse(*u);
-                } catch (...) {
-                  u->error = std::current_exception();
-                }
-                return u;
-              }) &
-          tbb::make_filter<std::shared_ptr<Unit>, void>(
-              tbb::filter_mode::serial_in_order, [&](std::shared_ptr<Unit> u) {
-                if (u->error) std::rethrow_exception(u->error);
-                for (std::int64_t i = 0; i < u->count; ++i) {
-                  MergeFrame& f = u->frames[static_cast<std::size_t>(i)];
-                  split_frames[f.split].push_back(FrameName(u->first + i, num_frames));
-                  if (formats.coco) coco[f.split].Add(std::move(f.coco));
-                  f.coco = {};
-                  records.push_back(std::move(f));
-                }
-              }));
+void MergeWriter::FlushNames(Split& s, std::size_t at_least) {
+  if (s.names.size() < at_least) return;
+  s.list->Append(s.names);
+  if (s.kitti_list) s.kitti_list->Append(s.names);
+  s.names.clear();
+}
 
-  std::vector<std::string> splits;
-  for (const char* s : kSplits) {
-    if (split_frames.count(s)) splits.push_back(s);
+void MergeWriter::WriteRecord(std::int64_t k, const MergeFrame& r) {
+  const std::string name = FrameName(k, num_frames_);
+  const LabelsLocation gt = FrameLabelsLocation(k, num_frames_, pack_);
+  JsonWriter& w = manifest_text_;
+  w.BeginObject();
+  w.Key("frame");
+  w.Integer(k);
+  w.Key("name");
+  w.PlainString(name);
+  w.Key("split");
+  w.String(r.split);
+  w.Key("scene");
+  w.String(r.scene);
+  w.Key("time_s");
+  w.Double(r.time_s);
+  w.Key("cars");
+  w.Integer(r.cars);
+  w.Key("cars_in_view");
+  w.Integer(r.in_view);
+  w.Key("files");
+  w.BeginArray();
+  w.String(gt.file);
+  if (!labels_only_ && (formats_.yolo || formats_.coco)) {
+    w.String("images/" + r.split + "/" + name + ".jpg");
   }
-  // The files are made concurrently (a write is one thread's copy into the page cache); the
-  // manifest comes last. (The manifest's file outlives the tasks that write it.)
-  AtomicFile manifest(Join(out, "manifest.json"));
-  tbb::task_group tasks;
-  for (const auto& [split, names] : split_frames) {
-    if (formats.coco) {
-      tasks.run([&, &split = split] {
-        AtomicFile file(Join(out, "annotations/keypoints_" + split + ".json"));
-        coco.at(split).WriteJson([&](std::string_view text) { file.Append(text); });
-        file.Commit();
-      });
+  if (formats_.yolo) w.String("labels/" + r.split + "/" + name + ".txt");
+  if (overlay_) w.String("overlays/" + r.split + "/" + name + ".jpg");
+  if (formats_.kitti) {
+    if (!labels_only_) w.PlainString("kitti/image_2/" + name + ".png");
+    w.PlainString("kitti/label_2/" + name + ".txt");
+    w.PlainString("kitti/calib/" + name + ".txt");
+    w.PlainString(FrameLabelsLocation(k, num_frames_, pack_, "kitti/gt").file);
+  }
+  w.EndArray();
+  if (gt.line > 0) {  // the frame's line in its gt pack
+    w.Key("gt_line");
+    w.Integer(gt.line);
+  }
+  w.EndObject();
+  if (w.size() >= kFlush) manifest_->Append(w.Drain());
+}
+
+void MergeWriter::Add(Unit& u) {
+  if (u.first != next_ || static_cast<std::int64_t>(u.frames.size()) != u.count) {
+    throw std::logic_error("MergeWriter: frames out of order");
+  }
+  for (std::int64_t i = 0; i < u.count; ++i) {
+    const std::int64_t k = u.first + i;
+    MergeFrame& f = u.frames[static_cast<std::size_t>(i)];
+    Split& s = SplitNamed(f.split);
+    ++s.count;
+    s.names += FrameName(k, num_frames_);
+    s.names += '\n';
+    FlushNames(s, kFlush);
+    if (s.coco) s.coco->Add(f.coco);
+    WriteRecord(k, f);
+  }
+  next_ += u.count;
+  u.frames = {};
+}
+
+void MergeWriter::Finish() {
+  if (next_ != num_frames_) throw std::logic_error("MergeWriter: frames missing");
+  for (auto& [split, s] : splits_) {
+    FlushNames(s, 0);
+    s.list->Commit();
+    if (s.kitti_list) s.kitti_list->Commit();
+    if (s.coco) {
+      s.coco->Finish();
+      s.coco_file->Commit();
     }
   }
-  tasks.run([&] {
-    WriteManifest(manifest, config, split_frames, records, labels_only, overlay, formats, pack);
-  });
-  for (const auto& [split, names] : split_frames) {
-    std::string list;
-    for (const std::string& n : names) list += n + "\n";
-    WriteTextAtomically(Join(out, "splits/" + split + ".txt"), list);
-    if (formats.kitti) WriteTextAtomically(Join(out, "kitti/ImageSets/" + split + ".txt"), list);
-  }
-  if (formats.yolo) {
+  if (formats_.yolo) {
     // Ultralytics needs a train and a val split; a small dataset may have drawn no frame for
     // one of them, which then names the other's images (said in a comment).
-    std::vector<std::string> yolo_splits = splits;
+    std::vector<std::string> yolo_splits;
+    for (const char* s : kSplits) {
+      if (splits_.count(s)) yolo_splits.push_back(s);
+    }
     std::string missing;
     for (const char* required : {"train", "val"}) {
-      if (!split_frames.count(required)) {
+      if (!splits_.count(required)) {
         yolo_splits.push_back(required);
         missing = required;
       }
     }
-    std::string yaml = YoloDataYaml(fs::absolute(out).lexically_normal().string(), yolo_splits);
+    std::string yaml = YoloDataYaml(fs::absolute(out_).lexically_normal().string(), yolo_splits);
     if (!missing.empty()) {
-      const std::string other = missing == "val" ? (split_frames.count("train") ? "train" : "test")
-                                                 : (split_frames.count("val") ? "val" : "test");
+      const std::string other = missing == "val" ? (splits_.count("train") ? "train" : "test")
+                                                 : (splits_.count("val") ? "val" : "test");
       const std::string line = missing + ": images/" + missing;
       const auto at = yaml.find(line);
       if (at != std::string::npos) {
@@ -766,11 +774,88 @@ std::int64_t Merge(const std::string& out, std::vector<std::optional<MergeFrame>
                          missing + "'");
       }
     }
-    WriteTextAtomically(Join(out, "data.yaml"), yaml);
+    WriteTextAtomically(Join(out_, "data.yaml"), yaml);
   }
-  tasks.wait();
-  manifest.Commit();
-  return num_frames;
+  JsonWriter& w = manifest_text_;
+  w.EndArray();
+  w.Key("split_counts");
+  w.BeginObject();
+  for (const auto& [split, s] : splits_) {
+    w.Key(split);
+    w.Integer(s.count);
+  }
+  w.EndObject();
+  w.EndObject();
+  manifest_->Append(w.Drain());
+  manifest_->Append("\n");
+  manifest_->Commit();
+}
+
+void ReadFrames(const std::string& out, const MergeWriter& merge, const std::vector<char>& have,
+                Unit& u) {
+  const std::int64_t num_frames = merge.num_frames();
+  const int pack = merge.pack();
+  u.frames.resize(static_cast<std::size_t>(u.count));
+  const auto missing = [&](const std::string& gt, std::int64_t frame) {
+    return InputError(gt, 0, "",
+                      (pack > 1 ? "the pack of frames " + std::to_string(frame) + ".." +
+                                      std::to_string(std::min(frame + pack, num_frames) - 1)
+                                : "frame " + std::to_string(frame)) +
+                          " is missing: run the remaining shards, or the run again with --resume");
+  };
+  const CocoKeypointsWriter coco_preparer;
+  const auto take = [&](std::int64_t i, const FrameLabels& labels) {
+    u.frames[static_cast<std::size_t>(i)] =
+        MakeMergeFrame(labels, u.first + i, num_frames, merge.coco() ? &coco_preparer : nullptr);
+  };
+  const auto wanted = [&](std::int64_t i) {
+    return have.empty() || !have[static_cast<std::size_t>(i)];
+  };
+  bool any = false;
+  for (std::int64_t i = 0; i < u.count; ++i) any = any || wanted(i);
+  if (!any) return;
+  if (pack == 1) {
+    for (std::int64_t i = 0; i < u.count; ++i) {
+      if (!wanted(i)) continue;
+      const std::string gt = Join(out, FrameLabelsLocation(u.first + i, num_frames, 1).file);
+      if (!fs::exists(gt)) throw missing(gt, u.first + i);
+      try {
+        take(i, FrameLabelsFromJson(ReadFile(gt)));
+      } catch (const std::invalid_argument& e) {
+        throw InputError(gt, 0, "", e.what());
+      }
+    }
+    return;
+  }
+  const std::string gt = Join(out, FrameLabelsLocation(u.first, num_frames, pack).file);
+  if (!fs::exists(gt)) throw missing(gt, u.first);
+  const std::string text = ReadFile(gt);
+  const std::vector<std::string_view> lines = PackLines(text);
+  if (static_cast<std::int64_t>(lines.size()) < u.count) {
+    throw InputError(gt, static_cast<int>(lines.size()) + 1, "",
+                     "the pack ends after " + std::to_string(lines.size()) + " of its " +
+                         std::to_string(u.count) + " frames");
+  }
+  const bool torn_tail = !text.empty() && text.back() != '\n';
+  CheckInput(static_cast<std::int64_t>(lines.size()) == u.count && !torn_tail, gt,
+             static_cast<int>(u.count) + 1, "",
+             "the pack holds more than its " + std::to_string(u.count) + " frames");
+  for (std::int64_t i = 0; i < u.count; ++i) {
+    if (!wanted(i)) continue;
+    const int line = static_cast<int>(i) + 1;
+    FrameLabels labels;
+    try {
+      labels = FrameLabelsFromJson(std::string(lines[static_cast<std::size_t>(i)]));
+      if (labels.frame != u.first + i) {
+        throw InputError(
+            gt, line, "frame",
+            "is " + std::to_string(labels.frame) + ", expected " + std::to_string(u.first + i));
+      }
+      take(i, labels);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(gt, line, "", e.what());
+    }
+  }
 }
 
 }  // namespace

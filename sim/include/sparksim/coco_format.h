@@ -1,14 +1,18 @@
 // COCO keypoints annotations (one JSON file per split) from FrameLabels: a writer that
-// collects images and produces the JSON text (the dataset runner writes the file).
+// collects images and produces the JSON text, and a stream that writes the same text as the
+// images come (the dataset runner's: millions of images in bounded memory).
 //
 // {"info": {"description", "version", "contributor"},
-//  "images": [{"id", "file_name", "width", "height"}],          in AddImage order
+//  "categories": [{"id": 1, "name": "racecar", "supercategory": "vehicle",
+//                  "keypoints": [the 9 names in label order], "skeleton": [[a, b], ...]}],
 //  "annotations": [{"id", "image_id", "category_id": 1, "bbox": [x, y, w, h], "area",
 //                   "iscrowd": 0, "keypoints": [x0, y0, v0, ..., x8, y8, v8],
 //                   "num_keypoints"}],                           one per car with `in_view`
-//  "categories": [{"id": 1, "name": "racecar", "supercategory": "vehicle",
-//                  "keypoints": [the 9 names in label order], "skeleton": [[a, b], ...]}]}
+//  "images": [{"id", "file_name", "width", "height"}]}          in AddImage order
 //
+// - The annotations come before the images so that a stream writes each image's annotations
+//   when it comes and keeps only the small image entries to the end. COCO readers
+//   (pycocotools, Ultralytics' converter, detectron2) look the four keys up by name.
 // - Annotation ids run 1, 2, 3, ... over the whole file in insertion order (image order, then
 //   label order); image ids are the caller's (unique, else AddImage throws).
 // - bbox: the amodal box `CarLabel::box2d` in COCO's continuous pixel-EDGE coordinates (0 is
@@ -73,12 +77,12 @@ class CocoKeypointsWriter {
   int num_annotations() const { return static_cast<int>(num_annotations_); }
 
   // The whole file in nlohmann's dump(indent) layout; indent < 0 writes it compactly. WriteJson
-  // hands it to `sink` in pieces, in file order: the images and annotations of a one-line file
-  // are rendered in parallel, in chunks, a few at a time (bounded memory for any size).
+  // hands it to `sink` in pieces, in file order (CocoKeypointsStream).
   std::string ToJson(int indent = -1) const;
   void WriteJson(const std::function<void(std::string_view)>& sink, int indent = -1) const;
 
  private:
+  friend class CocoKeypointsStream;
   struct Image {
     std::int64_t id;
     std::string file_name;
@@ -99,8 +103,6 @@ class CocoKeypointsWriter {
   };
 
  private:
-  void WriteAnnotation(JsonWriter& w, const Annotation& a, std::size_t id) const;
-
   CocoOptions options_;
   std::vector<PreparedImage> images_;  // annotation ids 1, 2, ... in this order
   std::size_t num_annotations_ = 0;
@@ -108,6 +110,31 @@ class CocoKeypointsWriter {
   // when an id comes out of order.
   std::int64_t max_image_id_ = 0;
   std::set<std::int64_t> image_ids_;
+};
+
+// The file of CocoKeypointsWriter written as the images come: each image's annotations go to
+// `sink` when it is added (in pieces of about a megabyte), its entry in "images" at Finish.
+// Memory: the image entries (id, file name, size). Image ids are the caller's and are not
+// checked here (the dataset runner's are frame + 1, increasing).
+class CocoKeypointsStream {
+ public:
+  using Sink = std::function<void(std::string_view)>;
+  // Hands the text before the first annotation to `sink`; indent as in ToJson.
+  explicit CocoKeypointsStream(Sink sink, int indent = -1);
+  void Add(const CocoKeypointsWriter::PreparedImage& image);
+  // The rest of the file. Add or Finish after Finish throws std::logic_error.
+  void Finish();
+  std::int64_t num_images() const { return num_images_; }
+  std::int64_t num_annotations() const { return next_id_ - 1; }
+
+ private:
+  void Flush(std::size_t at_least);
+
+  Sink sink_;
+  JsonWriter w_;
+  std::vector<CocoKeypointsWriter::Image> images_;
+  std::int64_t num_images_ = 0, next_id_ = 1;
+  bool finished_ = false;
 };
 
 }  // namespace sparksim

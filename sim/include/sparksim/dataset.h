@@ -19,7 +19,8 @@
 //   kitti/label_2/NNNNNN.txt, kitti/calib/NNNNNN.txt
 //   kitti/gt/NNNNNN.json              labels.json of the rectified camera     (kitti; packed
 //                                     as kitti/gt/PPPPPP.jsonl with --pack)
-// and, once every frame is complete (at the end of an unsharded run, or by MergeDataset):
+// and, once every frame is complete (an unsharded run writes them as its frames complete, in
+// frame order, under temporary names renamed at its end; MergeDataset reads the frames back):
 //   manifest.json                     configuration, seed, versions, per-frame records
 //   splits/{split}.txt                frame names per split
 //   data.yaml                         Ultralytics dataset file                (yolo)
