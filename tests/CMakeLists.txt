@@ -15,6 +15,7 @@ add_executable(sparksim_tests
   kitti_format_test.cc
   labeler_test.cc
   labels_json_test.cc
+  shortest_double_test.cc
   random_frames_test.cc
   render_label_consistency_test.cc
   renderer_test.cc

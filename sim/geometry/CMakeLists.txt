@@ -3,6 +3,7 @@
 add_library(sparksim_geometry
   src/camera.cc
   src/json_writer.cc
+  src/shortest_double.cc
   src/keypoints.cc
   src/labels.cc
 )

@@ -2,8 +2,12 @@
 
 #include <array>
 #include <bit>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+
+#include "sparksim/geometry/shortest_double.h"
 
 namespace sparksim {
 
@@ -47,8 +51,8 @@ namespace {
 
 // nlohmann writes its shortest digits in fixed notation when the decimal point falls within
 // the first 15 digits (1e-4 <= |v| < 1e15, with ".0" for whole numbers) and in to_chars'
-// scientific notation otherwise. The range is decided on the value (the same, parsing being monotonic), and the
-// digits always come from to_chars' scientific notation, its cheapest.
+// scientific notation otherwise. The range is decided on the value (the same, parsing being
+// monotonic); the digits are ShortestDecimal's, those of to_chars.
 char* FormatFiniteDouble(char* p, double v) {
   if (std::signbit(v)) {
     *p++ = '-';
@@ -60,28 +64,55 @@ char* FormatFiniteDouble(char* p, double v) {
     *p++ = '0';
     return p;
   }
-  if (!(v >= 1e-4 && v < 1e15))
-    return std::to_chars(p, p + 30, v, std::chars_format::scientific).ptr;
-  // d[.dddd]e(+|-)XX: n in [-3, 15] is the position of the decimal point after the first digit
-  // (an exponent of two digits); k > n digits, as v is not whole.
-  char sci[48] = {};
-  const char* const end = std::to_chars(sci, sci + 32, v, std::chars_format::scientific).ptr;
-  const int exp10 = 10 * (end[-2] - '0') + (end[-1] - '0');
-  const int n = (end[-3] == '-' ? -exp10 : exp10) + 1;
-  const int k = end - sci > 5 ? static_cast<int>(end - sci) - 5 : 1;
+  const DecimalDouble d = ShortestDecimal(v);
+  // The digits, right-aligned in `buffer`, two at a time.
+  static constexpr char kPairs[] =
+      "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+      "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+      "8081828384858687888990919293949596979899";
+  char buffer[24];
+  char* digits = buffer + sizeof(buffer);
+  std::uint64_t rest = d.digits;
+  while (rest >= 100) {
+    digits -= 2;
+    std::memcpy(digits, kPairs + 2 * (rest % 100), 2);
+    rest /= 100;
+  }
+  if (rest >= 10) {
+    digits -= 2;
+    std::memcpy(digits, kPairs + 2 * rest, 2);
+  } else {
+    *--digits = static_cast<char>('0' + rest);
+  }
+  const int k = static_cast<int>(buffer + sizeof(buffer) - digits);  // > 0
+  const int n = d.exponent + k;    // the decimal point after n digits
+  if (!(v >= 1e-4 && v < 1e15)) {  // d[.ddd]e(+|-)XX[X]
+    *p++ = digits[0];
+    if (k > 1) {
+      *p++ = '.';
+      std::memcpy(p, digits + 1, static_cast<std::size_t>(k - 1));
+      p += k - 1;
+    }
+    const int e = n - 1;
+    *p++ = 'e';
+    *p++ = e < 0 ? '-' : '+';
+    const int a = e < 0 ? -e : e;
+    if (a >= 100) *p++ = static_cast<char>('0' + a / 100);
+    std::memcpy(p, kPairs + 2 * (a % 100), 2);
+    return p + 2;
+  }
+  // n in [-3, 15]; k > n digits, as v is not whole.
   if (n <= 0) {  // 0.[000]digits
-    std::memcpy(p, "0.000000", 8);
+    std::memcpy(p, "0.000", 5);
     p += 2 - n;
-    *p = sci[0];
-    std::memcpy(p + 1, sci + 2, 16);  // fixed-size copies, trimmed by the returned end
+    std::memcpy(p, digits, static_cast<std::size_t>(k));
     return p + k;
   }
-  *p = sci[0];  // dig.its
-  std::memcpy(p + 1, sci + 2, 16);
+  std::memcpy(p, digits, static_cast<std::size_t>(n));  // dig.its
   p += n;
-  *p = '.';
-  std::memcpy(p + 1, sci + n + 1, 16);
-  return p + 1 + (k - n);
+  *p++ = '.';
+  std::memcpy(p, digits + n, static_cast<std::size_t>(k - n));
+  return p + (k - n);
 }
 
 // The text of recently formatted values, by their bits, per thread: labels repeat many values

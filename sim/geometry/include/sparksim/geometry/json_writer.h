@@ -1,9 +1,9 @@
 // JSON text written straight into a string, in nlohmann's layouts: dump(indent) (one value per
 // line, `indent` spaces per level, `"key": value`, `[]` and `{}` for empty containers, no
 // trailing newline) or dump() (one line, no spaces). Integers are decimal. Doubles are the
-// shortest text that reads back to the same double (std::to_chars), laid out like nlohmann
-// lays out its own shortest digits: a fraction or ".0" below 1e15 (`1371.0`, `0.35`,
-// `0.0001`), an exponent otherwise (`1e-05`, `1.5e+20`); non-finite values are written as
+// shortest text that reads back to the same double (std::to_chars' digits, by ShortestDecimal),
+// laid out like nlohmann lays out its own shortest digits: a fraction or ".0" below 1e15 (`1371.0`,
+// `0.35`, `0.0001`), an exponent otherwise (`1e-05`, `1.5e+20`); non-finite values are written as
 // null, like nlohmann. The text is nlohmann's byte for byte except where its Grisu2 prints a
 // longer (equally exact) form of a double, about one double in 2500. Several times faster than
 // building an nlohmann tree and dumping it: labels.json, the COCO files and the manifest of
