@@ -148,16 +148,20 @@ __attribute__((target_clones("avx2", "default"))) void ClassifyFaces(
   }
 }
 
-// 1 for the edges of the contour: between faces on opposite sides, or along an edge-on face.
-__attribute__((target_clones("avx2", "default"))) void MarkContourEdges(
-    const std::array<std::vector<int>, 2>& edge_faces, const int* side, unsigned char* keep) {
+// The indices of the contour edges (between faces on opposite sides, or along an edge-on face)
+// into `contour`, without a branch per edge; returns their number (about one edge in ten).
+std::size_t GatherContourEdges(const std::array<std::vector<int>, 2>& edge_faces, const int* side,
+                               int* contour) {
   const int* const f0 = edge_faces[0].data();
   const int* const f1 = edge_faces[1].data();
   const std::size_t n = edge_faces[0].size();
+  std::size_t count = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const int a = side[f0[i]], b = side[f1[i]];
-    keep[i] = static_cast<unsigned char>((a != b) | (a == 0));
+    contour[count] = static_cast<int>(i);
+    count += static_cast<std::size_t>((a != b) | (a == 0));
   }
+  return count;
 }
 
 }  // namespace
@@ -186,29 +190,20 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
     // Scratch reused per thread (referenced once: each thread_local access costs a lookup).
     struct Scratch {
       std::vector<int> side, contour_edges, contour, vertex_slot;
-      std::vector<unsigned char> keep;
       std::vector<Eigen::Vector3d> cam;
     };
     thread_local Scratch scratch;
     std::vector<int>& side = scratch.side;
-    std::vector<unsigned char>& keep = scratch.keep;
     std::vector<int>& contour_edges = scratch.contour_edges;
     std::vector<int>& contour = scratch.contour;
     std::vector<int>& vertex_slot = scratch.vertex_slot;
     std::vector<Eigen::Vector3d>& cam = scratch.cam;
     const std::size_t num_faces = shape.planes[0].size(), num_edges = shape.edges.size();
     side.resize(num_faces);
-    keep.resize(num_edges);
     contour_edges.resize(num_edges);
     ClassifyFaces(shape.planes, eye, side.data());
-    MarkContourEdges(shape.edge_faces, side.data(), keep.data());
-    // The contour edges (about one in ten), gathered without a branch per edge.
     int* const gathered = contour_edges.data();
-    std::size_t num_contour = 0;
-    for (std::size_t i = 0; i < num_edges; ++i) {
-      gathered[num_contour] = static_cast<int>(i);
-      num_contour += keep[i];
-    }
+    const std::size_t num_contour = GatherContourEdges(shape.edge_faces, side.data(), gathered);
     contour.clear();
     cam.clear();
     image_points.reserve(256);

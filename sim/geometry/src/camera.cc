@@ -84,14 +84,30 @@ std::array<double, 8> CameraIntrinsics::Dist8() const {
 Camera::Camera(const CameraIntrinsics& intrinsics) : intrinsics_(intrinsics) {
   intrinsics_.Check();
   k_ = intrinsics_.Dist8();
+  rational_ = k_[5] != 0.0 || k_[6] != 0.0 || k_[7] != 0.0;
   valid_radius_ = ComputeValidRadius();
+  if (std::isfinite(valid_radius_)) {
+    double t = valid_radius_ * valid_radius_;
+    while (std::sqrt(t) >= valid_radius_) t = std::nextafter(t, 0.0);
+    while (!(std::sqrt(t) >= valid_radius_))
+      t = std::nextafter(t, std::numeric_limits<double>::infinity());
+    valid_r2_ = t;
+  }
 }
 
 Eigen::Vector2d Camera::Distort(const Eigen::Vector2d& xy) const {
   const double x = xy.x();
   const double y = xy.y();
   const double r2 = x * x + y * y;
-  const double g = RadialFactor(k_, r2).g;
+  double g;
+  const double r6 = r2 * r2 * r2;
+  if (!rational_ && std::isfinite(r6)) {
+    // RadialFactor's, whose denominator is then exactly 1.
+    const double r4 = r2 * r2;
+    g = 1.0 + k_[0] * r2 + k_[1] * r4 + k_[4] * (r4 * r2);
+  } else {
+    g = RadialFactor(k_, r2).g;
+  }
   const double a1 = 2.0 * x * y;
   const double a2 = r2 + 2.0 * x * x;
   const double a3 = r2 + 2.0 * y * y;
@@ -142,7 +158,7 @@ Projection Camera::Project(const Eigen::Vector3d& point_in_cam) const {
   Projection p;
   p.uv = {intrinsics_.fx * d.x() + intrinsics_.cx, intrinsics_.fy * d.y() + intrinsics_.cy};
   p.in_front = z > 0.0;
-  p.in_model = xy.norm() < valid_radius_;
+  p.in_model = xy.squaredNorm() < valid_r2_;
   return p;
 }
 

@@ -107,7 +107,11 @@ class Camera {
 
   CameraIntrinsics intrinsics_;
   std::array<double, 8> k_{};
+  bool rational_ = false;  // k4, k5 or k6 non-zero: the radial factor has a denominator
   double valid_radius_ = std::numeric_limits<double>::infinity();
+  // The smallest r2 whose rounded square root reaches valid_radius_: |xy| < valid_radius_
+  // exactly when |xy|^2 < this (sqrt rounds monotonically), without the square root.
+  double valid_r2_ = std::numeric_limits<double>::infinity();
 };
 
 // Per-pixel ray table for the renderer: the exact inverse at every pixel corner
