@@ -212,6 +212,26 @@ TEST(CameraTest, StrongBarrelWithoutHigherTermsReportsRaysOutsideTheValidRegion)
   EXPECT_FALSE(table.Ray(-0.5, -0.5).has_value());
 }
 
+// Project flags in_model exactly when |xy| < valid_radius(), also within a few ulps of the
+// radius (it compares the squared norm with a threshold found at construction).
+TEST(CameraTest, InModelIsExactAtTheValidRadius) {
+  const Camera camera(Intrinsics({-0.35, 0.0, 0.0, 0.0, 0.0}));
+  const double r = camera.valid_radius();
+  ASSERT_TRUE(std::isfinite(r));
+  int inside = 0, outside = 0;
+  for (const double angle : {0.0, 0.3, 0.7854, 1.0, 2.0, 3.0, 4.5, 6.0}) {
+    for (int step = -40; step <= 40; ++step) {
+      const double radius = r * (1.0 + step * 1e-16);
+      const Eigen::Vector3d p(radius * std::cos(angle), radius * std::sin(angle), 1.0);
+      const bool expected = Eigen::Vector2d(p.x(), p.y()).norm() < r;
+      ASSERT_EQ(camera.Project(p).in_model, expected) << angle << " " << step;
+      (expected ? inside : outside) += 1;
+    }
+  }
+  EXPECT_GT(inside, 100);
+  EXPECT_GT(outside, 100);
+}
+
 // A rectangle reaching the edge of the valid region has no bound; one just inside it has.
 TEST(CameraTest, BoundProjectionStopsAtTheValidRadius) {
   CameraIntrinsics in;
