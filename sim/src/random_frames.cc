@@ -192,6 +192,8 @@ struct CentrePath {
   std::vector<Piece> pieces;
   std::vector<Run> runs;
   std::vector<int> bucket;  // the run containing s = i * kBucket
+  // {s0, s1} of each node, apart: CellAt reads only these (a node is 120 bytes).
+  std::vector<std::array<double, 2>> cell_bounds;
   double length = 0.0;
   bool closed = false;
   double raise = 0.0;         // half the box height, m
@@ -206,15 +208,17 @@ struct CentrePath {
     while (r + 1 < static_cast<int>(runs.size()) && runs[r].to <= t) ++r;
     const Run& run = runs[r];
     int i = run.first + std::clamp(static_cast<int>((t - run.from) * run.scale), 0, run.count - 1);
-    while (i > run.first && t < nodes[i].s0) --i;
-    while (i + 1 < run.first + run.count && t >= nodes[i].s1) ++i;
+    while (i > run.first && t < cell_bounds[i][0]) --i;
+    while (i + 1 < run.first + run.count && t >= cell_bounds[i][1]) ++i;
     return i;
   }
 
   // CellAt(t), trying `hint` first (the cell of a nearby t): the cells tile [0, length), so the
   // one holding t is the answer.
   int CellAt(double t, int hint) const {
-    if (hint >= 0 && hint < num_cells() && nodes[hint].s0 <= t && t < nodes[hint].s1) return hint;
+    if (hint >= 0 && hint < num_cells() && cell_bounds[hint][0] <= t && t < cell_bounds[hint][1]) {
+      return hint;
+    }
     return CellAt(t);
   }
 
@@ -471,6 +475,7 @@ std::shared_ptr<const CentrePath> BuildCentrePath(const Track& track, double rai
   last.a = end.a;
   last.y = end.y;
   path->nodes.push_back(last);
+  for (const Path::Node& node : path->nodes) path->cell_bounds.push_back({node.s0, node.s1});
   const int buckets = static_cast<int>(track.length() / Path::kBucket) + 1;
   path->bucket.resize(buckets);
   int r = 0;
