@@ -146,7 +146,7 @@ char* FormatJsonDouble(char* p, double v) {
   char* const end = FormatFiniteDouble(p, v);
   entry.bits = bits;
   entry.size = static_cast<std::uint32_t>(end - p);
-  std::memcpy(entry.text, p, entry.size);
+  std::memcpy(entry.text, p, sizeof(entry.text));  // fixed size: p has room, trimmed by `size`
   return end;
 }
 
