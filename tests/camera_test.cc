@@ -232,6 +232,20 @@ TEST(CameraTest, InModelIsExactAtTheValidRadius) {
   EXPECT_GT(outside, 100);
 }
 
+// A lens whose valid radius is zero or tiny (an absurd tangential term passes Check) is built
+// at once and flags in_model as |xy| < valid_radius() does.
+TEST(CameraTest, TinyValidRadiusIsExactToo) {
+  for (const double p1 : {1e20, 1e30}) {
+    const Camera camera(Intrinsics({0.0, 0.0, p1, 0.0}));
+    const double r = camera.valid_radius();
+    ASSERT_LT(r, 1e-19) << p1;
+    for (const double x : {0.0, 0.5 * r, r, 2.0 * r, 1e-30, 0.01}) {
+      const Eigen::Vector3d p(x, 0.0, 1.0);
+      EXPECT_EQ(camera.Project(p).in_model, std::abs(x) < r) << p1 << " " << x;
+    }
+  }
+}
+
 // A rectangle reaching the edge of the valid region has no bound; one just inside it has.
 TEST(CameraTest, BoundProjectionStopsAtTheValidRadius) {
   CameraIntrinsics in;

@@ -342,6 +342,84 @@ TEST(Dataset, PackedFramesAreFoundAndRead) {
   EXPECT_EQ(ReadFrameLabels(frames[2]).frame, 2);  // out of order: the pack read again
 }
 
+// The random source, except that the frames in `failing` name no scene (an input error).
+class FailingSource : public FrameSource {
+ public:
+  explicit FailingSource(std::set<std::int64_t> failing) : failing_(std::move(failing)) {}
+  const std::vector<Scene>& scenes() const override { return Source().scenes(); }
+  const CameraConfig& camera() const override { return Source().camera(); }
+  std::int64_t num_frames() const override { return Source().num_frames(); }
+  FramePlan Plan(std::int64_t frame, std::uint64_t seed) const override {
+    FramePlan plan = Source().Plan(frame, seed);
+    if (failing_.count(frame)) plan.scene = -1;
+    return plan;
+  }
+  std::string ConfigJson() const override { return Source().ConfigJson(); }
+
+ private:
+  std::set<std::int64_t> failing_;
+};
+
+// A frame that fails stops the run with its error, while the units in flight beside it run to
+// their end: every pack file left behind is whole (a loop cut short by the cancellation would
+// write one with empty lines), and --resume then gives the uninterrupted run's files. Within
+// a unit the first failing frame in frame order is the one reported, whichever thread met
+// its error first.
+TEST(Dataset, AFailedRunLeavesOnlyWholePacksAndNamesItsFirstBadFrame) {
+  DatasetOptions o = SmallOptions(ScratchDir("fail_packed"), 600);
+  o.labels_only = true;
+  o.formats = {false, false, true};
+  o.pack = 50;
+  try {
+    RunDataset(FailingSource({62}), kConfig, kAsset, o);
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("frame 62 names no scene"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(o.out + "/manifest.json"));
+  int packs = 0;
+  for (const auto& [path, text] : Tree(o.out)) {
+    if (path.rfind("gt/", 0) != 0 || path.find(".tmp.") != std::string::npos) continue;
+    ++packs;
+    const std::int64_t first = std::stoll(path.substr(3, 6));
+    EXPECT_NE(first, 50) << "the failing frame's pack was written";
+    std::istringstream lines(text);
+    std::string line;
+    int n = 0;
+    while (std::getline(lines, line)) {
+      ASSERT_FALSE(line.empty()) << path << ": line " << n + 1 << " is empty";
+      ASSERT_EQ(FrameLabelsFromJson(line).frame, first + n) << path;
+      ++n;
+    }
+    EXPECT_EQ(n, 50) << path;
+  }
+  EXPECT_GE(packs, 1);  // the one before the failing one at least
+  o.existing = ExistingOutput::kResume;
+  RunDataset(Source(), kConfig, kAsset, o);
+  DatasetOptions straight = o;
+  straight.out = ScratchDir("fail_straight");
+  straight.existing = ExistingOutput::kRefuse;
+  RunDataset(Source(), kConfig, kAsset, straight);
+  auto resumed = Tree(o.out), expected = Tree(straight.out);
+  resumed.erase("data.yaml");
+  expected.erase("data.yaml");
+  EXPECT_TRUE(resumed == expected);
+
+  // Unpacked: frames 10 and 40 of one unit of 64 fail (the second thread starts at 32, so it
+  // usually meets its error first); frame 10 is named, every time.
+  for (int run = 0; run < 5; ++run) {
+    DatasetOptions u = SmallOptions(ScratchDir("fail_unpacked"), 64);
+    u.labels_only = true;
+    try {
+      RunDataset(FailingSource({10, 40}), kConfig, kAsset, u);
+      ADD_FAILURE() << "expected InputError";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("frame 10 names no scene"), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(Dataset, RefusesNonEmptyOrForeignDirectories) {
   const std::string out = ScratchDir("refuse");
   DatasetOptions o = SmallOptions(out, 2);

@@ -6,6 +6,7 @@
 #include <tbb/parallel_invoke.h>
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include <OpenImageIO/oiioversion.h>
 #include <algorithm>
@@ -571,6 +572,12 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
     }
     if (merge) u.frames.resize(static_cast<std::size_t>(u.count));
     std::vector<FrameText> texts(frames.size());
+    std::vector<std::exception_ptr> errors(frames.size());
+    // In a context of its own: when another unit's error cancels the pipeline, the frames of
+    // this one still run to their end (a loop cut short returns without an error, and would
+    // leave a pack with empty lines or a half-rendered image behind a completion mark). Each
+    // frame's error is kept, and the first in frame order raised.
+    tbb::task_group_context own_context(tbb::task_group_context::isolated);
     tbb::parallel_for(
         tbb::blocked_range<std::size_t>(0, frames.size(), 1),
         [&](const tbb::blocked_range<std::size_t>& range) {
@@ -578,11 +585,28 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
             const std::int64_t k = frames[i];
             MergeFrame* merge_frame =
                 merge ? &u.frames[static_cast<std::size_t>(k - u.first)] : nullptr;
-            tbb::this_task_arena::isolate([&] { texts[i] = process(k, merge_frame); });
-            if (!packed) write_labels(k, std::span<const FrameText>(&texts[i], 1));
+            try {
+              tbb::this_task_arena::isolate([&] { texts[i] = process(k, merge_frame); });
+              if (!packed) write_labels(k, std::span<const FrameText>(&texts[i], 1));
+            } catch (...) {
+              errors[i] = std::current_exception();
+            }
           }
         },
-        tbb::simple_partitioner());
+        tbb::simple_partitioner(), own_context);
+    const auto failed = std::find_if(errors.begin(), errors.end(),
+                                     [](const std::exception_ptr& e) { return e != nullptr; });
+    if (failed != errors.end()) {
+      // Unpacked, a frame an earlier run completed may come before it: read back first.
+      const std::int64_t k = frames[static_cast<std::size_t>(failed - errors.begin())];
+      if (merge && !packed) {
+        for (std::int64_t j = k; j < u.first + u.count; ++j) {
+          made[static_cast<std::size_t>(j - u.first)] = 1;
+        }
+        ReadFrames(o.out, *merge, made, u);
+      }
+      std::rethrow_exception(*failed);
+    }
     if (packed && !frames.empty()) write_labels(u.first, texts);
     if (merge) ReadFrames(o.out, *merge, made, u);
   };

@@ -1,6 +1,7 @@
 #include "sparksim/geometry/camera.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include <numbers>
@@ -86,13 +87,19 @@ Camera::Camera(const CameraIntrinsics& intrinsics) : intrinsics_(intrinsics) {
   k_ = intrinsics_.Dist8();
   rational_ = k_[5] != 0.0 || k_[6] != 0.0 || k_[7] != 0.0;
   valid_radius_ = ComputeValidRadius();
-  if (std::isfinite(valid_radius_)) {
-    double t = valid_radius_ * valid_radius_;
-    while (std::sqrt(t) >= valid_radius_) t = std::nextafter(t, 0.0);
-    while (!(std::sqrt(t) >= valid_radius_))
-      t = std::nextafter(t, std::numeric_limits<double>::infinity());
-    valid_r2_ = t;
+  // The smallest non-negative double whose rounded square root reaches the radius, by
+  // bisection on the bits (ordered like the values): at most 64 steps for any radius, zero
+  // and subnormal ones included.
+  std::uint64_t lo = 0, hi = std::bit_cast<std::uint64_t>(std::numeric_limits<double>::infinity());
+  while (lo < hi) {
+    const std::uint64_t mid = lo + (hi - lo) / 2;
+    if (std::sqrt(std::bit_cast<double>(mid)) >= valid_radius_) {
+      hi = mid;
+    } else {
+      lo = mid + 1;
+    }
   }
+  valid_r2_ = std::isnan(valid_radius_) ? 0.0 : std::bit_cast<double>(lo);
 }
 
 Eigen::Vector2d Camera::Distort(const Eigen::Vector2d& xy) const {
