@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <numbers>
 
+#include <nlohmann/json.hpp>
+
 #include "sparksim/dataset.h"
 #include "sparksim/detector/eval_input.h"
 #include "sparksim/file_util.h"
@@ -190,6 +192,46 @@ TEST(DetectorPipeline, ThePresetsAreTheFilesInDetectorPresets) {
   EXPECT_EQ(exact.p_visible_reported_low, 0.0);
   EXPECT_GT(LoadOracleOptions("harsh").pixel_sigma_px,
             LoadOracleOptions("paper_like").pixel_sigma_px);
+}
+
+// Of two unreadable labels files, the first in frame order is the one reported, whichever
+// thread met its error first; the other frames' detections are whole files.
+TEST(DetectorPipeline, TheFirstBadFrameInFrameOrderIsReported) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("sparksim_detector_pipeline_bad." + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  RandomFramesLoadOptions lo;
+  lo.car_length = Car().dims.length;
+  lo.car_width = Car().dims.width;
+  lo.car_height = Car().dims.height;
+  const auto source = LoadRandomFrames(kSource + "/scenarios/random_default.yaml", lo);
+  DatasetOptions o;
+  o.out = (dir / "frames").string();
+  o.num_frames = 40;
+  o.seed = 3;
+  o.formats = {true, false, false};
+  o.labels_only = true;
+  RunDataset(*source, "random_default.yaml", kSource + "/assets/eav24/eav24.glb", o);
+  for (const char* frame : {"000015", "000022"}) {
+    WriteTextAtomically((dir / "frames" / "gt" / (std::string(frame) + ".json")).string(), "{");
+  }
+  for (int run = 0; run < 4; ++run) {
+    DetectRunOptions r;
+    r.frames_dir = (dir / "frames").string();
+    r.out = (dir / ("out" + std::to_string(run))).string();
+    try {
+      DetectFrames(Options("exact"), r);
+      ADD_FAILURE() << "expected InputError";
+    } catch (const InputError& e) {
+      EXPECT_NE(e.file().find("000015.json"), std::string::npos) << e.what();
+    }
+    for (const auto& entry : fs::recursive_directory_iterator(r.out)) {
+      if (entry.is_regular_file() && entry.path().extension() == ".json") {
+        EXPECT_NO_THROW(nlohmann::json::parse(ReadFile(entry.path().string()))) << entry.path();
+      }
+    }
+  }
+  fs::remove_all(dir);
 }
 
 TEST(DetectorPipeline, BadDetectorInputNamesFileLineAndKey) {
