@@ -19,6 +19,7 @@ add_library(sparksim_sim
   src/kitti_format.cc
   src/labeler.cc
   src/overlay.cc
+  src/parallel.cc
   src/random_frames.cc
   src/renderer.cc
   src/scenario.cc

@@ -2,11 +2,9 @@
 
 #include <embree3/rtcore_config.h>
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
-#include <tbb/task_group.h>
 
 #include <OpenImageIO/oiioversion.h>
 #include <algorithm>
@@ -33,6 +31,7 @@
 #include "sparksim/image_io.h"
 #include "sparksim/labeler.h"
 #include "sparksim/overlay.h"
+#include "sparksim/parallel.h"
 #include "sparksim/stage.h"
 #include "sparksim/yolo_format.h"
 
@@ -572,28 +571,17 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
     }
     if (merge) u.frames.resize(static_cast<std::size_t>(u.count));
     std::vector<FrameText> texts(frames.size());
-    std::vector<std::exception_ptr> errors(frames.size());
-    // In a context of its own: when another unit's error cancels the pipeline, the frames of
-    // this one still run to their end (a loop cut short returns without an error, and would
-    // leave a pack with empty lines or a half-rendered image behind a completion mark). Each
-    // frame's error is kept, and the first in frame order raised.
-    tbb::task_group_context own_context(tbb::task_group_context::isolated);
-    tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, frames.size(), 1),
-        [&](const tbb::blocked_range<std::size_t>& range) {
-          for (std::size_t i = range.begin(); i != range.end(); ++i) {
-            const std::int64_t k = frames[i];
-            MergeFrame* merge_frame =
-                merge ? &u.frames[static_cast<std::size_t>(k - u.first)] : nullptr;
-            try {
-              tbb::this_task_arena::isolate([&] { texts[i] = process(k, merge_frame); });
-              if (!packed) write_labels(k, std::span<const FrameText>(&texts[i], 1));
-            } catch (...) {
-              errors[i] = std::current_exception();
-            }
-          }
-        },
-        tbb::simple_partitioner(), own_context);
+    // Each frame to its end even when another unit's error cancels the pipeline (parallel.h):
+    // a frame cut short would leave a pack with empty lines or a half-rendered image behind
+    // a completion mark. The first error in frame order is raised.
+    const std::vector<std::exception_ptr> errors =
+        ParallelForEachIndex(frames.size(), [&](std::size_t i) {
+          const std::int64_t k = frames[i];
+          MergeFrame* merge_frame =
+              merge ? &u.frames[static_cast<std::size_t>(k - u.first)] : nullptr;
+          tbb::this_task_arena::isolate([&] { texts[i] = process(k, merge_frame); });
+          if (!packed) write_labels(k, std::span<const FrameText>(&texts[i], 1));
+        });
     const auto failed = std::find_if(errors.begin(), errors.end(),
                                      [](const std::exception_ptr& e) { return e != nullptr; });
     if (failed != errors.end()) {

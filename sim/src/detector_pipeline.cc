@@ -2,12 +2,9 @@
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <chrono>
-#include <exception>
 #include <filesystem>
 #include <stdexcept>
 
@@ -20,6 +17,7 @@
 #include "sparksim/file_util.h"
 #include "sparksim/frame_dir.h"
 #include "sparksim/image_io.h"
+#include "sparksim/parallel.h"
 
 namespace sparksim {
 namespace {
@@ -176,12 +174,9 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
     result.frame_results.resize(frames.size());
     result.keypoints.resize(frames.size());
   }
-  // Frames in a context of their own, each frame's error kept and the first in frame order
-  // raised: an error must not cancel the other frames' work midway (a network's inference runs
-  // OpenCV loops on TBB, and a cancelled loop returns without an error, which would write a
-  // frame's detections from a cut-short pass).
-  std::vector<std::exception_ptr> errors(frames.size());
-  tbb::task_group_context own_context(tbb::task_group_context::isolated);
+  // Each frame to its end, whatever another frame's error (parallel.h: a network's inference
+  // runs OpenCV loops on TBB, and a cancelled loop returns without an error, which would write
+  // a frame's detections from a cut-short pass); the first error in frame order is raised.
   const auto detect_frame = [&](std::size_t i) {
     std::unique_ptr<DetectorPipeline>& pipeline = pipelines.local();
     if (!pipeline) pipeline = first ? std::move(first) : MakePipeline(options);
@@ -221,19 +216,7 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
       result.keypoints[i] = pipeline->last_keypoints();
     }
   };
-  tbb::parallel_for(
-      std::size_t{0}, frames.size(),
-      [&](std::size_t i) {
-        try {
-          detect_frame(i);
-        } catch (...) {
-          errors[i] = std::current_exception();
-        }
-      },
-      own_context);
-  for (const std::exception_ptr& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
+  RethrowFirst(ParallelForEachIndex(frames.size(), detect_frame));
 
   result.frames = static_cast<std::int64_t>(frames.size());
   result.keypoint_accuracy = KeypointAccuracy(accuracy_options);
