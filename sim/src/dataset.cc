@@ -192,13 +192,15 @@ MergeFrame MakeMergeFrame(const FrameLabels& labels, std::int64_t k, std::int64_
   return f;
 }
 
-// Consecutive frames [first, first + count) on their way through ForEachUnit: a pack, or 64
-// frames when unpacked.
+// Consecutive frames [first, first + count) on their way through ForEachUnit: a pack, or
+// UnitFrames(1) frames when unpacked.
 struct Unit {
   std::int64_t first = 0, count = 0;
   std::vector<MergeFrame> frames;  // what the merge needs of them (when merging)
   std::exception_ptr error;
 };
+
+std::int64_t UnitFrames(int pack) { return pack > 1 ? pack : 64; }
 
 // The units of [0, num_frames) through `make`, in parallel with a few units in flight, then
 // `take`, in frame order. An error in `make` is raised when its unit's turn comes, so the first
@@ -250,7 +252,7 @@ class MergeWriter {
   std::int64_t num_frames() const { return num_frames_; }
   int pack() const { return pack_; }
   bool coco() const { return formats_.coco; }
-  std::int64_t unit_frames() const { return pack_ > 1 ? pack_ : 64; }
+  std::int64_t unit_frames() const { return UnitFrames(pack_); }
 
   // The unit's frames (u.frames, moved out), in frame order.
   void Add(Unit& u);
@@ -598,7 +600,7 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
     if (packed && !frames.empty()) write_labels(u.first, texts);
     if (merge) ReadFrames(o.out, *merge, made, u);
   };
-  ForEachUnit(o.num_frames, packed ? o.pack : 64, make, [&](Unit& u) {
+  ForEachUnit(o.num_frames, UnitFrames(o.pack), make, [&](Unit& u) {
     if (merge) merge->Add(u);
   });
   stats.cars_labelled = cars_labelled;
