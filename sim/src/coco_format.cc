@@ -193,7 +193,6 @@ void CocoKeypointsStream::Add(const CocoKeypointsWriter::PreparedImage& image) {
     w.EndObject();
   }
   images_.push_back(image.image);
-  ++num_images_;
   Flush(kFlushBytes);
 }
 
@@ -220,7 +219,6 @@ void CocoKeypointsStream::Finish() {
   w.EndArray();
   w.EndObject();
   Flush(0);
-  images_ = {};
 }
 
 }  // namespace sparksim

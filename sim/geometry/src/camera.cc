@@ -204,7 +204,7 @@ UndistortResult Camera::Undistort(double u, double v) const {
   result.xy = xy;
   result.iterations = it;
   result.residual_px = res;
-  result.valid = res <= kUndistortTolerancePx && xy.norm() < valid_radius_;
+  result.valid = res <= kUndistortTolerancePx && xy.squaredNorm() < valid_r2_;  // as Project
   return result;
 }
 

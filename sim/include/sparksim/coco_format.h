@@ -124,7 +124,7 @@ class CocoKeypointsStream {
   void Add(const CocoKeypointsWriter::PreparedImage& image);
   // The rest of the file. Add or Finish after Finish throws std::logic_error.
   void Finish();
-  std::int64_t num_images() const { return num_images_; }
+  std::int64_t num_images() const { return static_cast<std::int64_t>(images_.size()); }
   std::int64_t num_annotations() const { return next_id_ - 1; }
 
  private:
@@ -133,7 +133,7 @@ class CocoKeypointsStream {
   Sink sink_;
   JsonWriter w_;
   std::vector<CocoKeypointsWriter::Image> images_;
-  std::int64_t num_images_ = 0, next_id_ = 1;
+  std::int64_t next_id_ = 1;
   bool finished_ = false;
 };
 
