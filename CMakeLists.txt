@@ -32,11 +32,30 @@ set(SPARKSIM_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 add_subdirectory(sim/geometry)
 add_subdirectory(detector)
 
+# The layering (docs/architecture.md), checked at every configure: what the detector builds on
+# links none of the simulator's heavy dependencies, geometry writes no JSON, and of sim/ only
+# the harness links the detector.
+include(cmake/SparksimLayering.cmake)
+function(sparksim_check_layering)
+  set(heavy embree OpenImageIO::OpenImageIO assimp::assimp yaml-cpp TBB::tbb)
+  foreach(target sparksim_geometry sparksim_kitti sparksim_detector)
+    sparksim_forbid_links(TARGET ${target} FORBIDDEN ${heavy})
+  endforeach()
+  sparksim_forbid_links(TARGET sparksim_geometry FORBIDDEN nlohmann_json::nlohmann_json)
+  if(TARGET sparksim_dataset)
+    foreach(target sparksim_core sparksim_io sparksim_asset sparksim_scene sparksim_render
+                   sparksim_dataset)
+      sparksim_forbid_links(TARGET ${target} FORBIDDEN sparksim_detector)
+    endforeach()
+  endif()
+endfunction()
+
 if(SPARKSIM_DETECTOR_ONLY)
   include(CTest)
   if(BUILD_TESTING)
     add_subdirectory(tests/detector)
   endif()
+  sparksim_check_layering()
   return()
 endif()
 
@@ -48,8 +67,9 @@ find_package(embree 3 REQUIRED)
 find_package(OpenImageIO REQUIRED)
 find_package(benchmark REQUIRED)
 
-add_subdirectory(sim)
 add_subdirectory(assets)
+add_subdirectory(sim)
+sparksim_check_layering()
 
 include(CTest)
 if(BUILD_TESTING)

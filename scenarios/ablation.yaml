@@ -1,7 +1,7 @@
 # The paper's ablation rows (SPARK, Table) on one synthetic test set: 1000 random frames of
 # scenarios/random_default.yaml, labels only, the paper_like keypoint oracle standing in for
 # the YOLOv11m-960 network. Run: sparksim sweep scenarios/ablation.yaml --out DIR
-# (keys: sim/include/sparksim/ablation.h). The reading is in docs/results.md.
+# (keys: sim/harness/include/sparksim/harness/ablation.h). The reading is in docs/results.md.
 name: ablation
 frames: {random: random_default.yaml, count: 1000, seed: 7}
 rows:

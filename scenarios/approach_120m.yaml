@@ -5,7 +5,7 @@
 # wide, seen from behind. (The 2 m offset matters: from straight behind, the wheel keypoints
 # on the outer faces of the wheels are hidden by the car itself and only 3 keypoints (top
 # camera, rear wing) are visible, too few for PnP; 2 m to the side, 4 to 6 are.)
-# Keys: sim/include/sparksim/scenario.h and docs/scenarios.md.
+# Keys: sim/scene/include/sparksim/scene/scenario.h and docs/scenarios.md.
 name: approach_120m
 description: >-
   Opponent ahead on the straight, 2 m to the left; the ego closes from 120 m to 8 m at

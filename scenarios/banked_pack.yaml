@@ -7,7 +7,7 @@
 # the ego included, stands on the banked surface, so the ground plane is tilted by 10 deg in
 # the world and the cars further round the turn are yawed towards the left. Tests PnP and
 # ground-plane assumptions on banking and several cars in one frame. Keys:
-# sim/include/sparksim/scenario.h and docs/scenarios.md.
+# sim/scene/include/sparksim/scene/scenario.h and docs/scenarios.md.
 name: banked_pack
 description: >-
   Four opponents around the ego in the banked turn of the oval: ahead left and right at 10

@@ -5,7 +5,7 @@
 # mostly hidden behind the first and then the second (1 to 3 keypoints visible). Tests
 # keypoints occluded by other cars (occluder car:<id>), associating keypoints with the right
 # car, and not reporting a pose for a car with too few visible keypoints. Keys:
-# sim/include/sparksim/scenario.h and docs/scenarios.md.
+# sim/scene/include/sparksim/scene/scenario.h and docs/scenarios.md.
 name: car_train
 description: >-
   Three opponents in line 20, 35 and 50 m ahead, slightly offset laterally, hiding each

@@ -3,7 +3,7 @@
 # on a racing line (outside, apex, outside) with track-relative yaw 0, so its heading turns
 # through 180 deg while the ego, still braking, follows into the corner. Tests orientation
 # estimation through rear, rear-three-quarter and side views, and the inside wall of the
-# hairpin hiding the opponent on the exit. Keys: sim/include/sparksim/scenario.h and
+# hairpin hiding the opponent on the exit. Keys: sim/scene/include/sparksim/scene/scenario.h and
 # docs/scenarios.md.
 name: hairpin_turn
 description: >-

@@ -3,7 +3,7 @@
 # to 6 m (centre to centre) in 2.4 s: the range where assets/models/spark_tiny.onnx (input
 # 512 x 288) sees the car at 40 to 200 px and is expected to work. A broken decoder, letterbox
 # or channel order, or a model that no longer finds cars, fails this scenario in CI
-# (scenario_run_network_near). Keys: sim/include/sparksim/scenario.h and docs/scenarios.md.
+# (scenario_run_network_near). Keys: sim/scene/include/sparksim/scene/scenario.h and docs/scenarios.md.
 name: network_near
 description: >-
   The trained keypoint network on rendered frames: opponent ahead 2.5 m to the left, closing

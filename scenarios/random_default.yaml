@@ -1,5 +1,5 @@
 # Default randomised dataset: `sparksim dataset --random scenarios/random_default.yaml`.
-# Keys, units and the sampling are documented in sim/include/sparksim/random_frames.h.
+# Keys, units and the sampling are documented in sim/scene/include/sparksim/scene/random_frames.h.
 #
 # Frame k of seed S is a pure function of (this file, S, k): the same frames come out whatever
 # the shard, the thread count or the order. Each frame picks a scene by weight, puts the ego

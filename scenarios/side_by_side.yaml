@@ -4,7 +4,7 @@
 # ahead to 15 m while it moves across to 3 m left of the ego, its heading up to 4 deg off the
 # track direction (more than its sideways speed alone would give: the point is the yaw
 # estimate). Tests truncated cars at the left image edge, large side-on views at close range
-# and yaw estimation for small heading offsets. Keys: sim/include/sparksim/scenario.h and
+# and yaw estimation for small heading offsets. Keys: sim/scene/include/sparksim/scene/scenario.h and
 # docs/scenarios.md.
 name: side_by_side
 description: >-

@@ -3,7 +3,7 @@
 # Every cell is one opponent on the straight of Yas Marina, 2 m to the left of the ego's line,
 # rendered at 1920 x 1080 (one render per repeat, anti-aliasing seeds differ) and run through
 # assets/models/spark_tiny.onnx, its visibility filter and SQPnP. Keys:
-# sim/include/sparksim/sweep.h. Results: docs/results.md.
+# sim/harness/include/sparksim/harness/sweep.h. Results: docs/results.md.
 name: network_range_heading
 scene: ../scenes/yas_marina_straight.yaml
 camera: ../assets/cameras/eav24_front_left.yaml

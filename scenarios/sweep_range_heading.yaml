@@ -1,4 +1,4 @@
-# A sweep (not a scenario; keys: sim/include/sparksim/sweep.h): pose errors of exact and noisy
+# A sweep (not a scenario; keys: sim/harness/include/sparksim/harness/sweep.h): pose errors of exact and noisy
 # keypoints over range 5-120 m and every heading, the opponent 2 m left of the ego's line on
 # the Yas Marina straight. `sparksim sweep scenarios/sweep_range_heading.yaml --out DIR`.
 name: range_heading

@@ -7,7 +7,7 @@
 # when the ego has come round far enough and the opponent pulls away on the exit.
 # Tests that fully hidden frames yield no detection (and no false pose), partly hidden and
 # truncated cars, and that the detector picks the car up again. Keys:
-# sim/include/sparksim/scenario.h and docs/scenarios.md.
+# sim/scene/include/sparksim/scene/scenario.h and docs/scenarios.md.
 name: wall_occlusion
 description: >-
   The opponent 50 m ahead disappears behind the inside wall of the first left-hander of the

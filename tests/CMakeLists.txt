@@ -1,47 +1,48 @@
 # Unit tests (GoogleTest) and end-to-end tests of the sparksim binary (CTest).
 include(GoogleTest)
 
+# The unit tests mirror the libraries of sim/: tests/<library>/ tests sim/<library>/.
 add_executable(sparksim_tests
-  camera_test.cc
-  convex_hull_test.cc
-  coco_format_test.cc
-  dataset_test.cc
-  detector_pipeline_test.cc
-  file_util_test.cc
-  yaml_reader_test.cc
-  asset_test.cc
-  eav24_generator_test.cc
-  image_io_test.cc
-  kitti_format_test.cc
-  labeler_test.cc
-  labels_json_test.cc
-  shortest_double_test.cc
-  random_frames_test.cc
-  render_label_consistency_test.cc
-  renderer_test.cc
-  scenario_test.cc
-  scene_export_test.cc
-  sweep_test.cc
-  track_test.cc
-  world_test.cc
-  yolo_format_test.cc
+  core/file_util_test.cc
+  core/shortest_double_test.cc
+  core/yaml_reader_test.cc
+  geometry/camera_test.cc
+  geometry/convex_hull_test.cc
+  io/coco_format_test.cc
+  io/image_io_test.cc
+  io/kitti_format_test.cc
+  io/labels_json_test.cc
+  io/yolo_format_test.cc
+  asset/asset_test.cc
+  asset/eav24_generator_test.cc
+  scene/random_frames_test.cc
+  scene/scenario_test.cc
+  scene/track_test.cc
+  render/labeler_test.cc
+  render/render_label_consistency_test.cc
+  render/renderer_test.cc
+  render/scene_export_test.cc
+  render/world_test.cc
+  dataset/dataset_test.cc
+  harness/detector_pipeline_test.cc
+  harness/sweep_test.cc
 )
-target_link_libraries(sparksim_tests PRIVATE sparksim_sim sparksim_assets GTest::gtest_main GTest::gmock
-                                             assimp::assimp)
+target_include_directories(sparksim_tests PRIVATE support)
+target_link_libraries(sparksim_tests PRIVATE sparksim_harness sparksim_eav24_generator
+                                             GTest::gtest_main GTest::gmock assimp::assimp)
 target_compile_definitions(sparksim_tests PRIVATE
-  TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE
   SPARKSIM_SOURCE_DIR="${SPARKSIM_SOURCE_DIR}"
   SPARKSIM_BINARY="$<TARGET_FILE:sparksim>")
 gtest_discover_tests(sparksim_tests DISCOVERY_TIMEOUT 60)
 
 # End-to-end tests of the command-line contract (exit codes and messages).
 set(SPARKSIM_EXE $<TARGET_FILE:sparksim>)
-set(EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/cli_expect.sh)
+set(EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_expect.sh)
 set(CLI_OUT ${CMAKE_BINARY_DIR}/cli_test_out)
 file(MAKE_DIRECTORY ${CLI_OUT})
 
 # scenarios/ also holds a random dataset configuration, sweeps and the ablation: not
-# scenarios (the same rule as ScenarioFilesIn, sim/include/sparksim/scenario_run.h).
+# scenarios (the same rule as ScenarioFilesIn, sim/harness/include/sparksim/harness/scenario_run.h).
 file(GLOB SHIPPED_SCENARIOS ${SPARKSIM_SOURCE_DIR}/scenarios/*.yaml)
 list(FILTER SHIPPED_SCENARIOS EXCLUDE REGEX "/(random[^/]*|[^/]*sweep[^/]*|ablation)\\.yaml$")
 
@@ -111,7 +112,7 @@ add_test(NAME cli_render_arc_radius_below_half_width
 # sparksim dataset: shards + merge equal the unsharded run; SIGKILL + --resume equals an
 # uninterrupted run; a non-empty or differently configured output directory is refused.
 add_test(NAME dataset_shard_merge_resume
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/dataset_shard_resume.sh ${SPARKSIM_EXE}
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/dataset_shard_resume.sh ${SPARKSIM_EXE}
           ${SPARKSIM_SOURCE_DIR} ${CLI_OUT}/dataset_shard_resume)
 set_tests_properties(dataset_shard_merge_resume PROPERTIES TIMEOUT 300)
 # Scenario regression: every shipped scenario passes `sparksim run` (labels only, with the
@@ -141,7 +142,7 @@ add_test(NAME scenario_run_network_fault_channel_order
           --out ${CLI_OUT}/run_network_fault_channel_order)
 set_tests_properties(scenario_run_network_fault_channel_order PROPERTIES TIMEOUT 600)
 add_test(NAME cli_detect
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/detect_cli.sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR}
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/detect_cli.sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR}
           ${CLI_OUT}/detect)
 set_tests_properties(cli_detect PROPERTIES TIMEOUT 300)
 add_test(NAME cli_dataset_bad_format

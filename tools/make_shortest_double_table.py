@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Prints the table of sim/geometry/src/shortest_double.cc: for k in [K_MIN, K_MAX], the
+"""Prints the table of sim/core/src/shortest_double.cc: for k in [K_MIN, K_MAX], the
 126-bit g = floor(10^-k * 2^-r) + 1 with r = flog2pow10(-k) - 125 (so 2^125 <= g < 2^126), as
 g1 = g >> 63 and g0 = g mod 2^63 (Giulietti's Schubfach). Checks the integer logarithms the
 C++ code uses against exact ones over the whole range first."""

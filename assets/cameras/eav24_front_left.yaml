@@ -1,5 +1,5 @@
 # EAV24 front-left camera (Leopard Imaging IMX728 as logged: 1920x1080), as in the public A2RL
-# simulator configuration. Keys are documented in sim/include/sparksim/camera_io.h and
+# simulator configuration. Keys are documented in sim/io/include/sparksim/io/camera_io.h and
 # docs/camera.md.
 name: eav24_front_left
 width: 1920

@@ -19,14 +19,14 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "sparksim/asset.h"
-#include "sparksim/camera_io.h"
+#include "sparksim/asset/asset.h"
 #include "sparksim/detector/onnx_yolo_pose.h"
 #include "sparksim/detector/pnp.h"
 #include "sparksim/detector/sqpnp.h"
-#include "sparksim/detector_config.h"
 #include "sparksim/geometry/random.h"
-#include "sparksim/image_io.h"
+#include "sparksim/harness/detector_config.h"
+#include "sparksim/io/camera_io.h"
+#include "sparksim/io/image_io.h"
 
 namespace sparksim {
 namespace {

@@ -7,9 +7,9 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "sparksim/asset.h"
-#include "sparksim/camera_io.h"
+#include "sparksim/asset/asset.h"
 #include "sparksim/eav24_generator.h"
+#include "sparksim/io/camera_io.h"
 
 namespace sparksim {
 

@@ -13,14 +13,14 @@
 
 #include "bench_detector.h"
 #include "commands.h"
-#include "sparksim/asset.h"
-#include "sparksim/camera_io.h"
-#include "sparksim/dataset.h"
+#include "sparksim/asset/asset.h"
+#include "sparksim/dataset/dataset.h"
 #include "sparksim/geometry/random.h"
-#include "sparksim/labeler.h"
-#include "sparksim/random_frames.h"
-#include "sparksim/stage.h"
-#include "sparksim/sweep.h"
+#include "sparksim/harness/sweep.h"
+#include "sparksim/io/camera_io.h"
+#include "sparksim/render/labeler.h"
+#include "sparksim/render/stage.h"
+#include "sparksim/scene/random_frames.h"
 
 namespace sparksim {
 namespace {

@@ -1,6 +1,7 @@
 // `sparksim dataset`: YOLO-pose, KITTI and COCO datasets from a scripted scenario or a random
 // dataset configuration, sharded and resumable; `sparksim dataset merge` completes a sharded
-// run. The layout is documented in sim/include/sparksim/dataset.h and docs/datasets.md.
+// run. The layout is documented in sim/dataset/include/sparksim/dataset/dataset.h and
+// docs/datasets.md.
 #include <tbb/global_control.h>
 
 #include <chrono>
@@ -9,11 +10,11 @@
 #include <optional>
 
 #include "commands.h"
-#include "sparksim/asset.h"
-#include "sparksim/dataset.h"
-#include "sparksim/error.h"
-#include "sparksim/random_frames.h"
-#include "sparksim/scenario.h"
+#include "sparksim/asset/asset.h"
+#include "sparksim/core/error.h"
+#include "sparksim/dataset/dataset.h"
+#include "sparksim/scene/random_frames.h"
+#include "sparksim/scene/scenario.h"
 
 namespace sparksim {
 namespace {

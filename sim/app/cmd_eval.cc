@@ -14,12 +14,12 @@
 
 #include "commands.h"
 #include "eval_report.h"
+#include "sparksim/core/error.h"
+#include "sparksim/core/file_util.h"
 #include "sparksim/detector/eval_input.h"
 #include "sparksim/detector/evaluation.h"
 #include "sparksim/detector/kitti_io.h"
-#include "sparksim/error.h"
-#include "sparksim/file_util.h"
-#include "sparksim/scenario_run.h"
+#include "sparksim/harness/scenario_run.h"
 
 namespace sparksim {
 namespace {

@@ -6,8 +6,8 @@
 
 #include "commands.h"
 #include "frame_args.h"
-#include "sparksim/error.h"
-#include "sparksim/scene_export.h"
+#include "sparksim/core/error.h"
+#include "sparksim/render/scene_export.h"
 
 namespace sparksim {
 namespace {

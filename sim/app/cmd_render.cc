@@ -7,13 +7,15 @@
 
 #include "commands.h"
 #include "frame_args.h"
-#include "sparksim/camera_io.h"
-#include "sparksim/dataset.h"
-#include "sparksim/error.h"
-#include "sparksim/file_util.h"
-#include "sparksim/labeler.h"
-#include "sparksim/overlay.h"
-#include "sparksim/stage.h"
+#include "sparksim/core/error.h"
+#include "sparksim/core/file_util.h"
+#include "sparksim/dataset/dataset.h"
+#include "sparksim/io/camera_io.h"
+#include "sparksim/io/image_io.h"
+#include "sparksim/io/labels_json.h"
+#include "sparksim/io/overlay.h"
+#include "sparksim/render/labeler.h"
+#include "sparksim/render/stage.h"
 
 namespace sparksim {
 namespace {

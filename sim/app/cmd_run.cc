@@ -8,8 +8,8 @@
 
 #include "commands.h"
 #include "detector_args.h"
-#include "sparksim/file_util.h"
-#include "sparksim/scenario_run.h"
+#include "sparksim/core/file_util.h"
+#include "sparksim/harness/scenario_run.h"
 
 namespace sparksim {
 namespace {

@@ -8,10 +8,10 @@
 #include <memory>
 
 #include "commands.h"
-#include "sparksim/ablation.h"
-#include "sparksim/error.h"
-#include "sparksim/file_util.h"
-#include "sparksim/sweep.h"
+#include "sparksim/core/error.h"
+#include "sparksim/core/file_util.h"
+#include "sparksim/harness/ablation.h"
+#include "sparksim/harness/sweep.h"
 
 namespace sparksim {
 namespace {
@@ -75,7 +75,8 @@ void RegisterSweepCommand(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<SweepArgs>();
   CLI::App* cmd = app.add_subcommand(
       "sweep", "Pose errors over a grid of range, heading, noise, t_vis, PnP method, calibration");
-  cmd->add_option("config", a->config, "Sweep YAML (keys: sim/include/sparksim/sweep.h)")
+  cmd->add_option("config", a->config,
+                  "Sweep YAML (keys: sim/harness/include/sparksim/harness/sweep.h)")
       ->required();
   cmd->add_option("--out", a->out, "Output directory")->required();
   cmd->add_option("--asset", a->asset, "Car asset")->capture_default_str();

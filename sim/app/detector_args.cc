@@ -2,8 +2,8 @@
 
 #include <stdexcept>
 
-#include "sparksim/asset.h"
-#include "sparksim/error.h"
+#include "sparksim/asset/asset.h"
+#include "sparksim/core/error.h"
 
 namespace sparksim {
 namespace {

@@ -12,7 +12,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "sparksim/detector_pipeline.h"
+#include "sparksim/harness/detector_pipeline.h"
 
 namespace sparksim {
 

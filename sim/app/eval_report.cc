@@ -4,8 +4,8 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "sparksim/file_util.h"
-#include "sparksim/scenario_run.h"
+#include "sparksim/core/file_util.h"
+#include "sparksim/harness/scenario_run.h"
 
 namespace sparksim {
 

@@ -9,9 +9,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "sparksim/error.h"
-#include "sparksim/random_frames.h"
-#include "sparksim/scenario.h"
+#include "sparksim/core/error.h"
+#include "sparksim/scene/random_frames.h"
+#include "sparksim/scene/scenario.h"
 
 namespace sparksim {
 namespace {

@@ -19,8 +19,8 @@
 
 #include <CLI/CLI.hpp>
 
-#include "sparksim/frame_plan.h"
-#include "sparksim/stage.h"
+#include "sparksim/render/stage.h"
+#include "sparksim/scene/frame_plan.h"
 
 namespace sparksim {
 

@@ -6,7 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.h"
-#include "sparksim/error.h"
+#include "sparksim/core/error.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"sparksim: synthetic data and simulation harness for SPARK 3D pose estimation"};

@@ -112,7 +112,7 @@ def main():
     sidecar = os.path.splitext(args.out)[0] + ".yaml"
     with open(sidecar + ".tmp", "w") as f:
         f.write(f"# {os.path.basename(args.out)}: its input and thresholds, read by sparksim "
-                "beside the model\n# (sim/include/sparksim/detector_config.h). Written by "
+                "beside the model\n# (sim/harness/include/sparksim/harness/detector_config.h). Written by "
                 "tools/train_keypoints/export.py;\n# the thresholds were chosen on the "
                 "validation split (tools/train_keypoints/README.md).\n")
         f.write(f"input_width: {args.width}\ninput_height: {args.height}\n"

@@ -13,7 +13,7 @@
 
 #include <Eigen/Core>
 
-#include "sparksim/asset.h"
+#include "sparksim/asset/asset.h"
 
 namespace sparksim {
 

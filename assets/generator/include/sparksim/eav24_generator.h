@@ -8,7 +8,7 @@
 #include <array>
 #include <string>
 
-#include "sparksim/asset.h"
+#include "sparksim/asset/asset.h"
 
 namespace sparksim {
 

@@ -86,12 +86,4 @@ std::array<Eigen::Vector3d, 8> BoxCorners(double length, double width, double he
 // KITTI occluded level from the occlusion fraction: < 0.05 -> 0, < 0.5 -> 1, else 2.
 int KittiOccludedLevel(double occlusion);
 
-// labels.json text (full double precision) and back. kIndented is nlohmann's dump(1) layout
-// (the per-frame files); kOneLine its dump() layout, no line break (a line of a JSON Lines
-// pack). FrameLabelsFromJson reads either and throws std::invalid_argument naming the key on
-// malformed input.
-enum class JsonLayout { kIndented, kOneLine };
-std::string FrameLabelsToJson(const FrameLabels& labels, JsonLayout layout = JsonLayout::kIndented);
-FrameLabels FrameLabelsFromJson(const std::string& text);
-
 }  // namespace sparksim

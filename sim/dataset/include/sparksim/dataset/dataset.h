@@ -1,0 +1,132 @@
+// Dataset generation: the frames of a FrameSource (a scripted scenario or a random dataset
+// configuration) labelled, rendered, and written as YOLO-pose, KITTI and COCO datasets beside
+// the per-frame labels.json they all derive from. Sharded (`--shard i/N` writes exactly the
+// frames the unsharded run would give shard i) and resumable (every file is written under a
+// temporary name and renamed; a frame is complete once its labels.json exists, which is
+// written last).
+//
+// Layout of the output directory (NNNNNN: the frame index, zero-padded to 6 digits or more):
+//   dataset.json                      the run's configuration; resumed runs and shards must match
+//   gt/NNNNNN.json                    labels.json of the camera image (distortion included);
+//                                     written last: the frame's completion mark
+//   gt/PPPPPP.jsonl                   with --pack N > 1 instead: the labels.json of frames
+//                                     PPPPPP .. PPPPPP + N - 1, one per line (nlohmann's dump()
+//                                     layout); written last: the pack's completion mark
+//   images/{split}/NNNNNN.jpg         the camera image                       (yolo, coco)
+//   labels/{split}/NNNNNN.txt         YOLO-pose labels                        (yolo)
+//   overlays/{split}/NNNNNN.jpg       the image with its labels drawn         (--overlay)
+//   kitti/image_2/NNNNNN.png          the rectified (pinhole) image, optionally cropped (kitti)
+//   kitti/label_2/NNNNNN.txt, kitti/calib/NNNNNN.txt
+//   kitti/gt/NNNNNN.json              labels.json of the rectified camera     (kitti; packed
+//                                     as kitti/gt/PPPPPP.jsonl with --pack)
+// and, once every frame is complete (an unsharded run writes them as its frames complete, in
+// frame order, under temporary names renamed at its end; MergeDataset reads the frames back):
+//   manifest.json                     configuration, seed, versions, per-frame records
+//   splits/{split}.txt                frame names per split
+//   data.yaml                         Ultralytics dataset file                (yolo)
+//   annotations/keypoints_{split}.json  COCO keypoints                        (coco)
+//   kitti/ImageSets/{split}.txt                                               (kitti)
+// Splits that have no frame get no files.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "sparksim/io/kitti_format.h"
+#include "sparksim/render/renderer.h"
+#include "sparksim/scene/frame_plan.h"
+
+namespace sparksim {
+
+struct DatasetFormats {
+  bool yolo = false;
+  bool kitti = false;
+  bool coco = false;
+};
+
+// "yolo,kitti,coco" (any subset, comma separated) -> formats; std::invalid_argument otherwise.
+DatasetFormats ParseDatasetFormats(const std::string& text);
+
+struct Shard {
+  int index = 0;  // 0 .. count - 1
+  int count = 1;
+  // Frame k belongs to shard k mod count (interleaved, so shards get equal work); with packs
+  // of `pack` frames, pack p = k / pack belongs to shard p mod count.
+  bool Owns(std::int64_t frame, int pack = 1) const { return (frame / pack) % count == index; }
+};
+
+// "i/N" -> Shard; std::invalid_argument otherwise.
+Shard ParseShard(const std::string& text);
+
+enum class ExistingOutput {
+  kRefuse,  // a non-empty output directory is an error (other shards' files excepted)
+  kResume,  // keep complete frames, redo the others
+  kForce,   // delete the directory's contents first
+};
+
+struct DatasetOptions {
+  std::string out;                // output directory
+  std::int64_t num_frames = 0;    // frames 0 .. num_frames - 1 (> 0)
+  std::uint64_t seed = 0;         // the source's draws and the anti-aliasing jitter
+  DatasetFormats formats;         // at least one
+  bool labels_only = false;       // labels and label files only, no images
+  bool overlay = false;           // overlays/ with the labels drawn
+  int jpeg_quality = 95;          // images/ and overlays/
+  double resolution_scale = 1.0;  // scales the camera's image size and intrinsics
+  KittiOptions kitti;             // rectified camera, crop, 2D box source
+  RenderOptions render;           // spp, edge_spp, adaptive, shadows (seed, exposure and
+                                  // supersample_boxes are set per frame)
+  int pack = 1;  // frames per labels file: 1 writes gt/NNNNNN.json per frame, N > 1 writes
+                 // gt/PPPPPP.jsonl per N frames (for labels-only runs of many frames: a file
+                 // per frame costs more than labelling it); at most 100,000
+  Shard shard;
+  ExistingOutput existing = ExistingOutput::kRefuse;
+  int threads = 0;  // worker threads, 0: all cores
+
+  void Check() const;  // std::invalid_argument naming the option
+};
+
+struct DatasetRunStats {
+  std::int64_t frames_written = 0;  // by this run
+  std::int64_t frames_skipped = 0;  // already complete (resume)
+  std::int64_t cars_labelled = 0;   // cars in view in the frames written
+  bool finalized = false;           // manifest and split files written
+};
+
+// Generates the frames of this shard. `source_file` is recorded in the manifest. Throws
+// InputError (exit code 2) for an output directory that is not empty (see ExistingOutput),
+// holds another configuration, or a source frame that cannot be placed.
+DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_file,
+                           const std::string& asset_path, const DatasetOptions& options);
+
+// Writes manifest.json and the split, data.yaml, COCO and ImageSets files of a complete
+// output directory (all shards done). Returns the number of frames; throws InputError naming
+// the first missing frame when some are incomplete.
+std::int64_t MergeDataset(const std::string& out);
+
+// The zero-padded frame name (at least 6 digits; more when num_frames needs them).
+std::string FrameName(std::int64_t frame, std::int64_t num_frames);
+
+// Where frame `frame`'s labels are, relative to the output directory: `dir`/NNNNNN.json
+// (line 0: the whole file), or with packs `dir`/PPPPPP.jsonl and the frame's 1-based line.
+struct LabelsLocation {
+  std::string file;
+  int line = 0;
+};
+LabelsLocation FrameLabelsLocation(std::int64_t frame, std::int64_t num_frames, int pack,
+                                   const std::string& dir = "gt");
+
+// The anti-aliasing jitter seed of frame `frame` (datasets and `sparksim render` alike, so a
+// rendered frame equals its dataset image).
+std::uint64_t FrameRenderSeed(std::uint64_t seed, std::int64_t frame);
+
+// The metadata (ImageDescription) of a frame's images: scene, seed, frame, camera intrinsics
+// as JSON text; datasets and `sparksim render` alike.
+std::string FrameImageDescription(const std::string& scene, std::uint64_t seed, std::int64_t frame,
+                                  const CameraIntrinsics& camera);
+
+// The camera scaled by `scale` (image size and intrinsics; pixel-centre convention kept).
+CameraIntrinsics ScaleIntrinsics(const CameraIntrinsics& camera, double scale);
+
+}  // namespace sparksim

@@ -1,0 +1,96 @@
+// Scenario regression (`sparksim run`): a scripted scenario's frames are labelled (and
+// rendered unless labels-only), the detector runs over them, the evaluator scores the
+// detections against the labels, and the scenario's `expect:` block is checked.
+//
+//   OUT/frames/        the frames, as `sparksim dataset` writes them (gt/, images/ unless
+//                      labels-only; YOLO labels)
+//   OUT/detect/        the detections, as `sparksim detect` writes them
+//   OUT/report.json    metrics overall and per bin, latency, every expectation with its value
+//   OUT/report.md      the same as tables: the paper's Table layout, the range bins, the checks
+//
+// Metrics (sparksim/detector/evaluation.h) over every car in view of every frame. The
+// expectations read: recall = the detection rate at the 2 m match threshold (ground truths
+// matched by a detection within 2 m, greedy by score), ATE and AOE the nuScenes-style errors at
+// 2 m. A range bin [min, max) is scored on the ground truths whose range lies in it and the
+// detections that go with them (SelectFrames: the nearest ground truth within 2 m decides,
+// else the detection's own estimated range). A limit on a bin without ground truth is not checked
+// (reported "n/a"); an ATE or AOE limit fails when no detection matched. report.json and
+// report.md carry the latency (wall-clock timings); everything else in them is a pure function
+// of the scenario, the detector and the seed.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "sparksim/detector/evaluation.h"
+#include "sparksim/detector/keypoint_accuracy.h"
+#include "sparksim/harness/detector_pipeline.h"
+#include "sparksim/render/renderer.h"
+#include "sparksim/scene/scenario.h"
+
+namespace sparksim {
+
+struct ScenarioRunOptions {
+  std::string out;
+  std::string asset = "assets/eav24/eav24.glb";
+  // The detector; when `detector_from_scenario` the scenario's expect.detector replaces
+  // detector.detector (and its oracle preset).
+  DetectorPipelineOptions detector;
+  bool detector_from_scenario = true;
+  bool labels_only = false;       // no images, except for a network detector (it needs them)
+  double resolution_scale = 1.0;  // rendered frames
+  RenderOptions render;
+  std::uint64_t seed = 0;
+  int threads = 0;
+
+  void Check() const;  // std::invalid_argument naming the option
+};
+
+struct ExpectationCheck {
+  std::string what;  // "recall", "ATE", "AOE", "found 2D", "keypoint error"
+  std::string bin;   // "overall" or "20-40 m"
+  double limit = 0.0;
+  double value = 0.0;
+  bool checked = false;  // false: no ground truth in the bin
+  bool passed = true;
+  std::string unit;  // "", "m", "deg", "px"
+  // A lower limit (recall, found 2D) rather than an upper one.
+  bool at_least() const { return what == "recall" || what == "found 2D"; }
+};
+
+struct ScenarioReport {
+  std::string scenario;
+  std::string detector;
+  std::int64_t frames = 0;
+  EvalMetrics overall;
+  std::vector<EvalBin> bins;
+  std::vector<std::pair<RangeLimits, EvalMetrics>> expect_bins;  // the expect: block's bins
+  std::vector<ExpectationCheck> checks;
+  DiscardCounts discarded;
+  KeypointAccuracy keypoints;          // the keypoint source in 2D, by range
+  double keypoint_ms_per_frame = 0.0;  // mean
+  double pnp_us_per_detection = 0.0;   // mean
+  bool passed = true;
+};
+
+// Runs one scenario file. Throws InputError on bad input (exit code 2).
+ScenarioReport RunScenario(const std::string& scenario_path, const ScenarioRunOptions& options);
+
+std::string ScenarioReportJson(const ScenarioReport& report);
+std::string ScenarioReportMarkdown(const ScenarioReport& report);
+// The readable pass/fail table printed by `sparksim run`.
+std::string ScenarioReportTable(const ScenarioReport& report);
+
+// Every EvalMetrics field as JSON (report.json, `sparksim eval`'s metrics.json); angles in
+// radians except median_yaw_error_deg.
+nlohmann::ordered_json EvalMetricsJson(const EvalMetrics& metrics);
+// One bin: its metrics plus dimension, lo and hi (null for an open end).
+nlohmann::ordered_json EvalBinJson(const EvalBin& bin);
+
+// The scenario files of a directory: every *.yaml except random dataset configurations
+// (random_*.yaml) and sweeps (*sweep*.yaml, ablation.yaml), sorted.
+std::vector<std::string> ScenarioFilesIn(const std::string& dir);
+
+}  // namespace sparksim

@@ -1,0 +1,166 @@
+#include "sparksim/harness/ablation.h"
+
+#include <cstdio>
+#include <filesystem>
+
+#include "sparksim/asset/asset.h"
+#include "sparksim/core/error.h"
+#include "sparksim/core/file_util.h"
+#include "sparksim/core/yaml_reader.h"
+#include "sparksim/dataset/dataset.h"
+#include "sparksim/detector/eval_input.h"
+#include "sparksim/harness/detector_pipeline.h"
+#include "sparksim/io/camera_io.h"
+#include "sparksim/scene/random_frames.h"
+
+namespace sparksim {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Row {
+  std::string name;
+  DetectorPipelineOptions options;
+  std::optional<std::array<double, 4>> paper;
+};
+
+std::string F(const char* format, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), format, v);
+  return buf;
+}
+
+}  // namespace
+
+bool IsAblationFile(const std::string& path) {
+  YamlFile file = YamlFile::Load(path);
+  return file.Root().Has("rows");
+}
+
+AblationResult RunAblation(const std::string& path, const std::string& out,
+                           const std::string& asset, int threads) {
+  YamlFile file = YamlFile::Load(path);
+  YamlMap root = file.Root();
+  AblationResult result;
+  result.name = root.Get<std::string>("name", fs::path(path).stem().string());
+  const YamlMap frames = root.Map("frames");
+  const std::string random = ResolveRelativeTo(path, frames.Require<std::string>("random"));
+  const int count = frames.Require<int>("count");
+  frames.Check(count > 0, "count", "must be positive");
+  const std::uint64_t seed = static_cast<std::uint64_t>(frames.Get<int>("seed", 1));
+  const CarAsset car = LoadCarAsset(asset);
+  std::vector<Row> rows;
+  for (const YamlMap& r : root.MapList("rows")) {
+    Row row;
+    row.name = r.Require<std::string>("name");
+    r.Check(!row.name.empty() && row.name.find_first_of("/\\") == std::string::npos &&
+                row.name != "." && row.name != ".." && row.name != "frames",
+            "name", "must be a plain directory name (not 'frames')");
+    for (const Row& earlier : rows) {
+      r.Check(earlier.name != row.name, "name", "'" + row.name + "' is given twice");
+    }
+    DetectorPipelineOptions& o = row.options;
+    try {
+      o.detector =
+          ParseDetectorSpec(r.Get<std::string>("detector", "oracle:paper_like"), "detector");
+      r.Check(o.detector.kind == DetectorSpec::Kind::kOracle, "detector",
+              "ablations run labels only: an oracle detector");
+      o.oracle = LoadOracleOptions(ResolveOraclePreset(o.detector.argument, path));
+    } catch (const InputError& e) {
+      if (e.line() > 0) throw;
+      r.Fail("detector", e.what());
+    }
+    o.pnp.t_vis = r.Get<double>("t_vis", 0.5);
+    r.Check(o.pnp.t_vis >= 0.0 && o.pnp.t_vis <= 1.0, "t_vis", "must be in [0, 1]");
+    const std::string method = r.Get<std::string>("pnp", "sqpnp");
+    const std::optional<PnpMethod> m = ParsePnpMethod(method);
+    r.Check(m.has_value(), "pnp", "'" + method + "' is not sqpnp, epnp, iterative or ransac");
+    o.pnp.method = *m;
+    try {
+      o.pnp.subset = ParseKeypointSubset(r.Get<std::string>("subset", "all"), "subset");
+    } catch (const InputError& e) {
+      r.Fail("subset", e.what());
+    }
+    o.car = CarModelFromAsset(car);
+    if (const std::optional<YamlMap> p = r.OptionalMap("paper")) {
+      row.paper =
+          std::array<double, 4>{p->Require<double>("kitti_ap"), p->Require<double>("nuscenes_ap"),
+                                p->Require<double>("ate_m"), p->Require<double>("aoe_rad")};
+    }
+    rows.push_back(row);
+  }
+  root.Check(!rows.empty(), "rows", "needs at least one row");
+  file.Finish();
+
+  RandomFramesLoadOptions load;
+  load.car_length = car.dims.length;
+  load.car_width = car.dims.width;
+  load.car_height = car.dims.height;
+  const std::unique_ptr<RandomFrames> source = LoadRandomFrames(random, load);
+  DatasetOptions d;
+  d.out = (fs::path(out) / "frames").string();
+  d.num_frames = count;
+  d.seed = seed;
+  d.formats.yolo = true;
+  d.labels_only = true;
+  d.existing = ExistingOutput::kForce;
+  d.threads = threads;
+  RunDataset(*source, random, asset, d);
+  result.frames = count;
+
+  for (const Row& row : rows) {
+    DetectRunOptions run;
+    run.frames_dir = d.out;
+    run.out = (fs::path(out) / row.name).string();
+    run.threads = threads;
+    run.force = true;
+    run.keep_results = true;
+    const DetectRunResult r = DetectFrames(row.options, run);
+    AblationRowResult out_row;
+    out_row.name = row.name;
+    out_row.detector = row.options.detector.Describe();
+    out_row.metrics = Evaluate(EvalFramesOf(r));
+    out_row.pnp_us_per_detection = r.pnp_us_per_detection();
+    out_row.paper = row.paper;
+    result.rows.push_back(out_row);
+  }
+  WriteTextAtomically((fs::path(out) / "ablation.md").string(), AblationMarkdown(result));
+  WriteTextAtomically((fs::path(out) / "ablation.csv").string(), AblationCsv(result));
+  return result;
+}
+
+std::string AblationMarkdown(const AblationResult& r) {
+  std::string md = "Ablation `" + r.name + "`: " + std::to_string(r.frames) +
+                   " random frames (labels only). Paper values (SPARK, Table, real data) in "
+                   "brackets.\n\n"
+                   "| row | KITTI AP% | nuScenes AP% | ATE m | AOE rad | det. rate | PnP us/det |\n"
+                   "|---|---|---|---|---|---|---|\n";
+  for (const AblationRowResult& row : r.rows) {
+    const EvalMetrics& m = row.metrics;
+    const auto cell = [&](const char* f, double v, int i) {
+      std::string s = F(f, v);
+      if (row.paper) s += " (" + F(f, (*row.paper)[i]) + ")";
+      return s;
+    };
+    md += "| " + row.name + " | " + cell("%.1f", m.kitti_bev_ap_r40, 0) + " | " +
+          cell("%.1f", m.nuscenes_ap, 1) + " | " + cell("%.3f", m.ate_m, 2) + " | " +
+          cell("%.3f", m.aoe_rad, 3) + " | " + F("%.2f", m.detection_rate) + " | " +
+          F("%.1f", row.pnp_us_per_detection) + " |\n";
+  }
+  return md;
+}
+
+std::string AblationCsv(const AblationResult& r) {
+  std::string csv =
+      "row,detector,kitti_bev_ap_r40,nuscenes_ap,ate_m,aoe_rad,detection_rate,pnp_us_per_"
+      "detection\n";
+  for (const AblationRowResult& row : r.rows) {
+    const EvalMetrics& m = row.metrics;
+    csv += row.name + "," + row.detector + "," + F("%.6g", m.kitti_bev_ap_r40) + "," +
+           F("%.6g", m.nuscenes_ap) + "," + F("%.6g", m.ate_m) + "," + F("%.6g", m.aoe_rad) + "," +
+           F("%.6g", m.detection_rate) + "," + F("%.6g", row.pnp_us_per_detection) + "\n";
+  }
+  return csv;
+}
+
+}  // namespace sparksim

@@ -1,0 +1,339 @@
+#include "sparksim/harness/scenario_run.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <numbers>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "sparksim/asset/asset.h"
+#include "sparksim/core/error.h"
+#include "sparksim/core/file_util.h"
+#include "sparksim/dataset/dataset.h"
+#include "sparksim/detector/eval_input.h"
+#include "sparksim/io/camera_io.h"
+
+namespace sparksim {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+std::string Format(const char* format, double value) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), format, value);
+  return buf;
+}
+
+std::string BinName(double lo, double hi) {
+  return Format("%g", lo) + "-" + (std::isinf(hi) ? std::string("inf") : Format("%g", hi)) + " m";
+}
+
+// The frames cut to the range bin [lo, hi) (SelectFrames: detections go with their car).
+std::vector<EvalFrame> RangeSubset(const std::vector<EvalFrame>& frames, double lo, double hi) {
+  return SelectFrames(
+      frames, [&](const EvalGroundTruth& g) { return g.range_m >= lo && g.range_m < hi; },
+      [&](const EvalDetection& d) { return d.range_m >= lo && d.range_m < hi; });
+}
+
+// A bin without ground truth is not checked. ATE and AOE fail when no detection matched (the
+// evaluator's 1.0 then stands for "not measured", not for an error of 1 m or 1 rad).
+void AddChecks(const Limits& limits, const std::string& bin, const EvalMetrics& m,
+               std::vector<ExpectationCheck>& checks) {
+  const bool has_truth = m.num_ground_truth > 0;
+  const bool measured = m.matched > 0;
+  if (limits.min_recall) {
+    checks.push_back({"recall", bin, *limits.min_recall, m.detection_rate, has_truth,
+                      !has_truth || m.detection_rate >= *limits.min_recall, ""});
+  }
+  if (limits.max_ate_m) {
+    checks.push_back({"ATE", bin, *limits.max_ate_m, m.ate_m, has_truth,
+                      !has_truth || (measured && m.ate_m <= *limits.max_ate_m), "m"});
+  }
+  if (limits.max_aoe) {
+    checks.push_back({"AOE", bin, *limits.max_aoe * kDeg, m.aoe_rad * kDeg, has_truth,
+                      !has_truth || (measured && m.aoe_rad <= *limits.max_aoe), "deg"});
+  }
+}
+
+// The keypoint source's 2D limits. A bin without a car in view is not checked; the keypoint
+// error fails when no car was found.
+void AddKeypointChecks(const Limits& limits, const std::string& bin, const KeypointAccuracyBin& k,
+                       std::vector<ExpectationCheck>& checks) {
+  const bool has_truth = k.cars > 0;
+  if (limits.min_found_2d) {
+    checks.push_back({"found 2D", bin, *limits.min_found_2d, k.recall(), has_truth,
+                      !has_truth || k.recall() >= *limits.min_found_2d, ""});
+  }
+  if (limits.max_keypoint_error_px) {
+    const double median = k.ErrorQuantile(0.5);
+    checks.push_back(
+        {"keypoint error", bin, *limits.max_keypoint_error_px, median, has_truth,
+         !has_truth || (std::isfinite(median) && median <= *limits.max_keypoint_error_px), "px"});
+  }
+}
+
+// The keypoint source's accuracy over the cars whose range is in [lo, hi).
+KeypointAccuracyBin KeypointBin(const DetectRunResult& run, double lo, double hi, double t_vis) {
+  KeypointAccuracyOptions o;
+  o.t_vis = t_vis;
+  o.bins = {{lo, hi}};
+  KeypointAccuracy accuracy(o);
+  for (std::size_t i = 0; i < run.labels.size(); ++i) accuracy.Add(run.labels[i], run.keypoints[i]);
+  return accuracy.bins.front();
+}
+
+std::string MetricsRow(const std::string& label, const EvalMetrics& m) {
+  return "| " + label + " | " + std::to_string(m.num_ground_truth) + " | " +
+         Format("%.1f", m.kitti_bev_ap_r40) + " | " + Format("%.1f", m.nuscenes_ap) + " | " +
+         Format("%.3f", m.ate_m) + " | " + Format("%.3f", m.aoe_rad) + " | " +
+         Format("%.2f", m.detection_rate) + " | " + Format("%.3f", m.median_depth_error_m) + " | " +
+         Format("%.3f", m.median_lateral_error_m) + " | " +
+         Format("%.2f", m.median_yaw_error_rad * kDeg) + " |\n";
+}
+
+std::string CheckValue(const ExpectationCheck& c, double v) {
+  return c.unit == "" ? Format("%.3f", v) : Format("%.3f", v) + " " + c.unit;
+}
+
+}  // namespace
+
+void ScenarioRunOptions::Check() const {
+  if (out.empty()) throw std::invalid_argument("--out: required");
+  if (!(resolution_scale > 0.0 && resolution_scale <= 4.0)) {
+    throw std::invalid_argument("--resolution-scale: must be in (0, 4]");
+  }
+  if (threads < 0) throw std::invalid_argument("--threads: must be >= 0");
+}
+
+std::vector<std::string> ScenarioFilesIn(const std::string& dir) {
+  CheckInput(fs::is_directory(dir), dir, 0, "", "not a directory");
+  std::vector<std::string> files;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (e.path().extension() != ".yaml") continue;
+    if (name.rfind("random", 0) == 0 || name.find("sweep") != std::string::npos ||
+        name == "ablation.yaml") {
+      continue;
+    }
+    files.push_back(e.path().string());
+  }
+  std::sort(files.begin(), files.end());
+  CheckInput(!files.empty(), dir, 0, "", "holds no scenario files");
+  return files;
+}
+
+ScenarioReport RunScenario(const std::string& path, const ScenarioRunOptions& options) {
+  try {
+    options.Check();
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    const std::size_t colon = what.find(": ");
+    throw InputError("", 0, what.substr(0, colon), what.substr(colon + 2));
+  }
+  const CarAsset car = LoadCarAsset(options.asset);
+  ScenarioLoadOptions load;
+  load.car_length = car.dims.length;
+  load.car_width = car.dims.width;
+  const std::unique_ptr<Scenario> scenario = LoadScenario(path, load);
+
+  DetectorPipelineOptions detector = options.detector;
+  if (options.detector_from_scenario && scenario->expectations() &&
+      !scenario->expectations()->detector.empty()) {
+    try {
+      detector.detector = ParseDetectorSpec(scenario->expectations()->detector, "expect.detector");
+      if (detector.detector.kind == DetectorSpec::Kind::kOracle) {
+        detector.detector.argument = ResolveOraclePreset(detector.detector.argument, path);
+        detector.oracle = LoadOracleOptions(detector.detector.argument);
+      } else {
+        detector.detector.argument = ResolveRelativeTo(path, detector.detector.argument);
+        detector.network = ResolveNetworkOptions(detector.detector.argument, {}, "expect.detector");
+      }
+    } catch (const InputError& e) {
+      if (e.line() > 0) throw;  // an error inside the oracle file names that file
+      throw InputError(path, scenario->expectations()->line, "expect.detector", e.what());
+    }
+  }
+
+  // 1. The frames.
+  const fs::path out(options.out);
+  DatasetOptions frames;
+  frames.out = (out / "frames").string();
+  frames.num_frames = scenario->num_frames();
+  frames.seed = options.seed;
+  frames.formats.yolo = true;
+  // A network needs the images: its scenarios are rendered even in a labels-only suite.
+  frames.labels_only = options.labels_only && detector.detector.kind != DetectorSpec::Kind::kOnnx;
+  frames.resolution_scale = options.resolution_scale;
+  frames.render = options.render;
+  frames.existing = ExistingOutput::kForce;
+  frames.threads = options.threads;
+  RunDataset(*scenario, path, options.asset, frames);
+
+  // 2. The detections.
+  DetectRunOptions run;
+  run.frames_dir = frames.out;
+  run.out = (out / "detect").string();
+  run.threads = options.threads;
+  run.force = true;
+  run.keep_results = true;
+  const DetectRunResult detections = DetectFrames(detector, run);
+
+  // 3. The scores.
+  const std::vector<EvalFrame> eval = EvalFramesOf(detections);
+  ScenarioReport report;
+  report.scenario = scenario->name();
+  report.detector = detector.detector.Describe();
+  report.frames = scenario->num_frames();
+  report.overall = Evaluate(eval);
+  report.bins = EvaluateBinned(eval);
+  report.discarded = detections.discarded;
+  report.keypoints = detections.keypoint_accuracy;
+  report.keypoint_ms_per_frame = detections.keypoint_ms_per_frame();
+  report.pnp_us_per_detection = detections.pnp_us_per_detection();
+  if (scenario->expectations()) {
+    const Expectations& e = *scenario->expectations();
+    const double t_vis = detector.pnp.t_vis;
+    AddChecks(e.overall, "overall", report.overall, report.checks);
+    AddKeypointChecks(e.overall, "overall", report.keypoints.overall, report.checks);
+    for (const RangeLimits& bin : e.range_bins) {
+      const EvalMetrics m = Evaluate(RangeSubset(eval, bin.min_m, bin.max_m));
+      report.expect_bins.emplace_back(bin, m);
+      const std::string name = BinName(bin.min_m, bin.max_m);
+      AddChecks(bin.limits, name, m, report.checks);
+      AddKeypointChecks(bin.limits, name, KeypointBin(detections, bin.min_m, bin.max_m, t_vis),
+                        report.checks);
+    }
+  }
+  for (const ExpectationCheck& c : report.checks) report.passed = report.passed && c.passed;
+  WriteTextAtomically((out / "report.json").string(), ScenarioReportJson(report));
+  WriteTextAtomically((out / "report.md").string(), ScenarioReportMarkdown(report));
+  return report;
+}
+
+nlohmann::ordered_json EvalMetricsJson(const EvalMetrics& m) {
+  Json j;
+  j["ground_truth"] = m.num_ground_truth;
+  j["detections"] = m.num_detections;
+  j["kitti_bev_ap_r40"] = m.kitti_bev_ap_r40;
+  j["kitti_bev_ap_r40_easy_moderate_hard"] = m.kitti_bev_ap_r40_difficulty;
+  j["nuscenes_ap"] = m.nuscenes_ap;
+  j["nuscenes_ap_0.5_1_2_4m"] = m.nuscenes_ap_per_threshold;
+  j["ate_m"] = m.ate_m;
+  j["aoe_rad"] = m.aoe_rad;
+  j["detection_rate"] = m.detection_rate;
+  j["matched"] = m.matched;
+  j["median_depth_error_m"] = m.median_depth_error_m;
+  j["median_lateral_error_m"] = m.median_lateral_error_m;
+  j["median_yaw_error_deg"] = m.median_yaw_error_rad * kDeg;
+  return j;
+}
+
+nlohmann::ordered_json EvalBinJson(const EvalBin& b) {
+  Json o = EvalMetricsJson(b.metrics);
+  o["dimension"] = b.dimension;
+  o["lo"] = b.lo;
+  o["hi"] = std::isinf(b.hi) ? Json(nullptr) : Json(b.hi);
+  return o;
+}
+
+std::string ScenarioReportJson(const ScenarioReport& r) {
+  Json j;
+  j["scenario"] = r.scenario;
+  j["detector"] = r.detector;
+  j["frames"] = r.frames;
+  j["passed"] = r.passed;
+  j["overall"] = EvalMetricsJson(r.overall);
+  j["latency"] = {{"keypoints_ms_per_frame", r.keypoint_ms_per_frame},
+                  {"pnp_us_per_detection", r.pnp_us_per_detection}};
+  j["discarded"] = Json::parse(DiscardCountsToJson(r.discarded));
+  j["keypoints"] = Json::parse(r.keypoints.ToJson());
+  Json bins = Json::array();
+  for (const EvalBin& b : r.bins) bins.push_back(EvalBinJson(b));
+  j["bins"] = bins;
+  Json checks = Json::array();
+  for (const ExpectationCheck& c : r.checks) {
+    checks.push_back({{"what", c.what},
+                      {"bin", c.bin},
+                      {"limit", c.limit},
+                      {"value", c.value},
+                      {"unit", c.unit},
+                      {"checked", c.checked},
+                      {"passed", c.passed}});
+  }
+  j["expectations"] = checks;
+  return j.dump(1) + "\n";
+}
+
+std::string ScenarioReportMarkdown(const ScenarioReport& r) {
+  std::ostringstream md;
+  md << "# " << r.scenario << ": " << (r.passed ? "passed" : "FAILED") << "\n\n";
+  md << r.frames << " frames, detector `" << r.detector << "`.\n\n";
+  md << "| Algorithm | KITTI AP% | nuScenes AP% | ATE | AOE | Latency (ms) |\n";
+  md << "|---|---|---|---|---|---|\n";
+  md << "| " << r.detector << " | " << Format("%.1f", r.overall.kitti_bev_ap_r40) << " | "
+     << Format("%.1f", r.overall.nuscenes_ap) << " | " << Format("%.3f", r.overall.ate_m) << " | "
+     << Format("%.3f", r.overall.aoe_rad) << " | "
+     << Format("%.3f", r.keypoint_ms_per_frame) + " + " +
+            Format("%.3f", r.pnp_us_per_detection / 1e3)
+     << " |\n\n";
+  md << "KITTI AP: BEV AP R40 at IoU 0.7, no difficulty filter (easy / moderate / hard: "
+     << Format("%.1f", r.overall.kitti_bev_ap_r40_difficulty[0]) << " / "
+     << Format("%.1f", r.overall.kitti_bev_ap_r40_difficulty[1]) << " / "
+     << Format("%.1f", r.overall.kitti_bev_ap_r40_difficulty[2])
+     << "). nuScenes AP: mean over 0.5, 1, 2, 4 m; ATE (m) and AOE (rad) at 2 m. Latency: "
+        "keypoints per frame + PnP per detection.\n\n";
+  const std::string header =
+      "| bin | GT | KITTI AP% | nuScenes AP% | ATE m | AOE rad | det. rate | depth err m | "
+      "lateral err m | yaw err deg |\n|---|---|---|---|---|---|---|---|---|---|\n";
+  md << "## By range\n\n" << header;
+  for (const EvalBin& b : r.bins) {
+    if (b.dimension == "range_m") md << MetricsRow(BinName(b.lo, b.hi), b.metrics);
+  }
+  md << "\n## By relative heading\n\n" << header;
+  for (const EvalBin& b : r.bins) {
+    if (b.dimension == "heading_deg") {
+      md << MetricsRow(Format("%g", b.lo) + "-" + Format("%g", b.hi) + " deg", b.metrics);
+    }
+  }
+  md << "\n## The keypoint source in 2D, by range\n" << r.keypoints.ToMarkdown();
+  md << "\n## By visible keypoints\n\n" << header;
+  for (const EvalBin& b : r.bins) {
+    if (b.dimension == "visible_keypoints") md << MetricsRow(Format("%g", b.lo), b.metrics);
+  }
+  if (!r.checks.empty()) {
+    md << "\n## Expectations\n\n| check | bin | limit | value | result |\n|---|---|---|---|---|\n";
+    for (const ExpectationCheck& c : r.checks) {
+      md << "| " << c.what << " | " << c.bin << " | " << (c.at_least() ? ">= " : "<= ")
+         << CheckValue(c, c.limit) << " | " << (c.checked ? CheckValue(c, c.value) : "n/a") << " | "
+         << (c.checked ? (c.passed ? "pass" : "**FAIL**") : "not checked") << " |\n";
+    }
+  }
+  return md.str();
+}
+
+std::string ScenarioReportTable(const ScenarioReport& r) {
+  std::ostringstream t;
+  t << r.scenario << " (" << r.frames << " frames, " << r.detector << "): KITTI AP "
+    << Format("%.1f", r.overall.kitti_bev_ap_r40) << ", nuScenes AP "
+    << Format("%.1f", r.overall.nuscenes_ap) << ", ATE " << Format("%.3f", r.overall.ate_m)
+    << " m, AOE " << Format("%.4f", r.overall.aoe_rad) << " rad, recall "
+    << Format("%.3f", r.overall.detection_rate) << "\n";
+  for (const ExpectationCheck& c : r.checks) {
+    char line[160];
+    std::snprintf(line, sizeof(line), "  %-4s  %-14s %-10s %s %-12s %-12s\n",
+                  c.checked ? (c.passed ? "ok" : "FAIL") : "--", c.what.c_str(), c.bin.c_str(),
+                  c.at_least() ? ">=" : "<=", CheckValue(c, c.limit).c_str(),
+                  c.checked ? CheckValue(c, c.value).c_str() : "n/a");
+    t << line;
+  }
+  t << "  => " << (r.passed ? "passed" : "FAILED") << "\n";
+  return t.str();
+}
+
+}  // namespace sparksim

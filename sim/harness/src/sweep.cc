@@ -1,0 +1,323 @@
+#include "sparksim/harness/sweep.h"
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <numbers>
+#include <optional>
+
+#include "sparksim/asset/asset.h"
+#include "sparksim/core/error.h"
+#include "sparksim/core/file_util.h"
+#include "sparksim/core/yaml_reader.h"
+#include "sparksim/detector/keypoint_accuracy.h"
+#include "sparksim/geometry/random.h"
+#include "sparksim/harness/detector_config.h"
+#include "sparksim/io/camera_io.h"
+#include "sparksim/render/labeler.h"
+#include "sparksim/render/stage.h"
+
+namespace sparksim {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::vector<double> Axis(const YamlMap& map, const std::string& key,
+                         const std::vector<double>& default_value) {
+  if (!map.Has(key)) return default_value;
+  if (map.IsMap(key)) {
+    const YamlMap a = map.Map(key);
+    const double from = a.Require<double>("from"), to = a.Require<double>("to");
+    const double step = a.Require<double>("step");
+    a.Check(step > 0.0 && std::isfinite(step), "step", "must be positive");
+    a.Check(to >= from, "to", "must be >= from");
+    a.Check((to - from) / step <= 1e5, "step", "too many values (at most 100000)");
+    std::vector<double> values;
+    for (int i = 0;; ++i) {
+      const double v = from + i * step;
+      if (v > to + 1e-9) break;
+      values.push_back(v);
+    }
+    return values;
+  }
+  const std::vector<double> values = map.Get<std::vector<double>>(key, {});
+  map.Check(!values.empty(), key, "needs at least one value");
+  for (double v : values) map.Check(std::isfinite(v), key, "values must be finite");
+  return values;
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const double pos = p * (v.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(pos);
+  if (i + 1 >= v.size()) return v.back();
+  return v[i] + (pos - i) * (v[i + 1] - v[i]);
+}
+
+struct Variant {
+  double noise_px, t_vis, focal_error, distortion_error;
+  PnpMethod pnp;
+};
+
+std::string Number(double v) {
+  if (std::isnan(v)) return "";
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.9g", v);
+  return buf;
+}
+
+}  // namespace
+
+SweepConfig LoadSweep(const std::string& path) {
+  YamlFile file = YamlFile::Load(path);
+  YamlMap root = file.Root();
+  SweepConfig c;
+  c.name = root.Get<std::string>("name", std::filesystem::path(path).stem().string());
+  c.scene_path = ResolveRelativeTo(path, root.Require<std::string>("scene"));
+  if (const std::optional<YamlMap> ego = root.OptionalMap("ego")) {
+    c.ego_s = ego->Get<double>("s", c.ego_s);
+    c.ego_d = ego->Get<double>("d", c.ego_d);
+  }
+  c.range_m = Axis(root, "range_m", [] {
+    std::vector<double> r;
+    for (int i = 1; i <= 24; ++i) r.push_back(5.0 * i);
+    return r;
+  }());
+  for (double r : c.range_m) root.Check(r > 0.0, "range_m", "ranges must be positive");
+  c.heading_deg = Axis(root, "heading_deg", [] {
+    std::vector<double> h;
+    for (int i = 0; i < 24; ++i) h.push_back(15.0 * i);
+    return h;
+  }());
+  c.lateral_m = Axis(root, "lateral_m", {2.0});
+  const std::string detector = root.Get<std::string>("detector", "exact");
+  try {
+    if (detector.rfind("onnx:", 0) == 0) {
+      c.network = ResolveRelativeTo(path, ParseDetectorSpec(detector, "detector").argument);
+      c.network_options = ResolveNetworkOptions(c.network, {}, "detector");
+      c.render.spp = root.Get<int>("spp", c.render.spp);
+      c.render.edge_spp = root.Get<int>("edge_spp", c.render.edge_spp);
+      try {
+        c.render.Check();
+      } catch (const std::invalid_argument& e) {
+        root.Fail("edge_spp", e.what());
+      }
+    } else {
+      c.base = LoadOracleOptions(ResolveOraclePreset(detector, path));
+    }
+  } catch (const InputError& e) {
+    if (e.line() > 0) throw;  // an error inside the oracle file names that file
+    root.Fail("detector", e.what());
+  }
+  root.Check(c.network.empty() || !root.Has("noise_px"), "noise_px",
+             "a network makes its own keypoint errors: noise_px is for an oracle detector");
+  c.noise_px = Axis(root, "noise_px", {});
+  for (double n : c.noise_px) root.Check(n >= 0.0, "noise_px", "noise must be >= 0");
+  c.t_vis = Axis(root, "t_vis", {0.5});
+  for (double t : c.t_vis) root.Check(t >= 0.0 && t <= 1.0, "t_vis", "must be in [0, 1]");
+  for (const std::string& m : root.Get<std::vector<std::string>>("pnp", {"sqpnp"})) {
+    const std::optional<PnpMethod> method = ParsePnpMethod(m);
+    root.Check(method.has_value(), "pnp", "'" + m + "' is not sqpnp, epnp, iterative or ransac");
+    c.pnp.push_back(*method);
+  }
+  root.Check(!c.pnp.empty(), "pnp", "needs at least one method");
+  c.focal_error = Axis(root, "focal_error", {0.0});
+  c.distortion_error = Axis(root, "distortion_error", {0.0});
+  for (double e : c.focal_error)
+    root.Check(e > -0.5 && e < 0.5, "focal_error", "must be in (-0.5, 0.5)");
+  c.repeats = root.Get<int>("repeats", c.repeats);
+  root.Check(c.repeats >= 1 && c.repeats <= 100000, "repeats", "must be in [1, 100000]");
+  c.seed = static_cast<std::uint64_t>(root.Get<int>("seed", 1));
+  c.camera = ParseCameraRig(root, "camera");
+  file.Finish();
+  return c;
+}
+
+SweepResult RunSweep(const SweepConfig& c, const SweepOptions& options) {
+  const CameraConfig& camera = c.camera;
+  const CarAsset car = LoadCarAsset(options.asset);
+  const CarModel model = CarModelFromAsset(car);
+  const Scene scene = LoadScene(c.scene_path);
+  const Camera cam(camera.intrinsics);
+
+  std::vector<Variant> variants;
+  const std::vector<double> noises =
+      c.noise_px.empty() ? std::vector<double>{c.base.pixel_sigma_px} : c.noise_px;
+  for (double noise : noises)
+    for (double t_vis : c.t_vis)
+      for (PnpMethod pnp : c.pnp)
+        for (double f : c.focal_error)
+          for (double k : c.distortion_error) variants.push_back({noise, t_vis, f, k, pnp});
+  std::vector<OracleKeypoints> oracles;
+  std::vector<PnpEstimator> estimators;
+  for (const Variant& v : variants) {
+    OracleOptions o = c.base;
+    o.pixel_sigma_px = v.noise_px;
+    oracles.emplace_back(o);
+    CameraIntrinsics believed = camera.intrinsics;
+    believed.fx *= 1.0 + v.focal_error;
+    believed.fy *= 1.0 + v.focal_error;
+    for (std::size_t i = 0; i < believed.dist.size(); ++i) {
+      if (i == 0 || i == 1 || i == 4) believed.dist[i] *= 1.0 + v.distortion_error;
+    }
+    PnpOptions p;
+    p.method = v.pnp;
+    p.t_vis = v.t_vis;
+    estimators.emplace_back(believed, camera.vehicle_from_cam, model, p);
+  }
+
+  struct Geometry {
+    double range, heading, lateral;
+  };
+  std::vector<Geometry> geometry;
+  for (double r : c.range_m)
+    for (double h : c.heading_deg)
+      for (double l : c.lateral_m) geometry.push_back({r, h, l});
+
+  SweepResult result;
+  result.cells.resize(geometry.size() * variants.size());
+  result.pose_evaluations =
+      static_cast<std::int64_t>(result.cells.size()) * static_cast<std::int64_t>(c.repeats);
+  std::optional<tbb::global_control> limit;
+  if (options.threads > 0) {
+    limit.emplace(tbb::global_control::max_allowed_parallelism, options.threads);
+  }
+  StagePool stages({scene}, car);  // a stage per thread (each moves its own cars)
+  tbb::enumerable_thread_specific<std::unique_ptr<OnnxYoloPose>> networks;
+  std::unique_ptr<RayTable> rays;
+  if (!c.network.empty()) {
+    // Fail on a bad model before any cell runs.
+    networks.local() = std::make_unique<OnnxYoloPose>(c.network, c.network_options);
+    rays = std::make_unique<RayTable>(cam);
+  }
+  const Labeler labeler(car);
+  // A network's detection is the car's when it finds it as KeypointAccuracy counts it.
+  const double found_iou = KeypointAccuracyOptions{}.min_iou;
+  const Eigen::Vector3d mount = camera.vehicle_from_cam.translation();
+  tbb::parallel_for(std::size_t{0}, geometry.size(), [&](std::size_t g) {
+    Stage& stage = stages.Local(0);
+    const Geometry& geo = geometry[g];
+    // The box centre `range` from the camera: along the track by the remaining distance.
+    const double dy = geo.lateral - mount.y(), dz = 0.5 * car.dims.height - mount.z();
+    const double along = std::sqrt(std::max(0.0, geo.range * geo.range - dy * dy - dz * dz));
+    const Eigen::Isometry3d world_from_ego = stage.WorldFromCarOnTrack(c.ego_s, c.ego_d, 0.0);
+    stage.SetCars({{stage.WorldFromCarOnTrack(c.ego_s + mount.x() + along, c.ego_d + geo.lateral,
+                                              geo.heading * kDeg),
+                    {}}});
+    const Eigen::Isometry3d world_from_cam = world_from_ego * camera.vehicle_from_cam;
+    FrameLabels labels = labeler.Label(stage.world(), cam, world_from_cam);
+    labels.vehicle_from_cam = camera.vehicle_from_cam;
+    labels.frame = static_cast<std::int64_t>(g);
+    const CarLabel& truth = labels.cars.at(0);
+    const Eigen::Isometry3d ego_from_car = camera.vehicle_from_cam * truth.cam_from_car;
+    const double true_yaw = std::atan2(ego_from_car.linear()(1, 0), ego_from_car.linear()(0, 0));
+    // A network's keypoints: one render and one forward pass per repeat, shared by the variants.
+    std::vector<std::vector<KeypointDetection>> rendered(c.network.empty() ? 0 : c.repeats);
+    for (int r = 0; r < static_cast<int>(rendered.size()); ++r) {
+      std::unique_ptr<OnnxYoloPose>& net = networks.local();
+      if (!net) net = std::make_unique<OnnxYoloPose>(c.network, c.network_options);
+      RenderOptions ro = c.render;
+      ro.seed = HashCombine(c.seed, HashCombine(g, static_cast<std::uint64_t>(r)));
+      RenderResult image =
+          Render(stage.world(), *rays, world_from_cam, stage.shading(), stage.lighting(), ro);
+      const cv::Mat rgb(image.rgb.height, image.rgb.width, CV_8UC3, image.rgb.data.data());
+      for (KeypointDetection& k : net->Detect(rgb)) {
+        if (BoxIou(k.box, truth.box2d) >= found_iou) rendered[r].push_back(k);
+      }
+    }
+    for (std::size_t v = 0; v < variants.size(); ++v) {
+      SweepCell& cell = result.cells[g * variants.size() + v];
+      cell.range_m = geo.range;
+      cell.heading_deg = geo.heading;
+      cell.lateral_m = geo.lateral;
+      cell.noise_px = variants[v].noise_px;
+      cell.t_vis = variants[v].t_vis;
+      cell.pnp = variants[v].pnp;
+      cell.focal_error = variants[v].focal_error;
+      cell.distortion_error = variants[v].distortion_error;
+      cell.visible_keypoints = truth.num_visible;
+      cell.repeats = c.repeats;
+      std::vector<double> t, depth, lateral, yaw;
+      for (int r = 0; r < c.repeats; ++r) {
+        const std::uint64_t seed = HashCombine(c.seed, static_cast<std::uint64_t>(r));
+        const std::vector<KeypointDetection> keypoints =
+            c.network.empty() ? oracles[v].Detect(labels, seed) : rendered[r];
+        std::optional<Detection3D> best;
+        for (const KeypointDetection& k : keypoints) {
+          if (c.network.empty() && k.source_id != truth.id) continue;
+          const PoseEstimate e = estimators[v].Estimate(k);
+          if (e.status == PoseStatus::kOk && (!best || e.detection.score > best->score)) {
+            best = e.detection;
+          }
+        }
+        if (!best) continue;
+        const Eigen::Vector3d dt =
+            best->cam_from_car.translation() - truth.cam_from_car.translation();
+        t.push_back((best->position_ego - ego_from_car.translation()).head<2>().norm());
+        depth.push_back(std::abs(dt.z()));
+        lateral.push_back(std::abs(dt.x()));
+        yaw.push_back(std::abs(std::remainder(best->yaw_ego - true_yaw, 2.0 * std::numbers::pi)) /
+                      kDeg);
+      }
+      cell.detected = static_cast<int>(t.size());
+      cell.detection_rate = static_cast<double>(cell.detected) / c.repeats;
+      cell.translation_median = Percentile(t, 0.5);
+      cell.translation_p90 = Percentile(t, 0.9);
+      cell.depth_median = Percentile(depth, 0.5);
+      cell.depth_p90 = Percentile(depth, 0.9);
+      cell.lateral_median = Percentile(lateral, 0.5);
+      cell.lateral_p90 = Percentile(lateral, 0.9);
+      cell.yaw_median_deg = Percentile(yaw, 0.5);
+      cell.yaw_p90_deg = Percentile(yaw, 0.9);
+    }
+  });
+  return result;
+}
+
+std::string SweepCsvHeader() {
+  return "range_m,heading_deg,lateral_m,noise_px,t_vis,pnp,focal_error,distortion_error,"
+         "visible_keypoints,repeats,detected,detection_rate,translation_median_m,"
+         "translation_p90_m,depth_median_m,depth_p90_m,lateral_median_m,lateral_p90_m,"
+         "yaw_median_deg,yaw_p90_deg";
+}
+
+std::string SweepCsv(const SweepResult& result) {
+  std::string csv = SweepCsvHeader() + "\n";
+  for (const SweepCell& c : result.cells) {
+    const std::string fields[] = {Number(c.range_m),
+                                  Number(c.heading_deg),
+                                  Number(c.lateral_m),
+                                  Number(c.noise_px),
+                                  Number(c.t_vis),
+                                  std::string(PnpMethodName(c.pnp)),
+                                  Number(c.focal_error),
+                                  Number(c.distortion_error),
+                                  std::to_string(c.visible_keypoints),
+                                  std::to_string(c.repeats),
+                                  std::to_string(c.detected),
+                                  Number(c.detection_rate),
+                                  Number(c.translation_median),
+                                  Number(c.translation_p90),
+                                  Number(c.depth_median),
+                                  Number(c.depth_p90),
+                                  Number(c.lateral_median),
+                                  Number(c.lateral_p90),
+                                  Number(c.yaw_median_deg),
+                                  Number(c.yaw_p90_deg)};
+    for (std::size_t i = 0; i < std::size(fields); ++i) {
+      csv += fields[i];
+      csv += i + 1 < std::size(fields) ? ',' : '\n';
+    }
+  }
+  return csv;
+}
+
+}  // namespace sparksim

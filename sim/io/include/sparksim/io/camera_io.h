@@ -1,0 +1,56 @@
+// Camera YAML: intrinsics, distortion, image size and the mount on the ego car.
+//
+// Keys (all optional unless marked; unknown keys are errors):
+//   name:        string   camera name                                  default "camera"
+//   width:       int, px  image width                                  default 1920
+//   height:      int, px  image height                                 default 1080
+//   fx, fy:      px       focal lengths; or give hfov_deg instead      default 1371
+//   hfov_deg:    deg      horizontal field of view: fx = fy = (width/2) / tan(hfov/2)
+//   cx, cy:      px       principal point                              default image centre
+//                         ((width - 1)/2, (height - 1)/2: pixel (0,0) is a pixel centre)
+//   distortion:  list     OpenCV k1 k2 p1 p2 [k3 [k4 k5 k6]] (0, 4, 5 or 8 values) default []
+//   vehicle_from_cam:     the mount: maps camera-frame points into the ego vehicle frame
+//     translation: [x, y, z] m, camera centre in the vehicle frame     default [0, 0, 0]
+//     yaw_deg:     deg    optical axis left of straight ahead           default 0
+//     pitch_deg:   deg    optical axis below the horizon               default 0
+//     roll_deg:    deg    about the optical axis, clockwise seen from behind   default 0
+// With all angles zero the camera looks straight ahead: camera z = vehicle x,
+// camera x = -vehicle y, camera y = -vehicle z.
+#pragma once
+
+#include <string>
+
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+
+#include "sparksim/core/yaml_reader.h"
+#include "sparksim/geometry/camera.h"
+
+namespace sparksim {
+
+struct CameraConfig {
+  std::string name = "camera";
+  CameraIntrinsics intrinsics;
+  Eigen::Isometry3d vehicle_from_cam = Eigen::Isometry3d::Identity();
+};
+
+// Rotation of a camera looking straight ahead (see above), then yawed, pitched and rolled.
+Eigen::Matrix3d VehicleFromCamRotation(double yaw, double pitch, double roll);
+
+// Reads a camera from a mapping (used inline in scenario files too); does not call Finish().
+CameraConfig ParseCamera(const YamlMap& map);
+// Loads a camera YAML file strictly (every key must be known).
+CameraConfig LoadCameraYaml(const std::string& path);
+
+// A camera rig named by another file (a scenario, a random dataset configuration) under `key`:
+// either the path of a camera YAML, or a mapping
+//   file:              path of a camera YAML (required)
+//   vehicle_from_cam:  a mount as above; replaces the file's mount
+// Relative paths are resolved against the directory of the file that names them.
+CameraConfig ParseCameraRig(const YamlMap& parent, const std::string& key);
+
+// The camera as JSON (for configuration records): name, width, height, fx, fy, cx, cy, dist,
+// vehicle_from_cam (4x4, rows).
+nlohmann::ordered_json CameraConfigJson(const CameraConfig& camera);
+
+}  // namespace sparksim

@@ -1,0 +1,115 @@
+#include "sparksim/io/camera_io.h"
+#include "sparksim/core/file_util.h"
+
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+#include <stdexcept>
+
+namespace sparksim {
+
+Eigen::Matrix3d VehicleFromCamRotation(double yaw, double pitch, double roll) {
+  Eigen::Matrix3d looking_ahead;
+  // Columns: camera x, y, z axes expressed in the vehicle frame.
+  looking_ahead << 0, 0, 1,  //
+      -1, 0, 0,              //
+      0, -1, 0;
+  const Eigen::Matrix3d turn = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                                Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+                                Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+                                   .toRotationMatrix();
+  return turn * looking_ahead;
+}
+
+namespace {
+
+Eigen::Isometry3d ParseMount(const YamlMap& mount) {
+  const std::vector<double> t = mount.Get<std::vector<double>>("translation", {0, 0, 0});
+  mount.Check(t.size() == 3, "translation", "expected [x, y, z]");
+  Eigen::Isometry3d vehicle_from_cam = Eigen::Isometry3d::Identity();
+  vehicle_from_cam.linear() =
+      VehicleFromCamRotation(mount.GetAngleDeg("yaw_deg", 0.0), mount.GetAngleDeg("pitch_deg", 0.0),
+                             mount.GetAngleDeg("roll_deg", 0.0));
+  vehicle_from_cam.translation() = Eigen::Vector3d(t[0], t[1], t[2]);
+  return vehicle_from_cam;
+}
+
+}  // namespace
+
+CameraConfig ParseCamera(const YamlMap& map) {
+  CameraConfig config;
+  CameraIntrinsics& in = config.intrinsics;
+  config.name = map.Get<std::string>("name", config.name);
+  in.width = map.Get<int>("width", in.width);
+  map.Check(in.width > 0, "width", "must be positive");
+  in.height = map.Get<int>("height", in.height);
+  map.Check(in.height > 0, "height", "must be positive");
+
+  const bool has_focal = map.Has("fx") || map.Has("fy");
+  if (map.Has("hfov_deg")) {
+    map.Check(!has_focal, "hfov_deg", "give either hfov_deg or fx/fy, not both");
+    const double hfov = map.GetAngleDeg("hfov_deg", 70.0);
+    map.Check(hfov > 0.0 && hfov < std::numbers::pi, "hfov_deg", "must be in (0, 180)");
+    in.fx = in.fy = 0.5 * in.width / std::tan(0.5 * hfov);
+  } else {
+    in.fx = map.Get<double>("fx", in.fx);
+    in.fy = map.Get<double>("fy", in.fy);
+  }
+  map.Check(in.fx > 0.0, "fx", "must be positive");
+  map.Check(in.fy > 0.0, "fy", "must be positive");
+  in.cx = map.Get<double>("cx", 0.5 * (in.width - 1));
+  in.cy = map.Get<double>("cy", 0.5 * (in.height - 1));
+  in.dist = map.Get<std::vector<double>>("distortion", {});
+  const std::size_t n = in.dist.size();
+  map.Check(
+      n == 0 || n == 4 || n == 5 || n == 8, "distortion",
+      "needs 0, 4, 5 or 8 coefficients (k1 k2 p1 p2 [k3 [k4 k5 k6]]), got " + std::to_string(n));
+
+  if (const std::optional<YamlMap> mount = map.OptionalMap("vehicle_from_cam")) {
+    config.vehicle_from_cam = ParseMount(*mount);
+  } else {
+    config.vehicle_from_cam.linear() = VehicleFromCamRotation(0.0, 0.0, 0.0);
+  }
+  try {
+    in.Check();
+  } catch (const std::invalid_argument& e) {
+    map.Fail("", e.what());
+  }
+  return config;
+}
+
+CameraConfig LoadCameraYaml(const std::string& path) {
+  YamlFile file = YamlFile::Load(path);
+  CameraConfig config = ParseCamera(file.Root());
+  file.Finish();
+  return config;
+}
+
+CameraConfig ParseCameraRig(const YamlMap& parent, const std::string& key) {
+  if (!parent.IsMap(key)) {
+    return LoadCameraYaml(ResolveRelativeTo(parent.file(), parent.Require<std::string>(key)));
+  }
+  const YamlMap rig = parent.Map(key);
+  CameraConfig config =
+      LoadCameraYaml(ResolveRelativeTo(rig.file(), rig.Require<std::string>("file")));
+  if (const std::optional<YamlMap> mount = rig.OptionalMap("vehicle_from_cam")) {
+    config.vehicle_from_cam = ParseMount(*mount);
+  }
+  return config;
+}
+
+nlohmann::ordered_json CameraConfigJson(const CameraConfig& camera) {
+  using Json = nlohmann::ordered_json;
+  const CameraIntrinsics& in = camera.intrinsics;
+  Json mount = Json::array();
+  for (int r = 0; r < 4; ++r) {
+    Json row = Json::array();
+    for (int c = 0; c < 4; ++c) row.push_back(camera.vehicle_from_cam.matrix()(r, c));
+    mount.push_back(row);
+  }
+  return {{"name", camera.name}, {"width", in.width}, {"height", in.height},
+          {"fx", in.fx},         {"fy", in.fy},       {"cx", in.cx},
+          {"cy", in.cy},         {"dist", in.dist},   {"vehicle_from_cam", mount}};
+}
+
+}  // namespace sparksim

@@ -1,0 +1,14 @@
+# sparksim_render: one frame made. The Embree world (every rtc* call is in world.cc), stages
+# (a scene and a car made ready), the renderer, the labeler, the frame pipeline, and the glTF
+# export of a frame for Blender.
+add_library(sparksim_render
+  src/labeler.cc
+  src/renderer.cc
+  src/scene_export.cc
+  src/stage.cc
+  src/world.cc
+)
+target_include_directories(sparksim_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sparksim_render PUBLIC sparksim_scene sparksim_asset sparksim_io
+                                             sparksim_geometry sparksim_core
+                                      PRIVATE embree TBB::tbb)

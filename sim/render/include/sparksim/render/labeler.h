@@ -1,0 +1,114 @@
+// Exact labels for every car of a frame, from the geometry and the camera model (never from
+// the image): keypoints with visibility and occluder, amodal and visible 2D boxes, truncation,
+// occlusion, 3D pose, distance and relative heading.
+//
+// Visibility (DESIGN.md, docs/labels.md). A keypoint is 0 when it is behind the camera, beyond
+// the lens model's valid region, or projects outside the image. Otherwise a ray is cast from
+// the camera centre towards it, against everything in the world (the car itself, the other
+// cars, the track): the keypoint is 2 (visible) when nothing is hit before
+//   distance - tolerance,  tolerance = surface_tolerance_m + surface_tolerance_per_m * distance,
+// i.e. the ray reaches the keypoint's own surface neighbourhood, and 1 (occluded) otherwise,
+// with the first thing hit as its occluder (`self`, `car:<id>` or `track`). Keypoints sit on
+// the surface, so the tolerance is part of the definition: it keeps the keypoint's own surface
+// from hiding it, and is far below a pixel at every range (9 mm at 20 m, 29 mm at 120 m, while a
+// pixel spans 15 and 88 mm there).
+//
+// Amodal box: the car's projected silhouette, with distortion, clipped to the image. For a
+// pinhole camera its extremes are attained at vertices of the mesh's convex hull, which is
+// computed once per asset; with distortion, hull edges bend in the image, so they are sampled
+// finely enough (steps of at most 5% of their depth) that the bend between samples is far below
+// a pixel. The silhouette is clipped at a near plane for cars beside the camera.
+// Truncation is the fraction of the (convex) silhouette's area outside the image. For a car
+// across the image border the box is that of the silhouette's part inside the image: the
+// union over the car's parts of their clipped convex silhouettes (the whole car's hull would
+// overreach where it spans empty space, e.g. beside the camera).
+#pragma once
+
+#include <vector>
+
+#include "sparksim/asset/asset.h"
+#include "sparksim/core/image.h"
+#include "sparksim/geometry/camera.h"
+#include "sparksim/geometry/convex_hull.h"
+#include "sparksim/geometry/labels.h"
+#include "sparksim/render/world.h"
+
+namespace sparksim {
+
+struct LabelOptions {
+  double surface_tolerance_m = 0.005;     // absolute part of the visibility tolerance, m
+  double surface_tolerance_per_m = 2e-4;  // part proportional to the keypoint's distance
+  double near_plane_m = 0.05;             // silhouette points closer than this are clipped
+  double edge_step_per_depth = 0.05;      // hull-edge sampling step / depth (with distortion)
+  bool contour_silhouette = true;  // project the hull's contour only (false: every vertex and
+                                   // edge; the same box, slower; for tests)
+  bool skip_covered_parts = true;  // across the image border, skip the parts whose image bound
+                                   // adds nothing to the box (false: every part; the same box,
+                                   // slower; for tests)
+
+  void Check() const;
+};
+
+// Boxes of the cars in view whose amodal box is at most `max_height_px` tall (distant cars:
+// 48 px is about 25 m with the default camera), for RenderOptions::supersample_boxes.
+std::vector<std::array<double, 4>> SupersampleBoxes(const FrameLabels& labels,
+                                                    double max_height_px = 48.0);
+
+class Labeler {
+ public:
+  explicit Labeler(const CarAsset& car, const LabelOptions& options = {});
+
+  // Labels the cars of `world` (ids 1..N in World::SetCars order).
+  FrameLabels Label(const World& world, const Camera& camera,
+                    const Eigen::Isometry3d& world_from_cam) const;
+
+  // With a rendered instance-id image: visible boxes, and occlusion from pixels (visible id
+  // pixels / amodal pixels, the latter traced against each car alone).
+  void AddImageMeasurements(const World& world, const RayTable& rays,
+                            const Eigen::Isometry3d& world_from_cam,
+                            const Image<std::uint16_t>& ids, FrameLabels& labels) const;
+
+  // The visibility tolerance at `distance_m`.
+  double SurfaceTolerance(double distance_m) const;
+
+ private:
+  CarLabel LabelCar(const World& world, const Camera& camera,
+                    const Eigen::Isometry3d& cam_from_world,
+                    const Eigen::Isometry3d& world_from_cam, int index) const;
+
+  // A convex hull's vertices and edges in the car frame.
+  struct HullShape {
+    std::vector<Eigen::Vector3d> points;
+    std::vector<std::array<int, 2>> edges;  // into points
+    // With an exact hull: each face's outward plane (n, d: n.x = d on the face), and the two
+    // faces of each edge, in structure-of-arrays form (the contour tests run on SIMD
+    // registers). Empty otherwise.
+    std::array<std::vector<double>, 4> planes;  // n.x, n.y, n.z, d of each face
+    std::array<std::vector<int>, 2> edge_faces;
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // a sphere holding every point
+    double radius = 0.0;
+    Eigen::AlignedBox3d bounds;  // the points' bounding box
+  };
+  static HullShape MakeHullShape(const std::vector<Eigen::Vector3d>& vertices);
+  // A pixel box holding every image point ProjectHull gives for `shape`, or nullopt when a
+  // corner of its bounding box is behind the near plane or the box leaves the lens model.
+  std::optional<Eigen::AlignedBox2d> BoundHullImage(const HullShape& shape, const Camera& camera,
+                                                    const Eigen::Isometry3d& cam_from_car) const;
+  // Image points bounding the projection of `shape` (near-plane clipped, edges sampled under
+  // distortion); empty when the shape is entirely behind the camera. When the whole hull is
+  // in front of the near plane (its bounding sphere is) and within the lens model, only its
+  // contour as seen from the
+  // camera centre is projected (the edges between a face turned towards the camera and one
+  // turned away): the silhouette's boundary is the image of the contour, the distortion maps
+  // the pinhole silhouette one to one, so the boundary bounds the box and the convex hull of
+  // the silhouette alike.
+  std::vector<Eigen::Vector2d> ProjectHull(const HullShape& shape, const Camera& camera,
+                                           const Eigen::Isometry3d& cam_from_car) const;
+
+  CarAsset car_;  // keypoints, dims
+  LabelOptions options_;
+  HullShape car_hull_;                 // the whole car: boxes inside the image, truncation
+  std::vector<HullShape> part_hulls_;  // each part: boxes of cars across the image border
+};
+
+}  // namespace sparksim

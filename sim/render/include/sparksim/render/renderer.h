@@ -1,0 +1,117 @@
+// The camera image: RGB, depth and instance ids of a World seen through a Camera.
+//
+// Rays come from the camera model's ray table, so the lens distortion is in the image and the
+// labels' projection and the image agree. Shading: base colour under the sun (Lambert plus a
+// Blinn-Phong lobe for paint and carbon) with shadow rays, a sky-dome ambient term, an
+// analytic sky with a sun disc, and distance haze.
+//
+// Sampling: every pixel is first traced through its centre, which alone decides its depth and
+// instance id. Pixels where the centre samples of the 3x3 neighbourhood disagree (another car,
+// material or depth, or a luminance step: an edge) are re-rendered with `edge_spp` stratified
+// jittered samples; the others with `spp`. Jitter is a counter-based hash of (seed, pixel,
+// sample), and each pixel is computed on its own, so the image is byte-identical for any
+// thread count.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "sparksim/core/image.h"
+#include "sparksim/geometry/camera.h"
+#include "sparksim/render/world.h"
+
+namespace sparksim {
+
+struct ShadingMaterial {
+  Eigen::Vector3f albedo = Eigen::Vector3f(0.5f, 0.5f, 0.5f);  // linear RGB
+  float specular = 0.0f;                                       // weight of the Blinn-Phong lobe
+  float shininess = 16.0f;                                     // Blinn-Phong exponent
+
+  // From physically based parameters: reflectance at normal incidence `f0` (0.04 for most
+  // dielectrics), roughness 0 (mirror) .. 1, metallic 0 .. 1.
+  static ShadingMaterial FromPbr(const Eigen::Vector3f& base_color, float f0, float roughness,
+                                 float metallic = 0.0f);
+  // From glTF metallic-roughness parameters (dielectric f0 = 0.04).
+  static ShadingMaterial FromMetallicRoughness(const Eigen::Vector3f& base_color, float metallic,
+                                               float roughness);
+};
+
+// What each triangle of the world is made of.
+struct ShadingTables {
+  std::vector<ShadingMaterial> static_materials;
+  std::vector<std::uint16_t> static_triangle_material;  // one per static triangle
+  std::vector<std::uint16_t> car_triangle_material;     // one per car-mesh triangle
+  // Per car (in World::SetCars order), its material table (liveries differ); a car without
+  // an entry uses car_materials[0].
+  std::vector<std::vector<ShadingMaterial>> car_materials;
+};
+
+struct Lighting {
+  Eigen::Vector3f sun_direction = Eigen::Vector3f(0.3f, 0.2f, 0.93f).normalized();  // to the sun
+  Eigen::Vector3f sun_radiance = Eigen::Vector3f(3.0f, 2.9f, 2.7f);  // irradiance at normal
+  float sun_angular_radius = 0.0047f;                                // rad (the real sun)
+  Eigen::Vector3f sky_zenith = Eigen::Vector3f(0.18f, 0.35f, 0.75f);
+  Eigen::Vector3f sky_horizon = Eigen::Vector3f(0.65f, 0.75f, 0.88f);
+  Eigen::Vector3f ground_below_horizon = Eigen::Vector3f(0.25f, 0.24f, 0.20f);  // rays that miss
+  float ambient = 0.55f;       // sky-dome ambient strength
+  float haze_per_m = 0.0012f;  // extinction of distance haze, 1/m (0: none)
+  bool draw_sky = true;        // false: rays that miss everything stay black (masks, tests)
+
+  void Check() const;
+};
+
+struct RenderOptions {
+  int spp = 1;                  // samples per pixel away from edges (a square: 1, 4, 9, 16, ...)
+  int edge_spp = 16;            // samples per pixel at edges (a square)
+  bool adaptive = true;         // false: every pixel gets edge_spp
+  float edge_luminance = 0.0f;  // luminance step between neighbouring pixel centres (display
+                                // units) that marks an edge, e.g. a shadow's border; 0: off
+                                // (0.03 adds about 23% edge pixels, and frame time, to the
+                                // benchmark frame)
+  float edge_depth = 0.02f;     // second difference of inverse depth, relative: a crease or step
+  bool shadows = true;
+  float exposure = 0.6f;   // multiplies radiance before tone mapping (mid-grey asphalt in sun)
+  std::uint64_t seed = 0;  // jitter seed
+  // Image regions [x1, y1, x2, y2] where every pixel gets edge_spp samples, edge or not: the
+  // boxes of small, distant cars, whose thin parts (wing endplates, the camera dome) can fall
+  // between pixel centres and so escape the edge test.
+  std::vector<std::array<double, 4>> supersample_boxes;
+
+  void Check() const;
+};
+
+struct RenderStats {
+  std::uint64_t primary_rays = 0;
+  std::uint64_t shadow_rays = 0;
+  std::uint64_t edge_pixels = 0;
+  std::uint64_t invalid_pixels = 0;  // outside the distortion model's valid region
+};
+
+struct RenderResult {
+  Image<std::uint8_t> rgb;       // sRGB, 3 channels
+  Image<float> depth;            // metres along the optical axis; +inf where nothing is hit
+  Image<std::uint16_t> ids;      // 0 sky/track, 1..N cars in SetCars order
+  Image<std::uint16_t> samples;  // samples per pixel: the centre's, or those supersampled
+                                 // at StratifiedSamplePositions (the adaptive AA's choice)
+  RenderStats stats;
+};
+
+// The n = m * m stratified, jittered sample positions of pixel (x, y) (image coordinates;
+// `pixel` = y * width + x) of a frame rendered with `seed`: the positions the renderer traces
+// where it supersamples.
+void StratifiedSamplePositions(int x, int y, int n, std::uint64_t seed, std::uint64_t pixel,
+                               float* u, float* v);
+
+RenderResult Render(const World& world, const RayTable& rays,
+                    const Eigen::Isometry3d& world_from_cam, const ShadingTables& shading,
+                    const Lighting& lighting, const RenderOptions& options = {});
+// The same into `result`, reusing its images when they have the right size (frame loops).
+void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
+                const ShadingTables& shading, const Lighting& lighting,
+                const RenderOptions& options, RenderResult& result);
+
+}  // namespace sparksim

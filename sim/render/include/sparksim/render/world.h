@@ -1,0 +1,114 @@
+// The ray-tracing world: the static scene (track, barriers, props) built once, and one car
+// mesh (one BVH) instanced per car; only the instance transforms change per frame.
+//
+// Every Embree call of the project lives in world.cc, behind this interface: no Embree type
+// appears in a header. Embree device errors become std::runtime_error.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "sparksim/asset/asset.h"
+
+namespace sparksim {
+
+struct WorldOptions {
+  // Worker threads Embree may use to build BVHs (0: as many as the machine has). Traversal
+  // runs on the caller's threads.
+  int build_threads = 0;
+
+  void Check() const;
+};
+
+struct RayHit {
+  float t = 0.0f;               // ray parameter at the hit (distance for a unit direction)
+  int car = -1;                 // index into the last SetCars() list; -1: the static scene
+  std::uint32_t primitive = 0;  // triangle index in its mesh (static or car)
+  Eigen::Vector3f normal = Eigen::Vector3f::Zero();  // unit geometric normal, world frame,
+                                                     // on the side the triangle winds CCW
+  float u = 0.0f;  // barycentric coordinates of the hit (vertex 1 and 2 weights)
+  float v = 0.0f;
+};
+
+// Sixteen rays traced together (SIMD traversal). Inactive lanes have valid == 0.
+struct RayPacket16 {
+  alignas(64) float ox[16];
+  alignas(64) float oy[16];
+  alignas(64) float oz[16];
+  alignas(64) float dx[16];
+  alignas(64) float dy[16];
+  alignas(64) float dz[16];
+  alignas(64) float tnear[16];
+  alignas(64) float tfar[16];
+  alignas(64) int valid[16];  // -1 active, 0 inactive (Embree's convention)
+};
+
+struct HitPacket16 {
+  alignas(64) float t[16];  // +inf where nothing was hit
+  alignas(64) int car[16];  // -1 static scene; -2 nothing hit
+  alignas(64) std::uint32_t primitive[16];
+  alignas(64) float nx[16];  // unit geometric normal, world frame
+  alignas(64) float ny[16];
+  alignas(64) float nz[16];
+};
+
+inline constexpr int kNoHit = -2;
+
+// The version of Embree the world was built with ("3.13.5"), for records of a run.
+const char* EmbreeVersion();
+
+class World {
+ public:
+  World(const TriangleMesh& static_mesh, const TriangleMesh& car_mesh,
+        const WorldOptions& options = {});
+  ~World();
+  // A world with the meshes of `other` (the same device and BVHs, built once), and cars of its
+  // own: one world per thread, each placing its own cars. The shared part lives as long as
+  // any world using it.
+  struct ShareGeometry {};
+  World(const World& other, ShareGeometry);
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  // Places the cars for the next queries. The small top-level BVH over the instances is rebuilt
+  // by the first packet query after it; single rays do without.
+  void SetCars(std::span<const Eigen::Isometry3d> world_from_car);
+  int num_cars() const { return static_cast<int>(world_from_car_.size()); }
+  const Eigen::Isometry3d& world_from_car(int i) const { return world_from_car_[i]; }
+
+  // Closest hit along origin + t * dir for t in [tnear, tfar].
+  std::optional<RayHit> Intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
+                                  float tnear, float tfar) const;
+  // Any hit along the segment (shadow and visibility rays).
+  bool Occluded(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
+                float tfar) const;
+  void Intersect16(const RayPacket16& rays, HitPacket16& hits) const;
+  // occluded[i] is true where lane i hits anything in [tnear, tfar] (inactive lanes: false).
+  void Occluded16(const RayPacket16& rays, bool occluded[16]) const;
+
+  // Whether the ray hits car `car` alone, as if nothing else were in the world (amodal
+  // masks).
+  bool HitsCarAlone(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
+                    float tfar) const;
+
+  // Bytes held by the meshes' vertex and index buffers (BVH memory is Embree's own).
+  std::size_t geometry_bytes() const;
+
+ private:
+  struct Geometry;
+  struct Impl;
+  void MakeTopScene();
+  // False when the segment [tnear, tfar] of the ray certainly misses car `car`.
+  bool MayHitCar(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
+                 float tfar) const;
+  std::unique_ptr<Impl> impl_;
+  std::vector<Eigen::Isometry3d> world_from_car_;
+};
+
+}  // namespace sparksim

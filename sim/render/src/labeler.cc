@@ -1,0 +1,500 @@
+#include "sparksim/render/labeler.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+namespace sparksim {
+namespace {
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Widening of a hull's image bound (Labeler::BoundHullImage), px.
+constexpr double kBoundMarginPx = 0.05;
+
+// Projects a camera-frame point for the silhouette. Points beyond the lens model's valid
+// radius are moved onto its boundary along their own direction (the distortion is monotonic up
+// to there), so a folding polynomial can never bring them back into the image.
+Eigen::Vector2d ProjectForSilhouette(const Camera& camera, const Eigen::Vector3d& p) {
+  const Projection proj = camera.Project(p);
+  if (proj.in_model) return proj.uv;
+  const Eigen::Vector2d xy(p.x() / p.z(), p.y() / p.z());
+  const double r = camera.valid_radius() * (1.0 - 1e-9);
+  const Eigen::Vector2d d = camera.Distort(xy.normalized() * r);
+  const CameraIntrinsics& in = camera.intrinsics();
+  // Far beyond the image along the same azimuth.
+  const Eigen::Vector2d edge(in.fx * d.x() + in.cx, in.fy * d.y() + in.cy);
+  const Eigen::Vector2d centre(in.cx, in.cy);
+  return centre + (edge - centre) * 10.0;
+}
+
+double PolygonArea(const std::vector<cv::Point2f>& poly) {
+  return poly.size() < 3 ? 0.0 : std::abs(cv::contourArea(poly));
+}
+
+}  // namespace
+
+std::vector<std::array<double, 4>> SupersampleBoxes(const FrameLabels& labels,
+                                                    double max_height_px) {
+  std::vector<std::array<double, 4>> boxes;
+  for (const CarLabel& car : labels.cars) {
+    if (car.in_view && car.box2d[3] - car.box2d[1] <= max_height_px) boxes.push_back(car.box2d);
+  }
+  return boxes;
+}
+
+void LabelOptions::Check() const {
+  if (!(surface_tolerance_m >= 0.0) || !(surface_tolerance_per_m >= 0.0)) {
+    throw std::invalid_argument("LabelOptions: tolerances must be non-negative");
+  }
+  if (!(near_plane_m > 0.0)) throw std::invalid_argument("LabelOptions: near_plane_m must be > 0");
+  if (!(edge_step_per_depth > 0.0)) {
+    throw std::invalid_argument("LabelOptions: edge_step_per_depth must be > 0");
+  }
+}
+
+Labeler::Labeler(const CarAsset& car, const LabelOptions& options) : car_(car), options_(options) {
+  options_.Check();
+  std::vector<Eigen::Vector3d> vertices;
+  vertices.reserve(car.mesh.vertices.size());
+  for (const Eigen::Vector3f& v : car.mesh.vertices) vertices.push_back(v.cast<double>());
+  // The whole car's hull and each part's, in parallel (a run's set-up waits for them).
+  part_hulls_.resize(car.parts.size());
+  tbb::parallel_for(std::size_t{0}, car.parts.size() + 1, [&](std::size_t i) {
+    if (i == car.parts.size()) {
+      car_hull_ = MakeHullShape(vertices);
+      return;
+    }
+    const MeshPart& part = car.parts[i];
+    std::vector<char> used(vertices.size(), 0);
+    std::vector<Eigen::Vector3d> part_vertices;
+    for (std::uint32_t t = part.first_triangle; t < part.first_triangle + part.num_triangles; ++t) {
+      for (int k = 0; k < 3; ++k) {
+        const int v = car.mesh.triangles[t][k];
+        if (!used[v]) part_vertices.push_back(vertices[v]);
+        used[v] = 1;
+      }
+    }
+    part_hulls_[i] = MakeHullShape(part_vertices);
+  });
+  car_.mesh = TriangleMesh{};  // only the keypoints and dims are needed from here on
+}
+
+Labeler::HullShape Labeler::MakeHullShape(const std::vector<Eigen::Vector3d>& vertices) {
+  const ConvexHull hull = ComputeConvexHull(vertices);
+  HullShape shape;
+  std::vector<int> remap(vertices.size(), -1);
+  for (int v : hull.vertices) {
+    remap[v] = static_cast<int>(shape.points.size());
+    shape.points.push_back(vertices[v]);
+  }
+  for (const auto& e : hull.edges) shape.edges.push_back({remap[e[0]], remap[e[1]]});
+  Eigen::AlignedBox3d& bounds = shape.bounds;
+  for (const Eigen::Vector3d& p : shape.points) bounds.extend(p);
+  shape.centre = bounds.center();
+  for (const Eigen::Vector3d& p : shape.points) {
+    shape.radius = std::max(shape.radius, (p - shape.centre).norm());
+  }
+  if (!hull.exact || hull.faces.empty()) return shape;
+  // Face planes, and the faces on either side of each edge.
+  std::map<std::array<int, 2>, std::array<int, 2>> faces_of_edge;
+  for (std::size_t f = 0; f < hull.faces.size(); ++f) {
+    const auto& face = hull.faces[f];
+    const Eigen::Vector3d a = vertices[face[0]], b = vertices[face[1]], c = vertices[face[2]];
+    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+    for (int k = 0; k < 3; ++k) shape.planes[k].push_back(n[k]);
+    shape.planes[3].push_back(n.dot(a));
+    for (int k = 0; k < 3; ++k) {
+      std::array<int, 2> e = {remap[face[k]], remap[face[(k + 1) % 3]]};
+      if (e[0] > e[1]) std::swap(e[0], e[1]);
+      auto [it, inserted] = faces_of_edge.try_emplace(e, std::array<int, 2>{-1, -1});
+      (it->second[0] < 0 ? it->second[0] : it->second[1]) = static_cast<int>(f);
+    }
+  }
+  for (const auto& e : shape.edges) {
+    const auto it = faces_of_edge.find(e[0] < e[1] ? e : std::array<int, 2>{e[1], e[0]});
+    if (it == faces_of_edge.end() || it->second[1] < 0) {  // not a closed hull: no contours
+      shape.planes = {};
+      shape.edge_faces = {};
+      return shape;
+    }
+    shape.edge_faces[0].push_back(it->second[0]);
+    shape.edge_faces[1].push_back(it->second[1]);
+  }
+  return shape;
+}
+
+namespace {
+
+// Which side of each face's plane `eye` is on: 1 in front, -1 behind, 0 within 1e-9 m.
+__attribute__((target_clones("avx2", "default"))) void ClassifyFaces(
+    const std::array<std::vector<double>, 4>& planes, const Eigen::Vector3d& eye, int* side) {
+  const double* const px = planes[0].data();
+  const double* const py = planes[1].data();
+  const double* const pz = planes[2].data();
+  const double* const pw = planes[3].data();
+  const std::size_t n = planes[0].size();
+  const double ex = eye.x(), ey = eye.y(), ez = eye.z();
+  for (std::size_t f = 0; f < n; ++f) {
+    const double d = px[f] * ex + py[f] * ey + pz[f] * ez - pw[f];
+    side[f] = (d > 1e-9) - (d < -1e-9);
+  }
+}
+
+// The indices of the contour edges (between faces on opposite sides, or along an edge-on face)
+// into `contour`, without a branch per edge; returns their number (about one edge in ten).
+std::size_t GatherContourEdges(const std::array<std::vector<int>, 2>& edge_faces, const int* side,
+                               int* contour) {
+  const int* const f0 = edge_faces[0].data();
+  const int* const f1 = edge_faces[1].data();
+  const std::size_t n = edge_faces[0].size();
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int a = side[f0[i]], b = side[f1[i]];
+    contour[count] = static_cast<int>(i);
+    count += static_cast<std::size_t>((a != b) | (a == 0));
+  }
+  return count;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const Camera& camera,
+                                                  const Eigen::Isometry3d& cam_from_car) const {
+  const double near = options_.near_plane_m;
+  std::vector<Eigen::Vector2d> image_points;
+  const bool distorted =
+      std::any_of(camera.intrinsics().dist.begin(), camera.intrinsics().dist.end(),
+                  [](double d) { return d != 0.0; });
+  const auto sample_edge = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    const double step = options_.edge_step_per_depth * std::min(a.z(), b.z());
+    const int pieces = static_cast<int>(std::ceil((b - a).norm() / step));
+    for (int s = 1; s < pieces; ++s) {
+      image_points.push_back(ProjectForSilhouette(camera, a + (b - a) * (double(s) / pieces)));
+    }
+  };
+
+  // The contour, when the hull's bounding sphere is in front of the near plane: the edges
+  // whose faces turn opposite ways (or one edge-on) to the camera centre. Only their vertices
+  // are transformed and projected.
+  if (options_.contour_silhouette && !shape.edge_faces[0].empty() &&
+      (cam_from_car * shape.centre).z() - shape.radius >= near) {
+    const Eigen::Vector3d eye = cam_from_car.inverse().translation();
+    // Scratch reused per thread (referenced once: each thread_local access costs a lookup).
+    struct Scratch {
+      std::vector<int> side, contour_edges, contour, vertex_slot;
+      std::vector<Eigen::Vector3d> cam;
+    };
+    thread_local Scratch scratch;
+    std::vector<int>& side = scratch.side;
+    std::vector<int>& contour_edges = scratch.contour_edges;
+    std::vector<int>& contour = scratch.contour;
+    std::vector<int>& vertex_slot = scratch.vertex_slot;
+    std::vector<Eigen::Vector3d>& cam = scratch.cam;
+    const std::size_t num_faces = shape.planes[0].size(), num_edges = shape.edges.size();
+    side.resize(num_faces);
+    contour_edges.resize(num_edges);
+    ClassifyFaces(shape.planes, eye, side.data());
+    int* const gathered = contour_edges.data();
+    const std::size_t num_contour = GatherContourEdges(shape.edge_faces, side.data(), gathered);
+    contour.clear();
+    cam.clear();
+    image_points.reserve(256);
+    vertex_slot.assign(shape.points.size(), -1);
+    bool in_model = true;
+    const auto slot = [&](int v) {
+      if (vertex_slot[v] < 0) {
+        vertex_slot[v] = static_cast<int>(cam.size());
+        cam.push_back(cam_from_car * shape.points[v]);
+        const Projection proj = camera.Project(cam.back());
+        in_model = in_model && proj.in_model;
+        image_points.push_back(proj.uv);
+      }
+      return vertex_slot[v];
+    };
+    for (std::size_t c = 0; c < num_contour; ++c) {
+      const std::array<int, 2>& e = shape.edges[static_cast<std::size_t>(gathered[c])];
+      contour.push_back(slot(e[0]));
+      contour.push_back(slot(e[1]));
+    }
+    if (in_model && !contour.empty()) {
+      if (distorted) {
+        for (std::size_t i = 0; i < contour.size(); i += 2) {
+          sample_edge(cam[contour[i]], cam[contour[i + 1]]);
+        }
+      }
+      return image_points;
+    }
+    image_points.clear();  // beyond the lens model: every vertex and edge, below
+  }
+
+  std::vector<Eigen::Vector3d> cam(shape.points.size());
+  double max_z = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < shape.points.size(); ++i) {
+    cam[i] = cam_from_car * shape.points[i];
+    max_z = std::max(max_z, cam[i].z());
+  }
+  if (max_z < near) return image_points;  // entirely behind the camera
+  image_points.reserve(cam.size() * 2);
+  for (const Eigen::Vector3d& p : cam) {
+    if (p.z() >= near) image_points.push_back(ProjectForSilhouette(camera, p));
+  }
+  for (const auto& e : shape.edges) {
+    Eigen::Vector3d a = cam[e[0]];
+    Eigen::Vector3d b = cam[e[1]];
+    if (a.z() < near && b.z() < near) continue;
+    if (a.z() < near || b.z() < near) {  // clip at the near plane
+      const Eigen::Vector3d cut = a + (b - a) * ((near - a.z()) / (b.z() - a.z()));
+      image_points.push_back(ProjectForSilhouette(camera, cut));
+      (a.z() < near ? a : b) = cut;
+    }
+    if (distorted) sample_edge(a, b);
+  }
+  return image_points;
+}
+
+std::optional<Eigen::AlignedBox2d> Labeler::BoundHullImage(
+    const HullShape& shape, const Camera& camera, const Eigen::Isometry3d& cam_from_car) const {
+  // Every point ProjectHull projects (vertices, edge samples) lies in the bounding box. With
+  // the box in front of the near plane, no point is clipped, and the pinhole image of the box
+  // is the convex hull of its corners' images.
+  Eigen::AlignedBox2d xy;
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3d p =
+        cam_from_car * shape.bounds.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c));
+    if (!(p.z() >= options_.near_plane_m)) return std::nullopt;
+    xy.extend(Eigen::Vector2d(p.x() / p.z(), p.y() / p.z()));
+  }
+  // The margin covers rounding, the points' conversion to float and the clipping's arithmetic.
+  return camera.BoundProjection(xy, kBoundMarginPx);
+}
+
+double Labeler::SurfaceTolerance(double distance_m) const {
+  return options_.surface_tolerance_m + options_.surface_tolerance_per_m * distance_m;
+}
+
+FrameLabels Labeler::Label(const World& world, const Camera& camera,
+                           const Eigen::Isometry3d& world_from_cam) const {
+  FrameLabels labels;
+  labels.camera = camera.intrinsics();
+  labels.world_from_cam = world_from_cam;
+  const Eigen::Isometry3d cam_from_world = world_from_cam.inverse();
+  for (int i = 0; i < world.num_cars(); ++i) {
+    labels.cars.push_back(LabelCar(world, camera, cam_from_world, world_from_cam, i));
+  }
+  return labels;
+}
+
+CarLabel Labeler::LabelCar(const World& world, const Camera& camera,
+                           const Eigen::Isometry3d& cam_from_world,
+                           const Eigen::Isometry3d& world_from_cam, int index) const {
+  CarLabel label;
+  label.id = index + 1;
+  label.world_from_car = world.world_from_car(index);
+  label.cam_from_car = cam_from_world * label.world_from_car;
+  label.length = car_.dims.length;
+  label.width = car_.dims.width;
+  label.height = car_.dims.height;
+
+  // Keypoints: projection, then one occlusion ray each.
+  const Eigen::Vector3d eye = world_from_cam.translation();
+  const Eigen::Vector3f eye_f = eye.cast<float>();
+  int hidden_by_others = 0;
+  for (int k = 0; k < kNumKeypoints; ++k) {
+    KeypointLabel& kp = label.keypoints[k];
+    const Eigen::Vector3d p_cam = label.cam_from_car * car_.keypoints[k];
+    const Projection proj = camera.Project(p_cam);
+    kp.uv = proj.uv;
+    kp.depth_m = p_cam.z();
+    if (!proj.in_front || !proj.in_model || !camera.InImage(proj.uv)) continue;
+    ++label.num_in_image;
+    const Eigen::Vector3d p_world = label.world_from_car * car_.keypoints[k];
+    const Eigen::Vector3d to_kp = p_world - eye;
+    const double dist = to_kp.norm();
+    const double reach = dist - SurfaceTolerance(dist);
+    const std::optional<RayHit> hit =
+        reach > 0.0
+            ? world.Intersect(eye_f, (to_kp / dist).cast<float>(), 0.0f, static_cast<float>(reach))
+            : std::nullopt;
+    if (!hit) {
+      kp.vis = kVisible;
+      ++label.num_visible;
+      continue;
+    }
+    kp.vis = kOccluded;
+    if (hit->car == index) {
+      kp.occluder = Occluder::kSelf;
+    } else if (hit->car >= 0) {
+      kp.occluder = Occluder::kCar;
+      kp.occluder_id = hit->car + 1;
+      ++hidden_by_others;
+    } else {
+      kp.occluder = Occluder::kTrack;
+      ++hidden_by_others;
+    }
+  }
+
+  // Geometry of the box.
+  const Eigen::Vector3d centre_world =
+      label.world_from_car * Eigen::Vector3d(0, 0, label.height / 2);
+  const Eigen::Vector3d to_centre = centre_world - eye;
+  label.distance_m = to_centre.norm();
+  Eigen::Vector3d forward = world_from_cam.linear() * Eigen::Vector3d::UnitZ();
+  forward.z() = 0.0;
+  if (forward.norm() < 1e-9) forward = world_from_cam.linear() * -Eigen::Vector3d::UnitY();
+  forward.z() = 0.0;
+  forward.normalize();
+  const Eigen::Vector3d left = Eigen::Vector3d::UnitZ().cross(forward);
+  const Eigen::Vector3d car_forward = label.world_from_car.linear() * Eigen::Vector3d::UnitX();
+  double heading = std::atan2(car_forward.dot(left), car_forward.dot(forward));
+  if (heading < 0.0) heading += kTwoPi;
+  label.heading = heading >= kTwoPi ? 0.0 : heading;
+  label.azimuth = std::atan2(to_centre.dot(left), to_centre.dot(forward));
+
+  // Silhouette candidates in the camera frame, clipped at the near plane.
+  const std::vector<Eigen::Vector2d> image_points =
+      ProjectHull(car_hull_, camera, label.cam_from_car);
+  if (image_points.empty()) {  // entirely behind the camera
+    label.truncation = 1.0;
+    return label;
+  }
+
+  Eigen::AlignedBox2d box;
+  for (const Eigen::Vector2d& p : image_points) box.extend(p);
+  const CameraIntrinsics& in = camera.intrinsics();
+  const Eigen::AlignedBox2d image(Eigen::Vector2d(-0.5, -0.5),
+                                  Eigen::Vector2d(in.width - 0.5, in.height - 0.5));
+  if (image.contains(box)) {
+    label.in_view = true;
+    label.truncation = 0.0;
+    label.box2d = {box.min().x(), box.min().y(), box.max().x(), box.max().y()};
+  } else if (box.intersection(image).isEmpty()) {
+    label.truncation = 1.0;
+  } else {
+    // Across the border. Truncation: the share of the car's convex silhouette outside the
+    // image. Box: the union of the parts' convex silhouettes clipped to the image.
+    const std::vector<cv::Point2f> rect = {{-0.5f, -0.5f},
+                                           {in.width - 0.5f, -0.5f},
+                                           {in.width - 0.5f, in.height - 0.5f},
+                                           {-0.5f, in.height - 0.5f}};
+    auto clip_to_image = [&](const std::vector<Eigen::Vector2d>& points, double* total_area,
+                             Eigen::AlignedBox2d& box_inside) {
+      std::vector<cv::Point2f> pts;
+      pts.reserve(points.size());
+      for (const Eigen::Vector2d& p : points) {
+        pts.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+      }
+      std::vector<cv::Point2f> hull, inside;
+      cv::convexHull(pts, hull);
+      if (total_area) *total_area = PolygonArea(hull);
+      if (hull.size() < 3) return 0.0f;
+      const float area = cv::intersectConvexConvex(hull, rect, inside, true);
+      if (area > 0.0f) {
+        for (const cv::Point2f& p : inside) box_inside.extend(Eigen::Vector2d(p.x, p.y));
+      }
+      return area;
+    };
+    double total = 0.0;
+    Eigen::AlignedBox2d whole_inside;
+    const float inside_area = clip_to_image(image_points, &total, whole_inside);
+    label.truncation =
+        inside_area > 0.0f && total > 0.0 ? std::clamp(1.0 - inside_area / total, 0.0, 1.0) : 1.0;
+    // The parts' boxes are a union: a part whose bound within the image lies inside the union
+    // so far changes nothing, nor does one whose bound misses the image. Parts without a bound
+    // come first, then the others by the size of their bound, so most small ones are skipped.
+    struct PartBound {
+      const HullShape* part;
+      std::optional<Eigen::AlignedBox2d> bound;  // inside the image
+      double area;
+    };
+    thread_local std::vector<PartBound> parts;
+    parts.clear();
+    for (const HullShape& part : part_hulls_) {
+      std::optional<Eigen::AlignedBox2d> bound;
+      if (options_.skip_covered_parts) bound = BoundHullImage(part, camera, label.cam_from_car);
+      if (bound) {
+        *bound = bound->intersection(image);
+        if (bound->isEmpty()) continue;
+      }
+      parts.push_back({&part, bound, bound ? bound->volume() : kInf});
+    }
+    std::stable_sort(parts.begin(), parts.end(),
+                     [](const PartBound& a, const PartBound& b) { return a.area > b.area; });
+    Eigen::AlignedBox2d clipped;
+    for (const PartBound& candidate : parts) {
+      if (candidate.bound && clipped.contains(*candidate.bound)) continue;
+      const HullShape& part = *candidate.part;
+      const std::vector<Eigen::Vector2d> part_points =
+          ProjectHull(part, camera, label.cam_from_car);
+      Eigen::AlignedBox2d part_box;
+      for (const Eigen::Vector2d& p : part_points) part_box.extend(p);
+      if (part_box.isEmpty() || part_box.intersection(image).isEmpty()) continue;  // outside
+      if (image.contains(part_box)) {  // inside: its silhouette's box, unclipped
+        clipped.extend(part_box);
+        continue;
+      }
+      clip_to_image(part_points, nullptr, clipped);
+    }
+    clipped = clipped.intersection(image);
+    label.in_view = !clipped.isEmpty() && clipped.volume() > 0.0;
+    if (label.in_view) {
+      label.box2d = {clipped.min().x(), clipped.min().y(), clipped.max().x(), clipped.max().y()};
+    } else {
+      label.truncation = 1.0;
+    }
+  }
+
+  // Occlusion estimate without an image: keypoints hidden by other cars or the track among
+  // those in the image.
+  label.occlusion = label.num_in_image > 0 ? double(hidden_by_others) / label.num_in_image : 0.0;
+  label.occlusion_from_pixels = false;
+  label.kitti_occluded = KittiOccludedLevel(label.occlusion);
+  return label;
+}
+
+void Labeler::AddImageMeasurements(const World& world, const RayTable& rays,
+                                   const Eigen::Isometry3d& world_from_cam,
+                                   const Image<std::uint16_t>& ids, FrameLabels& labels) const {
+  const Eigen::Matrix3f rotation = world_from_cam.linear().cast<float>();
+  const Eigen::Vector3f eye = world_from_cam.translation().cast<float>();
+  for (CarLabel& car : labels.cars) {
+    if (!car.in_view) continue;
+    const int x0 = std::max(0, static_cast<int>(std::floor(car.box2d[0])));
+    const int y0 = std::max(0, static_cast<int>(std::floor(car.box2d[1])));
+    const int x1 = std::min(ids.width - 1, static_cast<int>(std::ceil(car.box2d[2])));
+    const int y1 = std::min(ids.height - 1, static_cast<int>(std::ceil(car.box2d[3])));
+    std::size_t visible = 0, amodal = 0;
+    Eigen::AlignedBox2d box;
+    for (int y = y0; y <= y1; ++y) {
+      for (int x = x0; x <= x1; ++x) {
+        if (ids.at(x, y) == car.id) {
+          ++visible;
+          box.extend(Eigen::Vector2d(x, y));
+        }
+        const std::optional<Eigen::Vector3f> ray = rays.Ray(x, y);
+        if (ray && world.HitsCarAlone(car.id - 1, eye, rotation * *ray, 0.0f,
+                                      std::numeric_limits<float>::infinity())) {
+          ++amodal;
+        }
+      }
+    }
+    if (visible > 0) {
+      car.box2d_visible = std::array<double, 4>{box.min().x() - 0.5, box.min().y() - 0.5,
+                                                box.max().x() + 0.5, box.max().y() + 0.5};
+    }
+    if (amodal > 0) {
+      car.occlusion = std::clamp(1.0 - double(visible) / double(amodal), 0.0, 1.0);
+      car.occlusion_from_pixels = true;
+      car.kitti_occluded = KittiOccludedLevel(car.occlusion);
+    }
+  }
+}
+
+}  // namespace sparksim

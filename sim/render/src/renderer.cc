@@ -1,0 +1,653 @@
+#include "sparksim/render/renderer.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "sparksim/geometry/random.h"
+
+namespace sparksim {
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+constexpr int kTile = 16;  // pixels per tile side; a tile is 16 packets of 4x4 pixels
+constexpr int kMaxSpp = 256;
+
+int SquareRoot(int n) {
+  const int r = static_cast<int>(std::lround(std::sqrt(static_cast<double>(n))));
+  return r * r == n ? r : -1;
+}
+
+// ACES filmic curve (Narkowicz 2015 fit), display-linear output in [0, 1].
+float ToneMap(float x) {
+  x = std::max(x, 0.0f);
+  const float y = (x * (2.51f * x + 0.03f)) / (x * (2.43f * x + 0.59f) + 0.14f);
+  return std::clamp(y, 0.0f, 1.0f);
+}
+
+float Luma(const Eigen::Vector3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); }
+
+// One traced sample, in display-linear units after tone mapping.
+struct Sample {
+  Eigen::Vector3f color = Eigen::Vector3f::Zero();
+  float luma = 0.0f;          // of `color`
+  float depth = kInf;         // along the optical axis
+  float inv_depth = 0.0f;     // 1 / depth (0 where nothing is hit), for the edge test
+  std::uint32_t key = 0;      // surface identity for edge detection (object and material)
+  std::int16_t car = kNoHit;  // -1 static scene, kNoHit nothing hit
+  bool valid = false;         // the pixel position has a ray
+};
+
+// Display-linear value -> 8-bit sRGB code, rounded to the nearest code of the exact sRGB
+// encoding: the 255 midpoints between codes are decoded to linear once; a bucket table gives
+// the code at the bucket's start, and the buckets are fine enough (the curve's steepest part,
+// near black, spans 0.2 codes per bucket) that one comparison, without a branch, finishes.
+class SrgbQuantizer {
+ public:
+  SrgbQuantizer() {
+    for (int code = 0; code < 255; ++code) {
+      const double mid = (code + 0.5) / 255.0;  // encoded midpoint between code and code + 1
+      thresholds_[code] =
+          static_cast<float>(mid <= 0.04045 ? mid / 12.92 : std::pow((mid + 0.055) / 1.055, 2.4));
+    }
+    thresholds_[255] = std::numeric_limits<float>::infinity();
+    for (int b = 0; b <= kBuckets; ++b) {
+      const float start = static_cast<float>(b) / kBuckets;
+      int code = 0;
+      while (thresholds_[code] <= start) ++code;
+      bucket_code_[b] = static_cast<std::uint8_t>(code);
+      // Every value of the bucket is at most one code above its start.
+      if (b > 0 && bucket_code_[b] - bucket_code_[b - 1] > 1) {
+        throw std::logic_error("SrgbQuantizer: buckets too coarse");
+      }
+    }
+  }
+  std::uint8_t operator()(float linear) const {
+    const float c = std::clamp(linear, 0.0f, 1.0f);
+    const int code = bucket_code_[std::min(static_cast<int>(c * kBuckets), kBuckets - 1)];
+    return static_cast<std::uint8_t>(code + (c >= thresholds_[code]));
+  }
+
+ private:
+  static constexpr int kBuckets = 16384;
+  std::array<float, 256> thresholds_;
+  std::array<std::uint8_t, kBuckets + 1> bucket_code_;
+};
+
+// Rays traced, counted per task and added to the frame's totals once per task (a shared
+// counter per packet would bounce its cache line between the cores).
+struct RayCount {
+  std::uint64_t primary = 0;
+  std::uint64_t shadow = 0;
+};
+
+struct RayCounters {
+  std::atomic<std::uint64_t> primary_rays{0};
+  std::atomic<std::uint64_t> shadow_rays{0};
+
+  void Add(const RayCount& c) {
+    primary_rays.fetch_add(c.primary, std::memory_order_relaxed);
+    shadow_rays.fetch_add(c.shadow, std::memory_order_relaxed);
+  }
+};
+
+// What the shading of a packet needs: per lane (structure of arrays) and per frame.
+struct PacketLanes {
+  alignas(64) float rx[16], ry[16], rz[16];  // the ray's direction (not unit)
+  alignas(64) float nx[16], ny[16], nz[16];  // unit normal facing the ray
+  alignas(64) float ar[16], ag[16], ab[16];  // albedo
+  alignas(64) float spec[16], shin[16];      // specular weight, shininess
+  alignas(64) float surface[16], dist[16];   // 1 where a surface is hit; its distance
+  alignas(64) float lit[16];                 // 1 lit by the sun, 0 in shadow
+  alignas(64) float transmittance[16];       // of the haze between the camera and the hit
+};
+
+struct ShadingConstants {
+  float sun_r, sun_g, sun_b;  // sun radiance
+  float lx, ly, lz;           // towards the sun
+  float hor_r, hor_g, hor_b;  // sky at the horizon
+  float zen_r, zen_g, zen_b;  // sky at the zenith
+  float gnd_r, gnd_g, gnd_b;  // below the horizon
+  float as_r, as_g, as_b;     // ambient of the sky dome
+  float ag_r, ag_g, ag_b;     // ambient of the ground
+  float cos_sun_radius;
+  float exposure;
+  float draw_sky;  // 1 or 0
+};
+
+// The shading of 16 lanes without branches, so the compiler runs it on SIMD registers (8 lanes
+// at once where the CPU has AVX2; the same IEEE operations in either clone, no contraction, so
+// the same bytes): the sky for rays that miss, else sun (Lambert and a Blinn-Phong lobe by
+// Schlick's rational x^n ~ x / (n - n x + x), so no pow), sky-dome ambient and distance haze;
+// then exposure and the tone curve.
+__attribute__((target_clones("avx2", "default"))) void ShadeLanes(const ShadingConstants& k,
+                                                                  const PacketLanes& p,
+                                                                  float* __restrict red,
+                                                                  float* __restrict green,
+                                                                  float* __restrict blue) {
+  const float sun_r = k.sun_r, sun_g = k.sun_g, sun_b = k.sun_b;
+  const float lx = k.lx, ly = k.ly, lz = k.lz;
+  const float hor_r = k.hor_r, hor_g = k.hor_g, hor_b = k.hor_b;
+  const float zen_r = k.zen_r, zen_g = k.zen_g, zen_b = k.zen_b;
+  const float gnd_r = k.gnd_r, gnd_g = k.gnd_g, gnd_b = k.gnd_b;
+  const float as_r = k.as_r, as_g = k.as_g, as_b = k.as_b;
+  const float ag_r = k.ag_r, ag_g = k.ag_g, ag_b = k.ag_b;
+  const float cos_sun_radius = k.cos_sun_radius;
+  const float exposure = k.exposure;
+  const float draw_sky = k.draw_sky;
+  const float* const ray_x = p.rx;
+  const float* const ray_y = p.ry;
+  const float* const ray_z = p.rz;
+  const float* const nx = p.nx;
+  const float* const ny = p.ny;
+  const float* const nz = p.nz;
+  const float* const ar = p.ar;
+  const float* const ag = p.ag;
+  const float* const ab = p.ab;
+  const float* const spec = p.spec;
+  const float* const shin = p.shin;
+  const float* const lit = p.lit;
+  const float* const transmittance = p.transmittance;
+  const float* const surface = p.surface;
+#pragma GCC ivdep
+  for (int i = 0; i < 16; ++i) {
+    // The ray's unit direction.
+    const float rx = ray_x[i], ry = ray_y[i], rz = ray_z[i];
+    const float inv_len = 1.0f / std::sqrt(rx * rx + ry * ry + rz * rz);
+    const float dx = rx * inv_len, dy = ry * inv_len, dz = rz * inv_len;
+    // Sky: gradient, glow around the sun (cos^32), the disc; the ground below the horizon.
+    const float w = std::sqrt(std::max(dz, 0.0f));
+    const float cos_sun = dx * lx + dy * ly + dz * lz;
+    const float g1 = std::max(cos_sun, 0.0f), g2 = g1 * g1, g4 = g2 * g2, g8 = g4 * g4,
+                g16 = g8 * g8, glow = g16 * g16;
+    const float disc = static_cast<float>(cos_sun > cos_sun_radius);
+    const float sun_sky = 0.08f * glow + 20.0f * disc;
+    const float below = static_cast<float>(dz < 0.0f);
+    const float sky_r =
+        below * gnd_r + (1.0f - below) * (hor_r * (1.0f - w) + zen_r * w + sun_r * sun_sky);
+    const float sky_g =
+        below * gnd_g + (1.0f - below) * (hor_g * (1.0f - w) + zen_g * w + sun_g * sun_sky);
+    const float sky_b =
+        below * gnd_b + (1.0f - below) * (hor_b * (1.0f - w) + zen_b * w + sun_b * sun_sky);
+    // Surface: ambient from the sky dome above and the ground below the normal.
+    const float up = 0.5f + 0.5f * nz[i];
+    float cr = ar[i] * (as_r * up + ag_r * (1.0f - up));
+    float cg = ag[i] * (as_g * up + ag_g * (1.0f - up));
+    float cb = ab[i] * (as_b * up + ag_b * (1.0f - up));
+    const float n_dot_l = nx[i] * lx + ny[i] * ly + nz[i] * lz;
+    const float sun = lit[i] * std::max(n_dot_l, 0.0f);  // 0 in shadow or facing away
+    // Half vector l - d, normalised; the lobe, normalised so a sharper one is brighter.
+    const float hx = lx - dx, hy = ly - dy, hz = lz - dz;
+    const float inv_h = 1.0f / std::sqrt(std::max(hx * hx + hy * hy + hz * hz, 1e-30f));
+    const float x = std::max((nx[i] * hx + ny[i] * hy + nz[i] * hz) * inv_h, 0.0f);
+    const float lobe = x / (shin[i] - shin[i] * x + x);
+    const float highlight = spec[i] * lobe * (shin[i] + 8.0f) / 25.0f;
+    cr += (ar[i] + highlight) * sun_r * sun;
+    cg += (ag[i] + highlight) * sun_g * sun;
+    cb += (ab[i] + highlight) * sun_b * sun;
+    // Haze towards the horizon colour (the sky gradient of a horizontal direction).
+    const float t = transmittance[i];
+    cr = cr * t + hor_r * (1.0f - t);
+    cg = cg * t + hor_g * (1.0f - t);
+    cb = cb * t + hor_b * (1.0f - t);
+    const float hit = surface[i];
+    red[i] = ToneMap(exposure * (hit * cr + (1.0f - hit) * draw_sky * sky_r));
+    green[i] = ToneMap(exposure * (hit * cg + (1.0f - hit) * draw_sky * sky_g));
+    blue[i] = ToneMap(exposure * (hit * cb + (1.0f - hit) * draw_sky * sky_b));
+  }
+}
+
+// Traces packets of camera rays and shades them. Stateless apart from the shared counters.
+class Tracer {
+ public:
+  Tracer(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
+         const ShadingTables& shading, const Lighting& lighting, const RenderOptions& options)
+      : world_(world),
+        rays_(rays),
+        rotation_(world_from_cam.linear().cast<float>()),
+        origin_(world_from_cam.translation().cast<float>()),
+        shading_(shading),
+        lighting_(lighting),
+        options_(options) {
+    cos_sun_radius_ = std::cos(lighting_.sun_angular_radius);
+    // The sky dome seen by an upward normal: half zenith, half horizon; the ground below.
+    ambient_sky_ =
+        lighting_.ambient * 0.5f * (SkyGradient(Eigen::Vector3f::UnitZ()) + lighting_.sky_horizon);
+    ambient_ground_ = lighting_.ambient * lighting_.ground_below_horizon;
+    const Lighting& L = lighting_;
+    constants_ = {L.sun_radiance.x(),         L.sun_radiance.y(),
+                  L.sun_radiance.z(),         L.sun_direction.x(),
+                  L.sun_direction.y(),        L.sun_direction.z(),
+                  L.sky_horizon.x(),          L.sky_horizon.y(),
+                  L.sky_horizon.z(),          L.sky_zenith.x(),
+                  L.sky_zenith.y(),           L.sky_zenith.z(),
+                  L.ground_below_horizon.x(), L.ground_below_horizon.y(),
+                  L.ground_below_horizon.z(), ambient_sky_.x(),
+                  ambient_sky_.y(),           ambient_sky_.z(),
+                  ambient_ground_.x(),        ambient_ground_.y(),
+                  ambient_ground_.z(),        cos_sun_radius_,
+                  options_.exposure,          L.draw_sky ? 1.0f : 0.0f};
+  }
+
+  // Traces up to 16 image positions. Lane by lane in structure-of-arrays loops without
+  // branches where it can (the compiler vectorises them); the material lookups stay scalar.
+  __attribute__((target_clones("avx2", "default"))) void Trace(const float* u, const float* v,
+                                                               int n, Sample* out,
+                                                               RayCount& count) const {
+    alignas(64) float cam_x[16] = {}, cam_y[16] = {};
+    bool has_ray[16] = {};  // false beyond n
+    rays_.Rays(u, v, n, cam_x, cam_y, has_ray);
+    RayPacket16 packet;
+    const Eigen::Matrix3f& r = rotation_;
+    const float r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2);
+    const float r10 = r(1, 0), r11 = r(1, 1), r12 = r(1, 2);
+    const float r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2);
+    const float ox = origin_.x(), oy = origin_.y(), oz = origin_.z();
+    int active = 0;
+    for (int i = 0; i < 16; ++i) {
+      const bool ok = has_ray[i];
+      const float x = cam_x[i], y = cam_y[i];
+      packet.valid[i] = ok ? -1 : 0;
+      packet.ox[i] = ox;
+      packet.oy[i] = oy;
+      packet.oz[i] = oz;
+      packet.dx[i] = ok ? r00 * x + r01 * y + r02 : 0.0f;  // rotation * (x, y, 1)
+      packet.dy[i] = ok ? r10 * x + r11 * y + r12 : 0.0f;
+      packet.dz[i] = ok ? r20 * x + r21 * y + r22 : 1.0f;
+      packet.tnear[i] = 0.0f;
+      packet.tfar[i] = kInf;
+      active += ok;
+    }
+    if (active == 0) {
+      for (int i = 0; i < 16; ++i) out[i] = Sample{};
+      return;
+    }
+    HitPacket16 hits;
+    world_.Intersect16(packet, hits);
+
+    // The materials of the lanes that hit a surface.
+    PacketLanes lanes;
+    std::uint32_t material_of[16];
+    for (int i = 0; i < 16; ++i) {
+      material_of[i] = 0;
+      lanes.ar[i] = lanes.ag[i] = lanes.ab[i] = lanes.spec[i] = 0.0f;
+      lanes.shin[i] = 1.0f;
+      const int car = hits.car[i];  // kNoHit also where the lane has no ray
+      if (car == kNoHit) continue;
+      const ShadingMaterial* material;
+      if (car >= 0) {
+        const auto& table = car < static_cast<int>(shading_.car_materials.size())
+                                ? shading_.car_materials[car]
+                                : shading_.car_materials[0];
+        material_of[i] = shading_.car_triangle_material[hits.primitive[i]];
+        material = &table[material_of[i]];
+      } else {
+        material_of[i] = shading_.static_triangle_material[hits.primitive[i]];
+        material = &shading_.static_materials[material_of[i]];
+      }
+      lanes.ar[i] = material->albedo.x();
+      lanes.ag[i] = material->albedo.y();
+      lanes.ab[i] = material->albedo.z();
+      lanes.spec[i] = material->specular;
+      lanes.shin[i] = material->shininess;
+    }
+    // The normal facing the ray, the hit's distance, and a shadow ray towards the sun (its
+    // origin lifted off the surface).
+    RayPacket16 shadow;
+    const Eigen::Vector3f& l = lighting_.sun_direction;
+    const float lx = l.x(), ly = l.y(), lz = l.z();
+    const bool shadows = options_.shadows;
+    int num_shadow = 0;
+    for (int i = 0; i < 16; ++i) {
+      const bool hit = hits.car[i] != kNoHit;
+      const float dx = packet.dx[i], dy = packet.dy[i], dz = packet.dz[i];
+      const float hx = hits.nx[i], hy = hits.ny[i], hz = hits.nz[i];
+      const bool flip = hx * dx + hy * dy + hz * dz > 0.0f;  // shade the side the ray sees
+      const float nx = hit ? (flip ? -hx : hx) : 0.0f;
+      const float ny = hit ? (flip ? -hy : hy) : 0.0f;
+      const float nz = hit ? (flip ? -hz : hz) : 1.0f;
+      lanes.nx[i] = nx;
+      lanes.ny[i] = ny;
+      lanes.nz[i] = nz;
+      const float t = hit ? hits.t[i] : 0.0f;
+      const float dist = t * std::sqrt(dx * dx + dy * dy + dz * dz);
+      lanes.dist[i] = dist;
+      lanes.surface[i] = hit ? 1.0f : 0.0f;
+      const bool cast = shadows && hit && nx * lx + ny * ly + nz * lz > 0.0f;
+      const float lift = 2e-3f + 2e-5f * dist;
+      shadow.valid[i] = cast ? -1 : 0;
+      shadow.ox[i] = cast ? ox + t * dx + nx * lift : 0.0f;
+      shadow.oy[i] = cast ? oy + t * dy + ny * lift : 0.0f;
+      shadow.oz[i] = cast ? oz + t * dz + nz * lift : 0.0f;
+      shadow.dx[i] = lx;
+      shadow.dy[i] = ly;
+      shadow.dz[i] = lz;
+      shadow.tnear[i] = 0.0f;
+      shadow.tfar[i] = kInf;
+      num_shadow += cast;
+    }
+    bool occluded[16] = {};
+    if (num_shadow > 0) world_.Occluded16(shadow, occluded);
+    count.primary += active;
+    count.shadow += num_shadow;
+
+    // Shading, lane by lane in structure-of-arrays form (ShadeLanes).
+    for (int i = 0; i < 16; ++i) {
+      lanes.lit[i] = shadows && occluded[i] ? 0.0f : 1.0f;
+      lanes.transmittance[i] =
+          lanes.surface[i] > 0.0f ? std::exp(-lighting_.haze_per_m * lanes.dist[i]) : 1.0f;
+      lanes.rx[i] = packet.dx[i];
+      lanes.ry[i] = packet.dy[i];
+      lanes.rz[i] = packet.dz[i];
+    }
+    alignas(64) float red[16], green[16], blue[16];
+    ShadeLanes(constants_, lanes, red, green, blue);
+    for (int i = 0; i < 16; ++i) {
+      Sample& o = out[i];
+      const bool valid = packet.valid[i] != 0;
+      const bool hit = hits.car[i] != kNoHit;
+      o.color = valid ? Eigen::Vector3f(red[i], green[i], blue[i]) : Eigen::Vector3f::Zero();
+      o.luma = valid ? Luma(o.color) : 0.0f;
+      o.depth = hits.t[i];  // +inf where nothing is hit
+      o.inv_depth = hit ? 1.0f / hits.t[i] : 0.0f;
+      o.key = hit ? (static_cast<std::uint32_t>(hits.car[i] + 2) << 16) | material_of[i] : 0u;
+      o.car = static_cast<std::int16_t>(hits.car[i]);
+      o.valid = valid;
+    }
+  }
+
+ private:
+  Eigen::Vector3f SkyGradient(const Eigen::Vector3f& d) const {
+    const float up = std::max(d.z(), 0.0f);
+    const float w = std::sqrt(up);
+    return lighting_.sky_horizon * (1.0f - w) + lighting_.sky_zenith * w;
+  }
+
+  const World& world_;
+  const RayTable& rays_;
+  Eigen::Matrix3f rotation_;
+  Eigen::Vector3f origin_;
+  const ShadingTables& shading_;
+  const Lighting& lighting_;
+  const RenderOptions& options_;
+  float cos_sun_radius_ = 1.0f;
+  Eigen::Vector3f ambient_sky_;
+  Eigen::Vector3f ambient_ground_;
+  ShadingConstants constants_;
+};
+
+// Averages `n` samples of one pixel, traced 16 at a time.
+Eigen::Vector3f SuperSample(const Tracer& tracer, int x, int y, int n, std::uint64_t seed,
+                            std::uint64_t pixel, RayCount& count) {
+  float u[kMaxSpp], v[kMaxSpp];
+  StratifiedSamplePositions(x, y, n, seed, pixel, u, v);
+  Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+  int valid = 0;
+  Sample samples[16];
+  for (int start = 0; start < n; start += 16) {
+    const int lanes = std::min(16, n - start);
+    tracer.Trace(&u[start], &v[start], lanes, samples, count);
+    for (int i = 0; i < lanes; ++i) {
+      if (!samples[i].valid) continue;
+      sum += samples[i].color;
+      ++valid;
+    }
+  }
+  return valid > 0 ? Eigen::Vector3f(sum / static_cast<float>(valid)) : Eigen::Vector3f::Zero();
+}
+
+}  // namespace
+
+ShadingMaterial ShadingMaterial::FromPbr(const Eigen::Vector3f& base_color, float f0,
+                                         float roughness, float metallic) {
+  ShadingMaterial m;
+  const float r = std::clamp(roughness, 0.02f, 1.0f);
+  m.albedo = base_color * (1.0f - 0.5f * metallic);
+  m.specular = (f0 + (0.5f - f0) * metallic) * (1.0f - r) * 4.0f;
+  m.shininess = std::clamp(2.0f / (r * r * r * r) - 2.0f, 2.0f, 2000.0f);
+  return m;
+}
+
+ShadingMaterial ShadingMaterial::FromMetallicRoughness(const Eigen::Vector3f& base_color,
+                                                       float metallic, float roughness) {
+  return FromPbr(base_color, 0.04f, roughness, metallic);
+}
+
+void Lighting::Check() const {
+  if (!(std::abs(sun_direction.norm() - 1.0f) < 1e-3f)) {
+    throw std::invalid_argument("Lighting: sun_direction must be a unit vector");
+  }
+  if (!(haze_per_m >= 0.0f) || !(ambient >= 0.0f) || !(sun_angular_radius > 0.0f)) {
+    throw std::invalid_argument("Lighting: haze, ambient and sun radius must be non-negative");
+  }
+}
+
+void RenderOptions::Check() const {
+  if (spp < 1 || SquareRoot(spp) < 0)
+    throw std::invalid_argument("RenderOptions: spp must be a square");
+  if (edge_spp < 1 || SquareRoot(edge_spp) < 0) {
+    throw std::invalid_argument("RenderOptions: edge_spp must be a square");
+  }
+  if (!(exposure > 0.0f)) throw std::invalid_argument("RenderOptions: exposure must be positive");
+  if (!(edge_luminance >= 0.0f) || !(edge_depth >= 0.0f)) {
+    throw std::invalid_argument("RenderOptions: edge thresholds must be non-negative");
+  }
+}
+
+RenderResult Render(const World& world, const RayTable& rays,
+                    const Eigen::Isometry3d& world_from_cam, const ShadingTables& shading,
+                    const Lighting& lighting, const RenderOptions& options) {
+  RenderResult result;
+  RenderInto(world, rays, world_from_cam, shading, lighting, options, result);
+  return result;
+}
+
+void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
+                const ShadingTables& shading, const Lighting& lighting,
+                const RenderOptions& options, RenderResult& result) {
+  options.Check();
+  lighting.Check();
+  if (shading.car_materials.empty() && world.num_cars() > 0) {
+    throw std::invalid_argument("Render: no car materials");
+  }
+  const int w = rays.width();
+  const int h = rays.height();
+  RayCounters counters;
+  const Tracer tracer(world, rays, world_from_cam, shading, lighting, options);
+
+  // Pass 1: the centre of every pixel, 4x4 pixels per packet, 16x16-pixel tiles. The buffer
+  // is kept between frames (every entry is overwritten), so a frame loop does not pay for
+  // fresh pages each time.
+  // A named reference: the worker threads must all use the calling thread's buffer.
+  static thread_local std::vector<Sample> scratch;
+  std::vector<Sample>& centre = scratch;
+  centre.resize(static_cast<std::size_t>(w) * h);
+  // What the edge test reads of each centre sample, packed (it reads 9 neighbours per pixel):
+  // the surface key with the top bit set where there is no ray, luma, inverse depth.
+  struct EdgeInfo {
+    std::uint32_t key;
+    float luma;
+    float inv_depth;
+  };
+  static thread_local std::vector<EdgeInfo> edge_scratch;
+  std::vector<EdgeInfo>& edge_info = edge_scratch;
+  edge_info.resize(static_cast<std::size_t>(w) * h);
+  const int tiles_x = (w + kTile - 1) / kTile;
+  const int tiles_y = (h + kTile - 1) / kTile;
+  tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y), [&](const auto& range) {
+    RayCount count;
+    for (int tile = range.begin(); tile != range.end(); ++tile) {
+      const int x0 = (tile % tiles_x) * kTile;
+      const int y0 = (tile / tiles_x) * kTile;
+      for (int by = y0; by < std::min(y0 + kTile, h); by += 4) {
+        for (int bx = x0; bx < std::min(x0 + kTile, w); bx += 4) {
+          float u[16], v[16];
+          int px[16], py[16];
+          int n = 0;
+          for (int j = 0; j < 4; ++j) {
+            for (int i = 0; i < 4; ++i) {
+              if (bx + i >= w || by + j >= h) continue;
+              px[n] = bx + i;
+              py[n] = by + j;
+              u[n] = static_cast<float>(bx + i);
+              v[n] = static_cast<float>(by + j);
+              ++n;
+            }
+          }
+          Sample samples[16];
+          tracer.Trace(u, v, n, samples, count);
+          for (int k = 0; k < n; ++k) {
+            const std::size_t p = static_cast<std::size_t>(py[k]) * w + px[k];
+            const Sample& c = samples[k];
+            centre[p] = c;
+            edge_info[p] = {c.key | (c.valid ? 0u : 0x80000000u), c.luma, c.inv_depth};
+          }
+        }
+      }
+    }
+    counters.Add(count);
+  });
+
+  // Pass 2: edges, then the final samples of every pixel.
+  if (result.rgb.width != w || result.rgb.height != h || result.rgb.channels != 3) {
+    result.rgb = Image<std::uint8_t>(w, h, 3);
+    result.depth = Image<float>(w, h, 1);
+    result.ids = Image<std::uint16_t>(w, h, 1);
+    result.samples = Image<std::uint16_t>(w, h, 1);
+  }
+  static const SrgbQuantizer quantize;
+  std::atomic<std::uint64_t> edge_pixels{0};
+  std::atomic<std::uint64_t> invalid_pixels{0};
+  // An edge: another object or material, or a luminance step, among the 8 neighbours; or a
+  // depth discontinuity or crease. On a plane the inverse depth is affine in the image, so a
+  // smooth surface seen at a grazing angle (the road towards the horizon) is not an edge
+  // however fast its depth grows: the test is the second difference of inverse depth across
+  // the pixel, along the 4 directions.
+  const bool luminance_edges = options.edge_luminance > 0.0f;
+  auto is_edge = [&](int x, int y) {
+    const EdgeInfo& c = edge_info[static_cast<std::size_t>(y) * w + x];
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int nx = x + dx;
+        const int ny = y + dy;
+        if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+        const EdgeInfo& s = edge_info[static_cast<std::size_t>(ny) * w + nx];
+        if (s.key != c.key) return true;  // another surface, or a ray against none
+        if (luminance_edges && std::abs(s.luma - c.luma) > options.edge_luminance) return true;
+      }
+    }
+    // No surface (inverse depth 0: nothing hit), or the image border: no depth test.
+    if (c.inv_depth == 0.0f || x == 0 || y == 0 || x == w - 1 || y == h - 1) return false;
+    const float inv = c.inv_depth;
+    const float limit = options.edge_depth * inv;
+    constexpr int kDirections[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+    for (const auto& d : kDirections) {
+      const EdgeInfo& a = edge_info[static_cast<std::size_t>(y + d[1]) * w + x + d[0]];
+      const EdgeInfo& b = edge_info[static_cast<std::size_t>(y - d[1]) * w + x - d[0]];
+      if (std::abs(2.0f * inv - a.inv_depth - b.inv_depth) > limit) return true;
+    }
+    return false;
+  };
+  // The neighbour test of an interior pixel, on three row pointers (no bounds checks).
+  auto is_edge_interior = [&](int x, int y) {
+    const EdgeInfo* const row = &edge_info[static_cast<std::size_t>(y) * w + x];
+    const EdgeInfo* const above = row - w;
+    const EdgeInfo* const below = row + w;
+    const std::uint32_t key = row->key;
+    const bool other_key = (above[-1].key ^ key) | (above[0].key ^ key) | (above[1].key ^ key) |
+                           (row[-1].key ^ key) | (row[1].key ^ key) | (below[-1].key ^ key) |
+                           (below[0].key ^ key) | (below[1].key ^ key);
+    if (other_key) return true;  // another surface, or a ray against none
+    if (luminance_edges) {
+      const float l = row->luma, t = options.edge_luminance;
+      for (const EdgeInfo* n :
+           {above - 1, above, above + 1, row - 1, row + 1, below - 1, below, below + 1}) {
+        if (std::abs(n->luma - l) > t) return true;
+      }
+    }
+    const float inv = row->inv_depth;
+    if (inv == 0.0f) return false;  // no surface: no depth test
+    const float limit = options.edge_depth * inv;
+    return std::abs(2.0f * inv - row[1].inv_depth - row[-1].inv_depth) > limit ||
+           std::abs(2.0f * inv - below[0].inv_depth - above[0].inv_depth) > limit ||
+           std::abs(2.0f * inv - below[1].inv_depth - above[-1].inv_depth) > limit ||
+           std::abs(2.0f * inv - above[1].inv_depth - below[-1].inv_depth) > limit;
+  };
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, h, 4),
+      [&](const auto& range) {
+        RayCount count;
+        std::uint64_t edges = 0, invalid = 0;
+        // The columns of a row inside a supersample box (grown by a pixel), as [x0, x1].
+        std::vector<std::array<int, 2>> spans;
+        for (int y = range.begin(); y != range.end(); ++y) {
+          spans.clear();
+          for (const auto& b : options.supersample_boxes) {
+            if (!(y >= b[1] - 1.0 && y <= b[3] + 1.0)) continue;
+            const double x0 = std::max(std::ceil(b[0] - 1.0), -1.0);
+            const double x1 = std::min(std::floor(b[2] + 1.0), static_cast<double>(w));
+            if (x0 <= x1) spans.push_back({static_cast<int>(x0), static_cast<int>(x1)});
+          }
+          const std::size_t row = static_cast<std::size_t>(y) * w;
+          const Sample* const centre_row = &centre[row];
+          float* const depth_row = &result.depth.data[row];
+          std::uint16_t* const id_row = &result.ids.data[row];
+          std::uint16_t* const samples_row = &result.samples.data[row];
+          std::uint8_t* const rgb_row = &result.rgb.data[3 * row];
+          const bool interior_row = y > 0 && y < h - 1;
+          for (int x = 0; x < w; ++x) {
+            const Sample& c = centre_row[x];
+            invalid += !c.valid;
+            depth_row[x] = c.depth;
+            id_row[x] = c.car >= 0 ? static_cast<std::uint16_t>(c.car + 1) : 0;
+            int n = options.spp;
+            if (!options.adaptive) {
+              n = options.edge_spp;
+            } else {
+              bool edge = false;
+              for (const auto& span : spans) edge |= x >= span[0] && x <= span[1];
+              edge = edge ||
+                     (interior_row && x > 0 && x < w - 1 ? is_edge_interior(x, y) : is_edge(x, y));
+              if (edge) {
+                n = options.edge_spp;
+                ++edges;
+              }
+            }
+            samples_row[x] = static_cast<std::uint16_t>(n);
+            const Eigen::Vector3f color =
+                n == 1 ? c.color : SuperSample(tracer, x, y, n, options.seed, row + x, count);
+            rgb_row[3 * x] = quantize(color[0]);
+            rgb_row[3 * x + 1] = quantize(color[1]);
+            rgb_row[3 * x + 2] = quantize(color[2]);
+          }
+        }
+        counters.Add(count);
+        edge_pixels.fetch_add(edges, std::memory_order_relaxed);
+        invalid_pixels.fetch_add(invalid, std::memory_order_relaxed);
+      },
+      tbb::simple_partitioner());
+  result.stats.primary_rays = counters.primary_rays.load();
+  result.stats.shadow_rays = counters.shadow_rays.load();
+  result.stats.edge_pixels = edge_pixels.load();
+  result.stats.invalid_pixels = invalid_pixels.load();
+}
+
+void StratifiedSamplePositions(int x, int y, int n, std::uint64_t seed, std::uint64_t pixel,
+                               float* u, float* v) {
+  const int m = SquareRoot(n);
+  CounterRng rng(seed, pixel, "render.aa");
+  for (int j = 0; j < m; ++j) {
+    for (int i = 0; i < m; ++i) {
+      const int k = j * m + i;
+      u[k] = static_cast<float>(x - 0.5 + (i + rng.Uniform()) / m);
+      v[k] = static_cast<float>(y - 0.5 + (j + rng.Uniform()) / m);
+    }
+  }
+}
+
+}  // namespace sparksim

@@ -1,0 +1,159 @@
+#include "sparksim/render/stage.h"
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+namespace sparksim {
+
+void StageOptions::Check() const {
+  geometry.Check();
+  world.Check();
+}
+
+Lighting LightingFromScene(const Scene& scene) { return LightingFromScene(scene, scene.sun); }
+
+Lighting LightingFromScene(const Scene& scene, const Sun& sun) {
+  Lighting l;
+  l.sun_direction = sun.DirectionToSun().cast<float>();
+  l.sun_radiance = sun.color * sun.intensity;
+  l.sun_angular_radius = static_cast<float>(0.5 * sun.angular_diameter);
+  l.sky_zenith = scene.sky.zenith_color * scene.sky.intensity;
+  l.sky_horizon = scene.sky.horizon_color * scene.sky.intensity;
+  l.ground_below_horizon = scene.ground.color * 0.5f;
+  l.haze_per_m = scene.sky.haze_density;
+  return l;
+}
+
+Stage::Stage(Scene scene, CarAsset car, const StageOptions& options)
+    : scene_(std::move(scene)),
+      car_(std::move(car)),
+      geometry_(
+          std::make_shared<const StaticGeometry>(BuildTrackGeometry(scene_, options.geometry))),
+      world_(geometry_->mesh, car_.mesh, options.world),
+      lighting_(LightingFromScene(scene_)) {
+  options.Check();
+  for (const SceneMaterial& m : geometry_->materials) {
+    shading_.static_materials.push_back(
+        ShadingMaterial::FromPbr(m.base_color, 0.08f * m.specular, m.roughness));
+  }
+  shading_.static_triangle_material = geometry_->triangle_material;
+  for (std::size_t i = 0; i < car_.materials.size(); ++i) {
+    const Material& m = car_.materials[i];
+    car_materials_.push_back(
+        ShadingMaterial::FromMetallicRoughness(m.base_color, m.metallic, m.roughness));
+    if (m.name == "livery_primary") livery_material_ = static_cast<int>(i);
+  }
+  shading_.car_triangle_material.assign(car_.mesh.triangles.size(), 0);
+  for (const MeshPart& part : car_.parts) {
+    for (std::uint32_t t = 0; t < part.num_triangles; ++t) {
+      shading_.car_triangle_material[part.first_triangle + t] =
+          static_cast<std::uint16_t>(part.material);
+    }
+  }
+  shading_.car_materials = {car_materials_};
+}
+
+Stage::Stage(const Stage& other, ShareGeometry)
+    : scene_(other.scene_),
+      car_(other.car_),
+      geometry_(other.geometry_),
+      world_(other.world_, World::ShareGeometry{}),
+      shading_(other.shading_),
+      car_materials_(other.car_materials_),
+      livery_material_(other.livery_material_),
+      lighting_(other.lighting_) {
+  shading_.car_materials = {car_materials_};
+}
+
+struct StagePool::Impl {
+  std::vector<Scene> scenes;
+  CarAsset car;
+  std::vector<std::once_flag> built;
+  std::vector<std::unique_ptr<Stage>> shared;
+  tbb::enumerable_thread_specific<std::vector<std::unique_ptr<Stage>>> local;
+};
+
+StagePool::StagePool(const std::vector<Scene>& scenes, const CarAsset& car)
+    : impl_(new Impl{scenes,
+                     car,
+                     std::vector<std::once_flag>(scenes.size()),
+                     std::vector<std::unique_ptr<Stage>>(scenes.size()),
+                     {}}) {}
+
+StagePool::~StagePool() = default;
+
+namespace {
+
+// Builds pool.shared[i] once. Isolated: while Embree's parallel build runs, this thread takes
+// none of the caller's other tasks (which could ask for the same stage and wait on it).
+template <typename Impl>
+void BuildShared(Impl& p, std::size_t i) {
+  std::call_once(p.built[i], [&] {
+    tbb::this_task_arena::isolate(
+        [&] { p.shared[i] = std::make_unique<Stage>(p.scenes[i], p.car); });
+  });
+}
+
+}  // namespace
+
+void StagePool::BuildAll() {
+  tbb::parallel_for(std::size_t{0}, impl_->scenes.size(),
+                    [&](std::size_t i) { BuildShared(*impl_, i); });
+}
+
+Stage& StagePool::Local(int scene) {
+  Impl& p = *impl_;
+  const auto i = static_cast<std::size_t>(scene);
+  if (i >= p.scenes.size()) throw std::out_of_range("StagePool: no scene " + std::to_string(scene));
+  std::vector<std::unique_ptr<Stage>>& mine = p.local.local();
+  if (mine.empty()) mine.resize(p.scenes.size());
+  if (!mine[i]) {
+    BuildShared(p, i);
+    mine[i] = std::make_unique<Stage>(*p.shared[i], Stage::ShareGeometry{});
+  }
+  return *mine[i];
+}
+
+void Stage::SetCars(const std::vector<CarPlacement>& cars) {
+  std::vector<Eigen::Isometry3d> poses;
+  shading_.car_materials.clear();
+  for (const CarPlacement& c : cars) {
+    poses.push_back(c.world_from_car);
+    std::vector<ShadingMaterial> materials = car_materials_;
+    if (c.livery && livery_material_ >= 0) {
+      const Material& m = car_.materials[livery_material_];
+      materials[livery_material_] =
+          ShadingMaterial::FromMetallicRoughness(*c.livery, m.metallic, m.roughness);
+    }
+    shading_.car_materials.push_back(std::move(materials));
+  }
+  if (shading_.car_materials.empty()) shading_.car_materials = {car_materials_};
+  world_.SetCars(poses);
+}
+
+Eigen::Isometry3d Stage::WorldFromCarOnTrack(double s, double d, double yaw) const {
+  Eigen::Isometry3d pose = scene_.track.WorldFromTrack(s, d);
+  pose.linear() =
+      pose.linear() * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return pose;
+}
+
+PlacedFrame PlaceFrame(Stage& stage, const FramePlan& plan, const CameraConfig& camera) {
+  PlacedFrame placed;
+  placed.world_from_ego = stage.WorldFromCarOnTrack(plan.ego.s, plan.ego.d, plan.ego.yaw);
+  placed.world_from_cam = placed.world_from_ego * camera.vehicle_from_cam;
+  for (const PlannedCar& car : plan.cars) {
+    placed.cars.push_back(
+        {stage.WorldFromCarOnTrack(car.pose.s, car.pose.d, car.pose.yaw), car.livery});
+  }
+  stage.SetCars(placed.cars);
+  placed.lighting = plan.sun ? LightingFromScene(stage.scene(), *plan.sun) : stage.lighting();
+  return placed;
+}
+
+}  // namespace sparksim

@@ -1,0 +1,424 @@
+// All Embree calls of the project. RAII handles own the device, scenes and geometries.
+#include "sparksim/render/world.h"
+
+#include <embree3/rtcore.h>
+#include <embree3/rtcore_config.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace sparksim {
+namespace {
+
+// Embree reports errors through a C callback, which must not throw: the message is kept
+// and CheckDevice() rethrows it once the call has returned.
+struct ErrorLog {
+  std::mutex mutex;  // the worlds sharing a device may run on several threads
+  std::string last;
+};
+
+void RecordDeviceError(void* user, RTCError /*code*/, const char* message) {
+  ErrorLog& log = *static_cast<ErrorLog*>(user);
+  const std::lock_guard<std::mutex> lock(log.mutex);
+  log.last = message ? message : "unknown error";
+}
+
+struct DeviceDeleter {
+  void operator()(RTCDevice d) const { rtcReleaseDevice(d); }
+};
+struct SceneDeleter {
+  void operator()(RTCScene s) const { rtcReleaseScene(s); }
+};
+struct GeometryDeleter {
+  void operator()(RTCGeometry g) const { rtcReleaseGeometry(g); }
+};
+using DeviceHandle = std::unique_ptr<RTCDeviceTy, DeviceDeleter>;
+using SceneHandle = std::unique_ptr<RTCSceneTy, SceneDeleter>;
+using GeometryHandle = std::unique_ptr<RTCGeometryTy, GeometryDeleter>;
+
+void CheckDevice(RTCDevice device, const char* what, ErrorLog* log = nullptr) {
+  const RTCError err = rtcGetDeviceError(device);
+  if (err != RTC_ERROR_NONE) {
+    std::string message;
+    if (log) {
+      const std::lock_guard<std::mutex> lock(log->mutex);
+      message = log->last;
+    }
+    throw std::runtime_error(std::string("Embree error ") + std::to_string(static_cast<int>(err)) +
+                             " while " + what + (message.empty() ? "" : ": " + message));
+  }
+}
+
+// A triangle-mesh scene with one geometry, committed.
+SceneHandle BuildMeshScene(RTCDevice device, const TriangleMesh& mesh) {
+  SceneHandle scene(rtcNewScene(device));
+  rtcSetSceneFlags(scene.get(), RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(scene.get(), RTC_BUILD_QUALITY_HIGH);
+  if (!mesh.triangles.empty()) {
+    GeometryHandle geom(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE));
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom.get(), RTC_BUFFER_TYPE_VERTEX, 0,
+                                                          RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                          mesh.vertices.size()));
+    for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+      v[3 * i + 0] = mesh.vertices[i].x();
+      v[3 * i + 1] = mesh.vertices[i].y();
+      v[3 * i + 2] = mesh.vertices[i].z();
+    }
+    auto* idx = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(geom.get(), RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                3 * sizeof(unsigned), mesh.triangles.size()));
+    for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
+      for (int k = 0; k < 3; ++k) idx[3 * i + k] = static_cast<unsigned>(mesh.triangles[i][k]);
+    }
+    rtcSetGeometryBuildQuality(geom.get(), RTC_BUILD_QUALITY_HIGH);
+    rtcCommitGeometry(geom.get());
+    rtcAttachGeometryByID(scene.get(), geom.get(), 0);
+  }
+  rtcCommitScene(scene.get());
+  CheckDevice(device, "building a mesh scene");
+  return scene;
+}
+
+void SetInstanceTransform(RTCGeometry inst, const Eigen::Isometry3d& world_from_object) {
+  float xfm[12];  // 3x4 column-major
+  const Eigen::Matrix<double, 3, 4> m = world_from_object.matrix().topRows<3>();
+  for (int c = 0; c < 4; ++c) {
+    for (int r = 0; r < 3; ++r) xfm[3 * c + r] = static_cast<float>(m(r, c));
+  }
+  rtcSetGeometryTransform(inst, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, xfm);
+  rtcCommitGeometry(inst);
+}
+
+RTCRay MakeRay(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear, float tfar) {
+  RTCRay ray;
+  ray.org_x = origin.x();
+  ray.org_y = origin.y();
+  ray.org_z = origin.z();
+  ray.dir_x = dir.x();
+  ray.dir_y = dir.y();
+  ray.dir_z = dir.z();
+  ray.tnear = tnear;
+  ray.tfar = tfar;
+  ray.time = 0.0f;
+  ray.mask = 0xFFFFFFFFu;
+  ray.id = 0;
+  ray.flags = 0;
+  return ray;
+}
+
+void FillRay16(const RayPacket16& rays, RTCRay16& ray) {
+  std::memcpy(ray.org_x, rays.ox, sizeof(rays.ox));
+  std::memcpy(ray.org_y, rays.oy, sizeof(rays.oy));
+  std::memcpy(ray.org_z, rays.oz, sizeof(rays.oz));
+  std::memcpy(ray.dir_x, rays.dx, sizeof(rays.dx));
+  std::memcpy(ray.dir_y, rays.dy, sizeof(rays.dy));
+  std::memcpy(ray.dir_z, rays.dz, sizeof(rays.dz));
+  std::memcpy(ray.tnear, rays.tnear, sizeof(rays.tnear));
+  std::memcpy(ray.tfar, rays.tfar, sizeof(rays.tfar));
+  for (int i = 0; i < 16; ++i) {
+    ray.time[i] = 0.0f;
+    ray.mask[i] = 0xFFFFFFFFu;
+    ray.id[i] = static_cast<unsigned>(i);
+    ray.flags[i] = 0;
+  }
+}
+
+// True when `scene` has any hit along the ray.
+bool AnyHit(RTCScene scene, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
+            float tfar) {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRay ray = MakeRay(origin, dir, tnear, tfar);
+  rtcOccluded1(scene, &context, &ray);
+  return ray.tfar == -std::numeric_limits<float>::infinity();
+}
+
+}  // namespace
+
+void WorldOptions::Check() const {
+  if (build_threads < 0) throw std::invalid_argument("WorldOptions: build_threads must be >= 0");
+}
+
+// What worlds built from the same meshes share: the device and the two meshes' scenes (their
+// BVHs), read-only once built (Embree traverses a scene from any thread).
+struct World::Geometry {
+  // Declared first: the device's error callback points at it. Written from any thread (under
+  // its mutex) while the rest is read-only.
+  mutable ErrorLog errors;
+  DeviceHandle device;
+  SceneHandle static_scene;
+  SceneHandle car_scene;
+  Eigen::Vector3d car_centre = Eigen::Vector3d::Zero();  // a sphere holding the car mesh
+  double car_radius = 0.0;
+  std::size_t bytes = 0;
+};
+
+struct World::Impl {
+  std::shared_ptr<const Geometry> geometry;
+  SceneHandle top;
+  GeometryHandle static_instance;
+  // A pool of car instances, kept between frames; the first `attached` are in `top` (geometry
+  // ID i + 1 is car i).
+  std::vector<GeometryHandle> car_instances;
+  std::size_t attached = 0;
+  std::vector<Eigen::Matrix3f> car_rotation;  // world_from_car rotations, for normals
+  // Each car's frame for single rays: car_from_world, and its bounding sphere's centre in the
+  // world frame.
+  std::vector<Eigen::Isometry3d> car_from_world;
+  std::vector<Eigen::Vector3d> car_centre;
+  // The top-level BVH is built on the first packet query after SetCars (single rays do without
+  // it), under the mutex when several threads render at once.
+  std::atomic<bool> top_committed{false};
+  std::mutex commit_mutex;
+
+  RTCScene Top() {
+    if (!top_committed.load(std::memory_order_acquire)) {
+      const std::lock_guard<std::mutex> lock(commit_mutex);
+      if (!top_committed.load(std::memory_order_relaxed)) {
+        rtcCommitScene(top.get());
+        CheckDevice(device(), "placing the cars", errors());
+        top_committed.store(true, std::memory_order_release);
+      }
+    }
+    return top.get();
+  }
+  RTCDevice device() const { return geometry->device.get(); }
+  ErrorLog* errors() const { return &geometry->errors; }
+
+  // A ray (origin, direction) moved into car `car`'s frame, in which its scene is traced.
+  std::pair<Eigen::Vector3f, Eigen::Vector3f> RayInCar(std::size_t car,
+                                                       const Eigen::Vector3f& origin,
+                                                       const Eigen::Vector3f& dir) const {
+    const Eigen::Isometry3d& from_world = car_from_world.at(car);
+    return {(from_world * origin.cast<double>()).cast<float>(),
+            (from_world.linear() * dir.cast<double>()).cast<float>()};
+  }
+};
+
+// Geometry IDs in the top-level scene: 0 is the static scene's instance, 1 + i is car i.
+constexpr unsigned kStaticInstanceId = 0;
+
+World::World(const TriangleMesh& static_mesh, const TriangleMesh& car_mesh,
+             const WorldOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  options.Check();
+  auto geometry = std::make_shared<Geometry>();
+  const std::string config =
+      options.build_threads > 0 ? "threads=" + std::to_string(options.build_threads) : "";
+  geometry->device.reset(rtcNewDevice(config.c_str()));
+  if (!geometry->device) throw std::runtime_error("Embree: cannot create a device");
+  RTCDevice device = geometry->device.get();
+  rtcSetDeviceErrorFunction(device, RecordDeviceError, &geometry->errors);
+  geometry->static_scene = BuildMeshScene(device, static_mesh);
+  geometry->car_scene = BuildMeshScene(device, car_mesh);
+  Eigen::AlignedBox3d car_bounds;
+  for (const Eigen::Vector3f& v : car_mesh.vertices) car_bounds.extend(v.cast<double>());
+  if (!car_bounds.isEmpty()) {
+    geometry->car_centre = car_bounds.center();
+    for (const Eigen::Vector3f& v : car_mesh.vertices) {
+      geometry->car_radius =
+          std::max(geometry->car_radius, (v.cast<double>() - geometry->car_centre).norm());
+    }
+  }
+  geometry->bytes =
+      (static_mesh.vertices.size() + car_mesh.vertices.size()) * 3 * sizeof(float) +
+      (static_mesh.triangles.size() + car_mesh.triangles.size()) * 3 * sizeof(unsigned);
+  impl_->geometry = std::move(geometry);
+  MakeTopScene();
+}
+
+World::World(const World& other, ShareGeometry) : impl_(std::make_unique<Impl>()) {
+  impl_->geometry = other.impl_->geometry;
+  MakeTopScene();
+}
+
+void World::MakeTopScene() {
+  // The top-level scene lives as long as the world: a frame only moves, adds or removes car
+  // instances, and the first packet query after it commits the scene again (a rebuild over
+  // N + 1 instances).
+  RTCDevice device = impl_->device();
+  impl_->top.reset(rtcNewScene(device));
+  rtcSetSceneFlags(impl_->top.get(), RTC_SCENE_FLAG_ROBUST);
+  impl_->static_instance.reset(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE));
+  rtcSetGeometryInstancedScene(impl_->static_instance.get(), impl_->geometry->static_scene.get());
+  SetInstanceTransform(impl_->static_instance.get(), Eigen::Isometry3d::Identity());
+  rtcAttachGeometryByID(impl_->top.get(), impl_->static_instance.get(), kStaticInstanceId);
+  SetCars({});
+}
+
+World::~World() = default;
+
+void World::SetCars(std::span<const Eigen::Isometry3d> world_from_car) {
+  RTCDevice device = impl_->device();
+  RTCScene top = impl_->top.get();
+  world_from_car_.assign(world_from_car.begin(), world_from_car.end());
+  const std::size_t n = world_from_car_.size();
+  std::vector<GeometryHandle>& pool = impl_->car_instances;
+  for (std::size_t i = pool.size(); i < n; ++i) {
+    pool.emplace_back(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE));
+    rtcSetGeometryInstancedScene(pool.back().get(), impl_->geometry->car_scene.get());
+  }
+  for (std::size_t i = n; i < impl_->attached; ++i) {
+    rtcDetachGeometry(top, static_cast<unsigned>(i + 1));
+  }
+  impl_->car_rotation.clear();
+  impl_->car_from_world.clear();
+  impl_->car_centre.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    SetInstanceTransform(pool[i].get(), world_from_car_[i]);
+    if (i >= impl_->attached) {
+      rtcAttachGeometryByID(top, pool[i].get(), static_cast<unsigned>(i + 1));
+    }
+    impl_->car_rotation.push_back(world_from_car_[i].linear().cast<float>());
+    impl_->car_from_world.push_back(world_from_car_[i].inverse());
+    impl_->car_centre.push_back(world_from_car_[i] * impl_->geometry->car_centre);
+  }
+  impl_->attached = n;
+  impl_->top_committed.store(false, std::memory_order_release);
+  CheckDevice(device, "placing the cars", impl_->errors());
+}
+
+namespace {
+
+// Car index from the instance ID Embree reports (-1: static scene).
+int CarFromInstance(unsigned inst_id) {
+  return inst_id == kStaticInstanceId ? -1 : static_cast<int>(inst_id) - 1;
+}
+
+}  // namespace
+
+// Single rays are traced against the static scene and, in their own frames, against the cars
+// their segment passes near (a bounding-sphere test), without the top-level BVH.
+bool World::MayHitCar(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
+                      float tnear, float tfar) const {
+  const Eigen::Vector3d o = origin.cast<double>(), d = dir.cast<double>();
+  const double dd = d.squaredNorm();
+  if (!(dd > 0.0)) return true;
+  // A margin for Embree's conservative float traversal.
+  const double r = impl_->geometry->car_radius * (1.0 + 1e-6) + 1e-4;
+  // The point of the segment nearest the centre.
+  const Eigen::Vector3d to_centre = impl_->car_centre[car] - o;
+  const double t =
+      std::clamp(to_centre.dot(d) / dd, static_cast<double>(tnear), static_cast<double>(tfar));
+  return (to_centre - t * d).squaredNorm() <= r * r;
+}
+
+namespace {
+
+// rtcIntersect1 of `scene`; true on a hit (in `rh`).
+bool IntersectScene(RTCScene scene, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
+                    float tnear, float tfar, RTCRayHit& rh) {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  rh.ray = MakeRay(origin, dir, tnear, tfar);
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene, &context, &rh);
+  return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+}
+
+}  // namespace
+
+std::optional<RayHit> World::Intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
+                                       float tnear, float tfar) const {
+  std::optional<RayHit> best;
+  const auto take = [&](const RTCRayHit& rh, int car, const Eigen::Vector3f& n) {
+    RayHit& hit = best.emplace();
+    hit.t = rh.ray.tfar;
+    hit.car = car;
+    hit.primitive = rh.hit.primID;
+    hit.u = rh.hit.u;
+    hit.v = rh.hit.v;
+    hit.normal = n.normalized();
+    tfar = hit.t;
+  };
+  RTCRayHit rh;
+  // The cars first: a hit on one shortens the ray through the static scene.
+  for (int car = 0; car < num_cars(); ++car) {
+    if (!MayHitCar(car, origin, dir, tnear, tfar)) continue;
+    const auto [o, d] = impl_->RayInCar(static_cast<std::size_t>(car), origin, dir);
+    if (IntersectScene(impl_->geometry->car_scene.get(), o, d, tnear, tfar, rh)) {
+      // Embree reports the normal in the car's frame.
+      take(rh, car,
+           impl_->car_rotation[car] * Eigen::Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+    }
+  }
+  if (IntersectScene(impl_->geometry->static_scene.get(), origin, dir, tnear, tfar, rh)) {
+    take(rh, -1, Eigen::Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+  }
+  return best;
+}
+
+bool World::Occluded(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
+                     float tfar) const {
+  for (int car = 0; car < num_cars(); ++car) {
+    if (MayHitCar(car, origin, dir, tnear, tfar) && HitsCarAlone(car, origin, dir, tnear, tfar)) {
+      return true;
+    }
+  }
+  return AnyHit(impl_->geometry->static_scene.get(), origin, dir, tnear, tfar);
+}
+
+void World::Intersect16(const RayPacket16& rays, HitPacket16& hits) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  alignas(64) RTCRayHit16 rh;
+  FillRay16(rays, rh.ray);
+  for (int i = 0; i < 16; ++i) {
+    rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+  }
+  rtcIntersect16(rays.valid, impl_->Top(), &context, &rh);
+  for (int i = 0; i < 16; ++i) {
+    if (!rays.valid[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) {
+      hits.t[i] = std::numeric_limits<float>::infinity();
+      hits.car[i] = kNoHit;
+      hits.primitive[i] = 0;
+      hits.nx[i] = hits.ny[i] = hits.nz[i] = 0.0f;
+      continue;
+    }
+    const int car = CarFromInstance(rh.hit.instID[0][i]);
+    Eigen::Vector3f n(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]);
+    if (car >= 0) n = impl_->car_rotation[car] * n;
+    n.normalize();
+    hits.t[i] = rh.ray.tfar[i];
+    hits.car[i] = car;
+    hits.primitive[i] = rh.hit.primID[i];
+    hits.nx[i] = n.x();
+    hits.ny[i] = n.y();
+    hits.nz[i] = n.z();
+  }
+}
+
+void World::Occluded16(const RayPacket16& rays, bool occluded[16]) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  alignas(64) RTCRay16 ray;
+  FillRay16(rays, ray);
+  rtcOccluded16(rays.valid, impl_->Top(), &context, &ray);
+  for (int i = 0; i < 16; ++i) {
+    occluded[i] = rays.valid[i] && ray.tfar[i] == -std::numeric_limits<float>::infinity();
+  }
+}
+
+bool World::HitsCarAlone(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
+                         float tnear, float tfar) const {
+  // The ray in the car's frame, traced against the car's own scene.
+  const auto [o, d] = impl_->RayInCar(static_cast<std::size_t>(car), origin, dir);
+  return AnyHit(impl_->geometry->car_scene.get(), o, d, tnear, tfar);
+}
+
+std::size_t World::geometry_bytes() const { return impl_->geometry->bytes; }
+
+const char* EmbreeVersion() { return RTC_VERSION_STRING; }
+
+}  // namespace sparksim

@@ -1,0 +1,69 @@
+// What one frame shows, before anything is rendered: which scene, where the ego car (and so
+// the camera) and the opponents stand in track coordinates, their liveries, the sun and the
+// exposure. Scripted scenarios (scenario.h) and random datasets (random_frames.h) both produce
+// FramePlans; `sparksim render`, `dataset` and `export-scene` consume them.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "sparksim/io/camera_io.h"
+#include "sparksim/scene/track.h"
+
+namespace sparksim {
+
+// A car in track coordinates: s along, d across (left positive), yaw relative to the
+// direction of travel (rad, counter-clockwise seen from above). Its pose is
+// Stage::WorldFromCarOnTrack(s, d, yaw).
+struct CarOnTrack {
+  double s = 0.0;
+  double d = 0.0;
+  double yaw = 0.0;
+};
+
+struct PlannedCar {
+  CarOnTrack pose;
+  std::optional<Eigen::Vector3f> livery;  // linear RGB; unset: the asset's own colour
+};
+
+struct FramePlan {
+  std::int64_t frame = 0;        // index in the source (scenario frame or dataset frame)
+  double time_s = 0.0;           // scenario time; random datasets: 0
+  int scene = 0;                 // index into FrameSource::scenes()
+  CarOnTrack ego;                // the camera car
+  std::vector<PlannedCar> cars;  // the opponents, ids 1..N in this order
+  std::optional<Sun> sun;        // replaces the scene's sun when set
+  double exposure = 0.6;         // RenderOptions::exposure
+  std::string split = "test";    // train | val | test
+};
+
+// A source of frames: a scripted scenario or a random dataset configuration.
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  // The scenes the plans refer to by index (loaded, validated).
+  virtual const std::vector<Scene>& scenes() const = 0;
+  // The camera (intrinsics and the mount on the ego car).
+  virtual const CameraConfig& camera() const = 0;
+  // Number of frames; random sources have no end and return -1.
+  virtual std::int64_t num_frames() const = 0;
+  // Frame `frame` (0-based). A pure function of (source, seed, frame): it must not depend on
+  // the order frames are asked for, the thread, or the shard.
+  virtual FramePlan Plan(std::int64_t frame, std::uint64_t seed) const = 0;
+  // The configuration as canonical JSON text, for the manifest and to check that a resumed or
+  // sharded run uses the same configuration.
+  virtual std::string ConfigJson() const = 0;
+};
+
+// Plan-view overlap of two cars' footprints (length x width rectangles centred on the
+// vehicle-frame origin, oriented by the poses' x axes projected on the world x-y plane),
+// each grown by `margin` m on every side: a separating-axis test.
+bool FootprintsOverlap(const Eigen::Isometry3d& world_from_a, const Eigen::Isometry3d& world_from_b,
+                       double length, double width, double margin = 0.0);
+
+}  // namespace sparksim

@@ -1,0 +1,50 @@
+// Strict YAML reading: typed reads, defaults, unused keys, and the file:line:key messages.
+#include "sparksim/core/yaml_reader.h"
+
+#include <gtest/gtest.h>
+
+namespace sparksim {
+namespace {
+
+TEST(YamlReaderTest, ReadsTypedValuesAndDefaults) {
+  YamlFile file = YamlFile::FromString(
+      "a: 3\nb: 2.5\nc: text\nd: [1, 2, 3]\ne: true\nangle_deg: 90\nsub:\n  x: 1\n", "t.yaml");
+  YamlMap root = file.Root();
+  EXPECT_EQ(root.Get<int>("a", 0), 3);
+  EXPECT_DOUBLE_EQ(root.Get<double>("b", 0.0), 2.5);
+  EXPECT_EQ(root.Get<std::string>("c", ""), "text");
+  EXPECT_EQ(root.Get<std::vector<double>>("d", {}).size(), 3u);
+  EXPECT_TRUE(root.Get<bool>("e", false));
+  EXPECT_NEAR(root.GetAngleDeg("angle_deg", 0.0), M_PI / 2, 1e-15);
+  EXPECT_EQ(root.Get<int>("missing", 7), 7);
+  EXPECT_EQ(root.Map("sub").Require<int>("x"), 1);
+  EXPECT_NO_THROW(file.Finish());
+}
+
+TEST(YamlReaderTest, UnusedKeyIsAnErrorWithLineAndPath) {
+  YamlFile file = YamlFile::FromString("a: 1\nlist:\n  - x: 1\n  - x: 2\n    y: 3\n", "t.yaml");
+  YamlMap root = file.Root();
+  root.Get<int>("a", 0);
+  for (const YamlMap& item : root.MapList("list")) item.Get<int>("x", 0);
+  try {
+    file.Finish();
+    FAIL() << "expected an error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.line(), 5);
+    EXPECT_EQ(e.key(), "list[1].y");
+    EXPECT_EQ(e.file(), "t.yaml");
+  }
+}
+
+TEST(YamlReaderTest, WrongTypeAndMissingKeyAreErrors) {
+  YamlFile file = YamlFile::FromString("a: [1, 2]\nb: .nan\n", "t.yaml");
+  YamlMap root = file.Root();
+  EXPECT_THROW(root.Get<double>("a", 0.0), InputError);
+  EXPECT_THROW(root.Get<double>("b", 0.0), InputError);  // not finite
+  EXPECT_THROW(root.Require<int>("c"), InputError);
+  EXPECT_THROW(YamlFile::FromString("a: [1, 2\n", "t.yaml"), InputError);
+  EXPECT_THROW(YamlFile::Load("/nonexistent.yaml"), InputError);
+}
+
+}  // namespace
+}  // namespace sparksim
