@@ -8,6 +8,7 @@ add_executable(sparksim_tests
   core/yaml_reader_test.cc
   geometry/camera_test.cc
   geometry/convex_hull_test.cc
+  geometry/trajectory_test.cc
   io/coco_format_test.cc
   io/image_io_test.cc
   io/kitti_format_test.cc
@@ -18,6 +19,7 @@ add_executable(sparksim_tests
   scene/random_frames_test.cc
   scene/scenario_test.cc
   scene/track_test.cc
+  render/frame_test.cc
   render/labeler_test.cc
   render/render_label_consistency_test.cc
   render/renderer_test.cc
@@ -25,6 +27,7 @@ add_executable(sparksim_tests
   render/world_test.cc
   dataset/dataset_test.cc
   harness/detector_pipeline_test.cc
+  harness/frame_identity_test.cc
   harness/sweep_test.cc
 )
 target_include_directories(sparksim_tests PRIVATE support)

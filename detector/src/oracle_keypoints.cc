@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "sparksim/geometry/option_error.h"
 #include "sparksim/geometry/random.h"
 
 namespace sparksim {
@@ -36,12 +37,12 @@ Eigen::Vector2d ClampToImage(const Eigen::Vector2d& uv, const CameraIntrinsics& 
 void OracleOptions::Check() const {
   const auto non_negative = [](double v, const char* field) {
     if (!(v >= 0.0) || !std::isfinite(v)) {
-      throw std::invalid_argument(std::string("OracleOptions: ") + field + " must be >= 0");
+      throw OptionError(field, "must be >= 0");
     }
   };
   const auto probability = [](double v, const char* field) {
     if (!(v >= 0.0 && v <= 1.0)) {
-      throw std::invalid_argument(std::string("OracleOptions: ") + field + " must be in [0, 1]");
+      throw OptionError(field, "must be in [0, 1]");
     }
   };
   non_negative(pixel_sigma_px, "pixel_sigma_px");
@@ -54,7 +55,7 @@ void OracleOptions::Check() const {
   probability(p_visible_reported_low, "p_visible_reported_low");
   probability(p_occluded_reported_high, "p_occluded_reported_high");
   if (!(vis_margin >= 0.0 && vis_margin < 0.5)) {
-    throw std::invalid_argument("OracleOptions: vis_margin must be in [0, 0.5)");
+    throw OptionError("vis_margin", "must be in [0, 0.5)");
   }
   non_negative(min_box_height_px, "min_box_height_px");
   probability(miss_probability, "miss_probability");
@@ -63,7 +64,7 @@ void OracleOptions::Check() const {
   non_negative(box_sigma_fraction, "box_sigma_fraction");
   non_negative(false_positives_per_frame, "false_positives_per_frame");
   if (!(false_positive_max_score > 0.01 && false_positive_max_score <= 1.0)) {
-    throw std::invalid_argument("OracleOptions: false_positive_max_score must be in (0.01, 1]");
+    throw OptionError("false_positive_max_score", "must be in (0.01, 1]");
   }
 }
 

@@ -15,6 +15,7 @@ add_executable(sparksim
   detector_args.cc
   eval_report.cc
   frame_args.cc
+  option_flags.cc
 )
 target_compile_definitions(sparksim PRIVATE SPARKSIM_TOOLS_DIR="${SPARKSIM_SOURCE_DIR}/tools")
 target_link_libraries(sparksim PRIVATE sparksim_harness sparksim_eav24_generator CLI11::CLI11 TBB::tbb

@@ -301,8 +301,8 @@ void BM_Dataset(benchmark::State& state, bool labels_only, std::int64_t frames, 
               .string();
   o.num_frames = frames;
   o.seed = 1;
-  o.formats.yolo = pack == 1;
-  o.formats.coco = true;
+  if (pack == 1) o.formats.Add("yolo");
+  o.formats.Add("coco");
   o.pack = pack;
   o.labels_only = labels_only;
   o.jpeg_quality = 95;

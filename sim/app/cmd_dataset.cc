@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "commands.h"
+#include "option_flags.h"
 #include "sparksim/asset/asset.h"
 #include "sparksim/core/error.h"
 #include "sparksim/dataset/dataset.h"
@@ -45,15 +46,9 @@ struct DatasetArgs {
   std::string merge_dir;
 };
 
-// std::invalid_argument("--option: message") -> InputError naming the option.
-[[noreturn]] void RethrowAsInput(const std::invalid_argument& e) {
-  const std::string what = e.what();
-  const auto colon = what.find(": ");
-  if (what.rfind("--", 0) == 0 && colon != std::string::npos) {
-    throw InputError("", 0, what.substr(0, colon), what.substr(colon + 2));
-  }
-  throw InputError("", 0, "", what);
-}
+// The flags of DatasetOptions' fields whose names differ.
+constexpr FlagRename kDatasetFlags[] = {
+    {"num_frames", "--frames"}, {"formats", "--format"}, {"box", "--kitti-box"}};
 
 void RunDatasetCommand(const DatasetArgs& a) {
   CheckInput(a.scenario.empty() != a.random.empty(), "", 0, "--scenario/--random",
@@ -78,22 +73,14 @@ void RunDatasetCommand(const DatasetArgs& a) {
                          : ExistingOutput::kRefuse;
   try {
     o.formats = ParseDatasetFormats(a.format);
-  } catch (const std::invalid_argument& e) {
-    throw InputError("", 0, "--format", e.what());
+    o.kitti.box = ParseKittiBox(a.kitti_box);
+  } catch (const OptionError& e) {
+    ThrowAsFlag(e, kDatasetFlags);
   }
   try {
     o.shard = ParseShard(a.shard);
   } catch (const std::invalid_argument& e) {
     throw InputError("", 0, "--shard", e.what());
-  }
-  if (a.kitti_box == "amodal") {
-    o.kitti.box = KittiOptions::Box::kAmodal;
-  } else if (a.kitti_box == "mask") {
-    o.kitti.box = KittiOptions::Box::kMask;
-  } else if (a.kitti_box == "keypoints") {
-    o.kitti.box = KittiOptions::Box::kKeypoints;
-  } else {
-    throw InputError("", 0, "--kitti-box", "expected amodal, mask or keypoints");
   }
 
   const CarAsset car = LoadCarAsset(a.asset);
@@ -117,14 +104,19 @@ void RunDatasetCommand(const DatasetArgs& a) {
   CheckInput(o.num_frames > 0, "", 0, "--frames", "required with --random (a positive count)");
   try {
     o.Check();
-  } catch (const std::invalid_argument& e) {
-    RethrowAsInput(e);
+  } catch (const OptionError& e) {
+    ThrowAsFlag(e, kDatasetFlags);
   }
   std::optional<tbb::global_control> limit;
   if (a.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, a.threads);
 
   const auto start = std::chrono::steady_clock::now();
-  const DatasetRunStats stats = RunDataset(*source, source_file, a.asset, o);
+  DatasetRunStats stats;
+  try {
+    stats = RunDataset(*source, source_file, a.asset, o);
+  } catch (const OptionError& e) {
+    ThrowAsFlag(e, kDatasetFlags);
+  }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::cerr << "dataset " << a.out << ": " << stats.frames_written << " frames written";

@@ -7,14 +7,15 @@
 
 #include "commands.h"
 #include "frame_args.h"
+#include "option_flags.h"
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
-#include "sparksim/dataset/dataset.h"
+#include "sparksim/dataset/layout.h"
 #include "sparksim/io/camera_io.h"
 #include "sparksim/io/image_io.h"
 #include "sparksim/io/labels_json.h"
 #include "sparksim/io/overlay.h"
-#include "sparksim/render/labeler.h"
+#include "sparksim/render/frame.h"
 #include "sparksim/render/stage.h"
 
 namespace sparksim {
@@ -41,61 +42,41 @@ void RunRender(const RenderArgs& a) {
   std::optional<tbb::global_control> limit;
   if (a.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, a.threads);
 
-  FrameSelection selection(a.frame);
-  CameraConfig cam = selection.source().camera();
-  cam.intrinsics = ScaleIntrinsics(cam.intrinsics, a.resolution_scale);
-  const Camera camera(cam.intrinsics);
-  const RayTable rays(camera);
-  RenderOptions options;
-  options.spp = a.spp;
-  options.edge_spp = a.edge_spp;
-  options.adaptive = !a.no_adaptive;
-  options.shadows = !a.no_shadows;
-  options.seed = a.frame.seed;
+  FrameOptions options;
+  options.render.spp = a.spp;
+  options.render.edge_spp = a.edge_spp;
+  options.render.adaptive = !a.no_adaptive;
+  options.render.shadows = !a.no_shadows;
+  options.exposure = a.exposure;
   try {
     options.Check();
-  } catch (const std::invalid_argument& e) {
-    throw InputError("", 0, "--spp/--edge-spp/--exposure", e.what());
+  } catch (const OptionError& e) {
+    ThrowAsFlag(e);
   }
+  FrameSelection selection(a.frame);
+  CameraConfig rig = selection.source().camera();
+  rig.intrinsics = ScaleIntrinsics(rig.intrinsics, a.resolution_scale);
+  const FramePipeline pipeline(selection.car(), rig, options);  // every stage holds this car
   const bool many = selection.frames().size() > 1;
   const std::int64_t num_frames =
       std::max<std::int64_t>(selection.source().num_frames(), selection.frames().back() + 1);
-  const Labeler labeler(selection.car());  // every frame's stage holds this car
-  RenderResult r;
+  Frame frame;
   for (const std::int64_t k : selection.frames()) {
     const FrameSelection::Frame f = selection.Place(k);
-    const Stage& stage = *f.stage;
-    const Eigen::Isometry3d& world_from_cam = f.placed.world_from_cam;
-    options.seed = FrameRenderSeed(a.frame.seed, k);
-    options.exposure = static_cast<float>(a.exposure ? *a.exposure : f.plan.exposure);
-    try {
-      options.Check();
-    } catch (const std::invalid_argument& e) {
-      throw InputError("", 0, "--exposure", e.what());
-    }
-    // Labels first: the boxes of distant cars are supersampled whole.
-    FrameLabels labels = labeler.Label(stage.world(), camera, world_from_cam);
-    options.supersample_boxes = SupersampleBoxes(labels);
-    RenderInto(stage.world(), rays, world_from_cam, stage.shading(), f.placed.lighting, options, r);
-    labeler.AddImageMeasurements(stage.world(), rays, world_from_cam, r.ids, labels);
-    labels.seed = a.frame.seed;
-    labels.frame = k;
-    labels.vehicle_from_cam = cam.vehicle_from_cam;
-    labels.time_s = f.plan.time_s;
-    labels.scene = stage.scene().name;
-
+    pipeline.Shoot(*f.stage, f.plan, f.placed, a.frame.seed, 0, frame);
+    const RenderResult& r = frame.image;
     const std::string dir = many ? a.out + "/" + FrameName(k, num_frames) : a.out;
     std::filesystem::create_directories(dir);
     ImageWriteOptions write;
     write.jpeg_quality = a.jpeg_quality;
-    write.description = FrameImageDescription(labels.scene, a.frame.seed, k, cam.intrinsics);
+    write.description = frame.image_description;
     const std::string ext = "." + a.format;
     WriteImage(dir + "/rgb" + ext, r.rgb, write);
     WriteImage(dir + "/depth.exr", r.depth, write);
     WriteImage(dir + "/ids.png", r.ids, write);
-    WriteImage(dir + "/overlay" + ext, DrawOverlay(r.rgb, labels), write);
-    WriteTextAtomically(dir + "/labels.json", FrameLabelsToJson(labels));
-    std::cerr << "frame " << k << ": " << cam.intrinsics.width << "x" << cam.intrinsics.height
+    WriteImage(dir + "/overlay" + ext, DrawOverlay(r.rgb, frame.labels), write);
+    WriteTextAtomically(dir + "/labels.json", FrameLabelsToJson(frame.labels));
+    std::cerr << "frame " << k << ": " << rig.intrinsics.width << "x" << rig.intrinsics.height
               << ", " << r.stats.primary_rays << " primary and " << r.stats.shadow_rays
               << " shadow rays, " << r.stats.edge_pixels << " edge pixels -> " << dir << "\n";
   }

@@ -8,6 +8,7 @@
 
 #include "commands.h"
 #include "detector_args.h"
+#include "option_flags.h"
 #include "sparksim/core/file_util.h"
 #include "sparksim/harness/scenario_run.h"
 
@@ -42,6 +43,13 @@ int RunCommand(const RunArgs& a) {
   o.render.edge_spp = a.edge_spp;
   o.seed = a.seed;
   o.threads = a.threads;
+  ScenarioRunOptions check = o;
+  check.out = a.out;
+  try {
+    check.Check();
+  } catch (const OptionError& e) {
+    ThrowAsFlag(e);
+  }
   const bool many = fs::is_directory(a.input);
   const std::vector<std::string> files =
       many ? ScenarioFilesIn(a.input) : std::vector<std::string>{a.input};

@@ -24,6 +24,7 @@ struct SweepArgs {
   std::string asset = "assets/eav24/eav24.glb";
   int threads = 0;
   bool no_plots = false;
+  bool save_frames = false;
 };
 
 // Single-quoted for /bin/sh.
@@ -57,6 +58,7 @@ void RunSweepCommand(const SweepArgs& a) {
   SweepOptions o;
   o.asset = a.asset;
   o.threads = a.threads;
+  if (a.save_frames) o.frames_dir = (fs::path(a.out) / "frames").string();
   const auto start = std::chrono::steady_clock::now();
   const SweepResult result = RunSweep(config, o);
   const double seconds =
@@ -82,6 +84,9 @@ void RegisterSweepCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--asset", a->asset, "Car asset")->capture_default_str();
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
   cmd->add_flag("--no-plots", a->no_plots, "Only sweep.csv");
+  cmd->add_flag("--save-frames", a->save_frames,
+                "With a network: each cell's rendered frames into OUT/frames/GGGGGG_rR/ "
+                "(rgb.jpg, labels.json)");
   cmd->callback([a, &exit_code] {
     RunSweepCommand(*a);
     exit_code = 0;

@@ -75,8 +75,14 @@ class CommandLineFrame : public FrameSource {
   }
   const std::vector<Scene>& scenes() const override { return scenes_; }
   const CameraConfig& camera() const override { return camera_; }
-  std::int64_t num_frames() const override { return 1; }
-  FramePlan Plan(std::int64_t, std::uint64_t) const override { return plan_; }
+  // Every index names the same poses; the index is the frame's number (labels.frame) and, with
+  // the seed, picks the anti-aliasing jitter (FrameRenderSeed).
+  std::int64_t num_frames() const override { return -1; }
+  FramePlan Plan(std::int64_t frame, std::uint64_t) const override {
+    FramePlan plan = plan_;
+    plan.frame = frame;
+    return plan;
+  }
   std::string ConfigJson() const override { return "{}"; }
 
  private:
@@ -111,7 +117,9 @@ void AddFrameOptions(CLI::App& cmd, FrameArgs& args, bool multiple_frames) {
   cmd.add_option("--random", args.random, "Random dataset configuration YAML (with --seed)");
   cmd.add_option("--seed", args.seed, "Seed of the random frames and the anti-aliasing jitter")
       ->capture_default_str();
-  cmd.add_option("--frame", args.frame, "Frame of the scenario or random configuration")
+  cmd.add_option("--frame", args.frame,
+                 "Frame of the scenario or random configuration; with --scene, the frame's "
+                 "number (labels.frame and, with --seed, the anti-aliasing jitter)")
       ->capture_default_str();
   if (multiple_frames) {
     cmd.add_option("--frames", args.frames, "Frames A:B (A .. B-1), each into OUT/NNNNNN/");
@@ -145,8 +153,7 @@ FrameSelection::FrameSelection(const FrameArgs& args) : seed_(args.seed) {
     source_ = LoadRandomFrames(args.random, options);
     source_file_ = args.random;
   } else {
-    CheckInput(args.frame == 0 && args.frames.empty(), "", 0, "--frame",
-               "only with --scenario or --random");
+    CheckInput(args.frames.empty(), "", 0, "--frames", "only with --scenario or --random");
     source_ = std::make_unique<CommandLineFrame>(args);
     source_file_ = args.scene;
     command_line_ = true;

@@ -5,7 +5,8 @@
 //
 //   --scenario S.yaml  [--frame K | --frames A:B]      frames of a scripted scenario
 //   --random R.yaml --seed S [--frame K | --frames A:B] frames of a random dataset
-//   --scene SCENE.yaml [--camera C.yaml]                one frame built on the command line:
+//   --scene SCENE.yaml [--camera C.yaml] [--frame K]    one frame built on the command line
+//                                                       (K: its number, default 0):
 //     --ego s=M,d=M[,yaw_deg=D]                         default s=0,d=0
 //     --car s=M,d=M[,yaw_deg=D][,livery=COLOUR]         repeatable; s is required; ids 1..N
 // --frames A:B is half open (frames A .. B-1). The camera is mounted on the ego car:

@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "sparksim/core/error.h"
+#include "sparksim/geometry/option_error.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"sparksim: synthetic data and simulation harness for SPARK 3D pose estimation"};
@@ -32,6 +33,9 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const sparksim::InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const sparksim::OptionError& e) {
+    std::cerr << "error: option '" << e.key() << "': " << e.message() << "\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "internal error: " << e.what() << "\n";

@@ -6,6 +6,7 @@ add_library(sparksim_geometry
   src/convex_hull.cc
   src/keypoints.cc
   src/labels.cc
+  src/trajectory.cc
 )
 target_include_directories(sparksim_geometry PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(sparksim_geometry PUBLIC Eigen3::Eigen opencv_core opencv_calib3d)

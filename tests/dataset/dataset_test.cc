@@ -58,7 +58,7 @@ DatasetOptions SmallOptions(const std::string& out, std::int64_t frames) {
   o.out = out;
   o.num_frames = frames;
   o.seed = 5;
-  o.formats = {true, true, true};
+  o.formats = ParseDatasetFormats("yolo,kitti,coco");
   o.resolution_scale = 0.2;  // 384 x 216: cheap, and every label path still runs
   return o;
 }
@@ -330,7 +330,7 @@ TEST(Dataset, PackedFramesAreFoundAndRead) {
   const std::string packed = ScratchDir("pack_found");
   DatasetOptions o = SmallOptions(packed, 12);
   o.labels_only = true;
-  o.formats = {true, false, false};
+  o.formats = ParseDatasetFormats("yolo");
   o.pack = 4;
   RunDataset(Source(), kConfig, kAsset, o);
   const std::vector<FrameFiles> frames = FindFrames(packed);
@@ -369,7 +369,7 @@ class FailingSource : public FrameSource {
 TEST(Dataset, AFailedRunLeavesOnlyWholePacksAndNamesItsFirstBadFrame) {
   DatasetOptions o = SmallOptions(ScratchDir("fail_packed"), 600);
   o.labels_only = true;
-  o.formats = {false, false, true};
+  o.formats = ParseDatasetFormats("coco");
   o.pack = 50;
   try {
     RunDataset(FailingSource({62}), kConfig, kAsset, o);
@@ -471,7 +471,8 @@ TEST(Dataset, ShardAndFormatParsing) {
   EXPECT_FALSE(s.Owns(20, 10));
   EXPECT_TRUE(s.Owns(49, 10));  // pack 4
   const DatasetFormats f = ParseDatasetFormats("kitti,yolo");
-  EXPECT_TRUE(f.yolo && f.kitti && !f.coco);
+  EXPECT_EQ(f.names(), (std::vector<std::string>{"yolo", "kitti"}));  // registry order
+  EXPECT_TRUE(f.Has("yolo") && f.Has("kitti") && !f.Has("coco"));
   EXPECT_THROW(ParseDatasetFormats("yolo,voc"), std::invalid_argument);
   EXPECT_EQ(FrameName(42, 100), "000042");
   EXPECT_EQ(FrameName(42, 10000001), "00000042");

@@ -48,7 +48,7 @@ const std::vector<FrameLabels>& RandomLabels() {
     o.out = out.string();
     o.num_frames = 150;
     o.seed = 21;
-    o.formats = {true, false, false};
+    o.formats = ParseDatasetFormats("yolo");
     o.labels_only = true;
     RunDataset(*source, "random_default.yaml", kSource + "/assets/eav24/eav24.glb", o);
     std::vector<FrameLabels> frames;
@@ -210,7 +210,7 @@ TEST(DetectorPipeline, TheFirstBadFrameInFrameOrderIsReported) {
   o.out = (dir / "frames").string();
   o.num_frames = 40;
   o.seed = 3;
-  o.formats = {true, false, false};
+  o.formats = ParseDatasetFormats("yolo");
   o.labels_only = true;
   RunDataset(*source, "random_default.yaml", kSource + "/assets/eav24/eav24.glb", o);
   for (const char* frame : {"000015", "000022"}) {

@@ -93,7 +93,7 @@ TEST(WorldTest, CarsComeAndGoBetweenFrames) {
   EXPECT_EQ(world.num_cars(), 1);
   EXPECT_EQ(first_hit(0)->first, 0);
   EXPECT_NEAR(first_hit(0)->second, 39.0f, 1e-5f);  // cars 1 and 2 are gone
-  world.SetCars({});
+  world.SetCars(std::vector<Eigen::Isometry3d>{});
   EXPECT_FALSE(first_hit(0).has_value());
   world.SetCars(std::vector<Eigen::Isometry3d>{at(50), at(5)});
   EXPECT_EQ(first_hit(0)->first, 1);
@@ -265,6 +265,112 @@ TEST(WorldTest, SingleRaysAndPacketsSeeTheSameCarsFromEveryThread) {
       EXPECT_GT(last_car_from_behind, 100);
     }
   }
+}
+
+// 16 rays from (0, 0, 0.5) along +x, lane i at times[i].
+RayPacket16 RaysAlongX(const std::array<float, 16>& times) {
+  RayPacket16 p;
+  for (int i = 0; i < 16; ++i) {
+    p.ox[i] = 0.0f, p.oy[i] = 0.0f, p.oz[i] = 0.5f;
+    p.dx[i] = 1.0f, p.dy[i] = 0.0f, p.dz[i] = 0.0f;
+    p.tnear[i] = 0.0f;
+    p.tfar[i] = 1e9f;
+    p.valid[i] = -1;
+    p.time[i] = times[i];
+  }
+  return p;
+}
+
+// A car moving along x at 20 m/s and turning at 2 rad/s over a 20 ms window, sampled as the
+// frame pipeline samples it.
+PoseTrajectory MovingCar(double x0) {
+  std::vector<double> times;
+  std::vector<Eigen::Isometry3d> poses;
+  for (int i = 0; i < 9; ++i) {
+    const double t = -0.01 + 0.02 * i / 8.0;
+    Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+    p.linear() = Eigen::AngleAxisd(2.0 * t, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    p.translation() = Eigen::Vector3d(x0 + 20.0 * t, 0, 0);
+    times.push_back(t);
+    poses.push_back(p);
+  }
+  return PoseTrajectory(times, poses);
+}
+
+// Rays carry a time: a ray meets a moving car where the car is at the ray's time, by single
+// rays (the exact pose) and by packets (Embree's motion blur) alike; a car at rest is where it
+// is at every time.
+TEST(WorldTest, RaysMeetMovingCarsWhereTheyAreAtTheRaysTime) {
+  TriangleMesh car;
+  AddBox(car, {-1, -0.5f, 0}, {1, 0.5f, 1});
+  World world(TriangleMesh{}, car);
+  const std::vector<PoseTrajectory> cars = {MovingCar(10.0), PoseTrajectory(MovingCar(30.0).At(0))};
+  world.SetCars(cars);
+  EXPECT_TRUE(world.WorldFromCar(0, 0.01).isApprox(cars[0].At(0.01), 1e-15));
+  EXPECT_EQ(world.world_from_car(0).matrix(), cars[0].At(0.0).matrix());
+  for (double t : {-0.01, -0.004, 0.0, 0.0025, 0.01}) {
+    const float time = static_cast<float>(t);
+    // Along y = 0 through the centre of the box turned by 2t about its vertical axis: the rear
+    // face x_car = -1 meets the ray at x0 + 20 t - 1 / cos(2t).
+    const double rear = 10.0 + 20.0 * t - 1.0 / std::cos(2.0 * t);
+    const std::optional<RayHit> hit = world.Intersect({0, 0, 0.5f}, {1, 0, 0}, 0.0f, 1e9f, time);
+    ASSERT_TRUE(hit.has_value()) << t;
+    EXPECT_EQ(hit->car, 0);
+    EXPECT_NEAR(hit->t, rear, 2e-5) << t;
+    // The same ray as a packet lane, beside lanes at other times.
+    std::array<float, 16> times;
+    for (int i = 0; i < 16; ++i) times[i] = static_cast<float>(-0.01 + 0.02 * i / 15.0);
+    times[5] = time;
+    const RayPacket16 p = RaysAlongX(times);
+    HitPacket16 hits;
+    world.Intersect16(p, hits);
+    EXPECT_EQ(hits.car[5], 0);
+    EXPECT_NEAR(hits.t[5], rear, 1e-4) << t;
+    bool occluded[16];
+    world.Occluded16(p, occluded);
+    EXPECT_TRUE(occluded[5]);
+    // The car at rest beyond it: the same at every time.
+    const std::optional<RayHit> far = world.Intersect({25, 0, 0.5f}, {1, 0, 0}, 0.0f, 1e9f, time);
+    ASSERT_TRUE(far.has_value());
+    EXPECT_EQ(far->car, 1);
+    EXPECT_NEAR(far->t, 4.0, 2e-5);
+  }
+  // The car spans x in [8.8, 10.8] at the start of the window and [9.2, 11.2] at its end: a
+  // ray down through x = 11 misses it at the start and meets its roof at the end.
+  const Eigen::Vector3f above(11.0f, 0.0f, 5.0f), down(0.0f, 0.0f, -1.0f);
+  EXPECT_FALSE(world.Intersect(above, down, 0.0f, 1e9f, -0.01f));
+  const std::optional<RayHit> roof = world.Intersect(above, down, 0.0f, 1e9f, 0.01f);
+  ASSERT_TRUE(roof.has_value());
+  EXPECT_NEAR(roof->t, 4.0f, 1e-5f);
+  EXPECT_FALSE(world.Occluded(above, down, 0.0f, 1e9f, -0.01f));
+  EXPECT_TRUE(world.Occluded(above, down, 0.0f, 1e9f, 0.01f));
+  EXPECT_TRUE(world.HitsCarAlone(0, above, down, 0.0f, 1e9f, 0.01f));
+  EXPECT_FALSE(world.HitsCarAlone(0, above, down, 0.0f, 1e9f, -0.01f));
+}
+
+TEST(WorldTest, MovingCarsMustShareEquallySpacedSamples) {
+  TriangleMesh car;
+  AddBox(car, {-1, -0.5f, 0}, {1, 0.5f, 1});
+  World world(TriangleMesh{}, car);
+  const PoseTrajectory uneven({0.0, 0.001, 0.02},
+                              {Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity(),
+                               Eigen::Isometry3d::Identity()});
+  EXPECT_THROW(world.SetCars(std::vector<PoseTrajectory>{uneven}), std::invalid_argument);
+  const PoseTrajectory other({0.0, 0.02},
+                             {Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()});
+  EXPECT_THROW(world.SetCars(std::vector<PoseTrajectory>{MovingCar(0), other}),
+               std::invalid_argument);
+  // Back to rest after moving: packets at any time see the pose at rest.
+  world.SetCars(std::vector<PoseTrajectory>{MovingCar(10)});
+  Eigen::Isometry3d rest = Eigen::Isometry3d::Identity();
+  rest.translation() = Eigen::Vector3d(10, 0, 0);
+  world.SetCars(std::vector<Eigen::Isometry3d>{rest});
+  std::array<float, 16> times;
+  for (int i = 0; i < 16; ++i) times[i] = 0.001f * i;
+  const RayPacket16 p = RaysAlongX(times);
+  HitPacket16 hits;
+  world.Intersect16(p, hits);
+  for (int i = 0; i < 16; ++i) EXPECT_NEAR(hits.t[i], 9.0f, 1e-5f) << i;
 }
 
 }  // namespace

@@ -151,6 +151,36 @@ TEST(MotionTest, ConstantSpeedIsExact) {
   }
 }
 
+// The rates a frame plan carries are the interpolation's derivative: against central
+// differences of At everywhere inside the keyframes, the slope of a two-keyframe line, the
+// speed of a constant-speed motion, zero where the end values are held.
+TEST(MotionTest, RatesAreTheDerivativeOfThePath) {
+  const Motion m = KeyframedMotion({{0.0, 0.0, 0.5, 0.0},
+                                    {1.0, 40.0, -1.0, 0.1},
+                                    {2.0, 60.0, -1.0, -0.2},
+                                    {4.0, 150.0, 2.0, 0.0}});
+  for (double t = 0.013; t < 4.0; t += 0.0917) {
+    const double h = 1e-6;
+    const CarOnTrack a = m.At(t - h), b = m.At(t + h);
+    const CarOnTrackRate r = m.RateAt(t);
+    EXPECT_NEAR(r.s, (b.s - a.s) / (2 * h), 1e-5 * (1 + std::abs(r.s))) << t;
+    EXPECT_NEAR(r.d, (b.d - a.d) / (2 * h), 1e-5) << t;
+    EXPECT_NEAR(r.yaw, (b.yaw - a.yaw) / (2 * h), 1e-5) << t;
+  }
+  const CarOnTrackRate held = m.RateAt(5.0);
+  EXPECT_TRUE(held.at_rest());
+  EXPECT_TRUE(m.RateAt(-1.0).at_rest());
+  const CarOnTrackRate line =
+      KeyframedMotion({{1.0, 10.0, 1.0, 0.0}, {3.0, 50.0, -1.0, 0.2}}).RateAt(2.2);
+  EXPECT_DOUBLE_EQ(line.s, 20.0);
+  EXPECT_DOUBLE_EQ(line.d, -1.0);
+  EXPECT_DOUBLE_EQ(line.yaw, 0.1);
+  const CarOnTrackRate constant = ConstantSpeedMotion(100.0, -1.5, 60.0, 3 * kDeg).RateAt(7.0);
+  EXPECT_EQ(constant.s, 60.0);
+  EXPECT_EQ(constant.d, 0.0);
+  EXPECT_EQ(constant.yaw, 0.0);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Scenario loading and plans.
 
@@ -239,6 +269,19 @@ TEST(ScenarioTest, RelativeToEgoAddsTheEgosPosition) {
     EXPECT_DOUBLE_EQ(plan.cars[0].pose.yaw, 4 * kDeg) << "yaw is not an offset";
     EXPECT_NEAR(plan.cars[1].pose.s, ego.s - 15.0 + 7.5 * t, 1e-9) << "t = " << t;
     EXPECT_NEAR(plan.cars[1].pose.d, ego.d - 3.0 + 0.125 * t, 1e-9) << "t = " << t;
+    // Rates: the ego's own, and the ego's plus the offsets' for cars relative to it.
+    const CarOnTrackRate ego_rate = sc->ego().RateAt(t);
+    EXPECT_EQ(plan.ego_rate.s, ego_rate.s);
+    EXPECT_DOUBLE_EQ(plan.cars[0].rate.s, ego_rate.s - 2.0) << "t = " << t;
+    EXPECT_DOUBLE_EQ(plan.cars[0].rate.d, ego_rate.d) << "t = " << t;
+    EXPECT_EQ(plan.cars[0].rate.yaw, 0.0) << "yaw is not an offset";
+    if (t < 4.0) {  // at the last keyframe the held end begins: no rate
+      EXPECT_NEAR(plan.cars[1].rate.s, ego_rate.s + 7.5, 1e-9) << "t = " << t;
+      EXPECT_NEAR(plan.cars[1].rate.d, ego_rate.d + 0.125, 1e-9) << "t = " << t;
+    } else {
+      EXPECT_EQ(plan.cars[1].rate.s, ego_rate.s);
+    }
+    EXPECT_TRUE(plan.window.still());
   }
 }
 

@@ -334,4 +334,16 @@ double RayTable::valid_fraction() const {
   return valid_.empty() ? 0.0 : static_cast<double>(n) / valid_.size();
 }
 
+CameraIntrinsics ScaleIntrinsics(const CameraIntrinsics& camera, double scale) {
+  if (scale == 1.0) return camera;
+  CameraIntrinsics in = camera;
+  in.width = static_cast<int>(std::lround(in.width * scale));
+  in.height = static_cast<int>(std::lround(in.height * scale));
+  in.fx *= scale;
+  in.fy *= scale;
+  in.cx = (in.cx + 0.5) * scale - 0.5;  // pixel-centre convention
+  in.cy = (in.cy + 0.5) * scale - 0.5;
+  return in;
+}
+
 }  // namespace sparksim

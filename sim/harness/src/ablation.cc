@@ -101,7 +101,7 @@ AblationResult RunAblation(const std::string& path, const std::string& out,
   d.out = (fs::path(out) / "frames").string();
   d.num_frames = count;
   d.seed = seed;
-  d.formats.yolo = true;
+  d.formats.Add("yolo");
   d.labels_only = true;
   d.existing = ExistingOutput::kForce;
   d.threads = threads;

@@ -8,6 +8,7 @@
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
 #include "sparksim/core/yaml_reader.h"
+#include "sparksim/geometry/option_error.h"
 
 namespace sparksim {
 
@@ -114,12 +115,8 @@ OracleOptions ParseOracleYaml(const std::string& text, const std::string& name) 
   file.Finish();
   try {
     o.Check();
-  } catch (const std::invalid_argument& e) {
-    // "OracleOptions: <field> must ..." names the field: report it at its line.
-    const std::string what = e.what();
-    const std::size_t start = what.find(": ") + 2;
-    const std::string field = what.substr(start, what.find(' ', start) - start);
-    map.Fail(field, what.substr(start + field.size() + 1));
+  } catch (const OptionError& e) {
+    map.Fail(e.key(), e.message());  // at the field's line
   }
   return o;
 }

@@ -14,6 +14,7 @@
 #include "sparksim/core/file_util.h"
 #include "sparksim/dataset/dataset.h"
 #include "sparksim/detector/eval_input.h"
+#include "sparksim/geometry/option_error.h"
 #include "sparksim/io/camera_io.h"
 
 namespace sparksim {
@@ -104,11 +105,16 @@ std::string CheckValue(const ExpectationCheck& c, double v) {
 }  // namespace
 
 void ScenarioRunOptions::Check() const {
-  if (out.empty()) throw std::invalid_argument("--out: required");
+  if (out.empty()) throw OptionError("out", "required");
   if (!(resolution_scale > 0.0 && resolution_scale <= 4.0)) {
-    throw std::invalid_argument("--resolution-scale: must be in (0, 4]");
+    throw OptionError("resolution_scale", "must be in (0, 4]");
   }
-  if (threads < 0) throw std::invalid_argument("--threads: must be >= 0");
+  if (threads < 0) throw OptionError("threads", "must be >= 0");
+  try {
+    render.Check();
+  } catch (const OptionError& e) {
+    throw OptionError("render." + e.key(), e.message());
+  }
 }
 
 std::vector<std::string> ScenarioFilesIn(const std::string& dir) {
@@ -129,13 +135,7 @@ std::vector<std::string> ScenarioFilesIn(const std::string& dir) {
 }
 
 ScenarioReport RunScenario(const std::string& path, const ScenarioRunOptions& options) {
-  try {
-    options.Check();
-  } catch (const std::invalid_argument& e) {
-    const std::string what = e.what();
-    const std::size_t colon = what.find(": ");
-    throw InputError("", 0, what.substr(0, colon), what.substr(colon + 2));
-  }
+  options.Check();
   const CarAsset car = LoadCarAsset(options.asset);
   ScenarioLoadOptions load;
   load.car_length = car.dims.length;
@@ -166,7 +166,7 @@ ScenarioReport RunScenario(const std::string& path, const ScenarioRunOptions& op
   frames.out = (out / "frames").string();
   frames.num_frames = scenario->num_frames();
   frames.seed = options.seed;
-  frames.formats.yolo = true;
+  frames.formats.Add("yolo");
   // A network needs the images: its scenarios are rendered even in a labels-only suite.
   frames.labels_only = options.labels_only && detector.detector.kind != DetectorSpec::Kind::kOnnx;
   frames.resolution_scale = options.resolution_scale;

@@ -3,6 +3,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -16,11 +17,14 @@
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
 #include "sparksim/core/yaml_reader.h"
+#include "sparksim/dataset/layout.h"
 #include "sparksim/detector/keypoint_accuracy.h"
 #include "sparksim/geometry/random.h"
 #include "sparksim/harness/detector_config.h"
 #include "sparksim/io/camera_io.h"
-#include "sparksim/render/labeler.h"
+#include "sparksim/io/image_io.h"
+#include "sparksim/io/labels_json.h"
+#include "sparksim/render/frame.h"
 #include "sparksim/render/stage.h"
 
 namespace sparksim {
@@ -141,13 +145,14 @@ SweepConfig LoadSweep(const std::string& path) {
   return c;
 }
 
-SweepResult RunSweep(const SweepConfig& c, const SweepOptions& options) {
-  const CameraConfig& camera = c.camera;
-  const CarAsset car = LoadCarAsset(options.asset);
-  const CarModel model = CarModelFromAsset(car);
-  const Scene scene = LoadScene(c.scene_path);
-  const Camera cam(camera.intrinsics);
+namespace {
 
+struct Geometry {
+  double range, heading, lateral;
+};
+
+// The detector variants (noise, t_vis, PnP method, calibration error), in axis order.
+std::vector<Variant> MakeVariants(const SweepConfig& c) {
   std::vector<Variant> variants;
   const std::vector<double> noises =
       c.noise_px.empty() ? std::vector<double>{c.base.pixel_sigma_px} : c.noise_px;
@@ -156,128 +161,206 @@ SweepResult RunSweep(const SweepConfig& c, const SweepOptions& options) {
       for (PnpMethod pnp : c.pnp)
         for (double f : c.focal_error)
           for (double k : c.distortion_error) variants.push_back({noise, t_vis, f, k, pnp});
-  std::vector<OracleKeypoints> oracles;
-  std::vector<PnpEstimator> estimators;
-  for (const Variant& v : variants) {
-    OracleOptions o = c.base;
-    o.pixel_sigma_px = v.noise_px;
-    oracles.emplace_back(o);
-    CameraIntrinsics believed = camera.intrinsics;
-    believed.fx *= 1.0 + v.focal_error;
-    believed.fy *= 1.0 + v.focal_error;
-    for (std::size_t i = 0; i < believed.dist.size(); ++i) {
-      if (i == 0 || i == 1 || i == 4) believed.dist[i] *= 1.0 + v.distortion_error;
+  return variants;
+}
+
+// A variant's PnP, on the camera it believes in (the calibration errors applied).
+PnpEstimator MakeEstimator(const SweepConfig& c, const CarModel& model, const Variant& v) {
+  CameraIntrinsics believed = c.camera.intrinsics;
+  believed.fx *= 1.0 + v.focal_error;
+  believed.fy *= 1.0 + v.focal_error;
+  for (std::size_t i = 0; i < believed.dist.size(); ++i) {
+    if (i == 0 || i == 1 || i == 4) believed.dist[i] *= 1.0 + v.distortion_error;
+  }
+  PnpOptions p;
+  p.method = v.pnp;
+  p.t_vis = v.t_vis;
+  return PnpEstimator(believed, c.camera.vehicle_from_cam, model, p);
+}
+
+// A cell's statistics from its repeats' best detections.
+void Summarise(const std::vector<std::optional<Detection3D>>& best, const CarLabel& truth,
+               const Eigen::Isometry3d& vehicle_from_cam, SweepCell& cell) {
+  const Eigen::Isometry3d ego_from_car = vehicle_from_cam * truth.cam_from_car;
+  const double true_yaw = std::atan2(ego_from_car.linear()(1, 0), ego_from_car.linear()(0, 0));
+  std::vector<double> t, depth, lateral, yaw;
+  for (const std::optional<Detection3D>& b : best) {
+    if (!b) continue;
+    const Eigen::Vector3d dt = b->cam_from_car.translation() - truth.cam_from_car.translation();
+    t.push_back((b->position_ego - ego_from_car.translation()).head<2>().norm());
+    depth.push_back(std::abs(dt.z()));
+    lateral.push_back(std::abs(dt.x()));
+    yaw.push_back(std::abs(std::remainder(b->yaw_ego - true_yaw, 2.0 * std::numbers::pi)) / kDeg);
+  }
+  cell.detected = static_cast<int>(t.size());
+  cell.detection_rate = static_cast<double>(cell.detected) / cell.repeats;
+  cell.translation_median = Percentile(t, 0.5);
+  cell.translation_p90 = Percentile(t, 0.9);
+  cell.depth_median = Percentile(depth, 0.5);
+  cell.depth_p90 = Percentile(depth, 0.9);
+  cell.lateral_median = Percentile(lateral, 0.5);
+  cell.lateral_p90 = Percentile(lateral, 0.9);
+  cell.yaw_median_deg = Percentile(yaw, 0.5);
+  cell.yaw_p90_deg = Percentile(yaw, 0.9);
+}
+
+// The sweep's work: the scene's stages, the frame pipeline, the detectors.
+class SweepRun {
+ public:
+  SweepRun(const SweepConfig& c, const SweepOptions& options)
+      : c_(c),
+        options_(options),
+        car_(LoadCarAsset(options.asset)),
+        model_(CarModelFromAsset(car_)),
+        variants_(MakeVariants(c)),
+        stages_({LoadScene(c.scene_path)}, car_),
+        pipeline_(car_, c.camera, FrameOptionsOf(c)) {
+    for (const Variant& v : variants_) {
+      OracleOptions o = c.base;
+      o.pixel_sigma_px = v.noise_px;
+      oracles_.emplace_back(o);
+      estimators_.push_back(MakeEstimator(c, model_, v));
     }
-    PnpOptions p;
-    p.method = v.pnp;
-    p.t_vis = v.t_vis;
-    estimators.emplace_back(believed, camera.vehicle_from_cam, model, p);
+    if (!c.network.empty()) {
+      // Fail on a bad model before any cell runs.
+      networks_.local() = std::make_unique<OnnxYoloPose>(c.network, c.network_options);
+    }
   }
 
-  struct Geometry {
-    double range, heading, lateral;
-  };
-  std::vector<Geometry> geometry;
-  for (double r : c.range_m)
-    for (double h : c.heading_deg)
-      for (double l : c.lateral_m) geometry.push_back({r, h, l});
+  const std::vector<Variant>& variants() const { return variants_; }
 
-  SweepResult result;
-  result.cells.resize(geometry.size() * variants.size());
-  result.pose_evaluations =
-      static_cast<std::int64_t>(result.cells.size()) * static_cast<std::int64_t>(c.repeats);
+  // Geometry cell g: its frame made (rendered once per repeat for a network) and every variant
+  // run on it, into cells[0 .. variants).
+  void RunCell(std::size_t g, const Geometry& geo, SweepCell* cells) {
+    Stage& stage = stages_.Local(0);
+    const FramePlan plan = SweepCellPlan(c_, car_.dims, g, geo.range, geo.heading, geo.lateral);
+    const PlacedFrame placed = pipeline_.Place(stage, plan);
+    Frame frame;
+    std::vector<std::vector<KeypointDetection>> rendered;  // a network's, per repeat
+    std::optional<CarLabel> truth;
+    const int renders = c_.network.empty() ? 1 : c_.repeats;
+    for (int r = 0; r < renders; ++r) {
+      pipeline_.Shoot(stage, plan, placed, SweepRepeatSeed(c_.seed, r), 0, frame);
+      if (!truth) truth = frame.labels.cars.at(0);
+      if (c_.network.empty()) break;
+      if (!options_.frames_dir.empty()) SaveFrame(g, r, frame);
+      rendered.push_back(Detect(frame, *truth));
+    }
+    for (std::size_t v = 0; v < variants_.size(); ++v) {
+      SweepCell& cell = cells[v];
+      cell.range_m = geo.range;
+      cell.heading_deg = geo.heading;
+      cell.lateral_m = geo.lateral;
+      cell.noise_px = variants_[v].noise_px;
+      cell.t_vis = variants_[v].t_vis;
+      cell.pnp = variants_[v].pnp;
+      cell.focal_error = variants_[v].focal_error;
+      cell.distortion_error = variants_[v].distortion_error;
+      cell.visible_keypoints = truth->num_visible;
+      cell.repeats = c_.repeats;
+      std::vector<std::optional<Detection3D>> best(static_cast<std::size_t>(c_.repeats));
+      for (int r = 0; r < c_.repeats; ++r) {
+        const std::vector<KeypointDetection> keypoints =
+            c_.network.empty() ? oracles_[v].Detect(frame.labels, SweepRepeatSeed(c_.seed, r))
+                               : rendered[static_cast<std::size_t>(r)];
+        for (const KeypointDetection& k : keypoints) {
+          if (c_.network.empty() && k.source_id != truth->id) continue;
+          const PoseEstimate e = estimators_[v].Estimate(k);
+          std::optional<Detection3D>& b = best[static_cast<std::size_t>(r)];
+          if (e.status == PoseStatus::kOk && (!b || e.detection.score > b->score)) {
+            b = e.detection;
+          }
+        }
+      }
+      Summarise(best, *truth, c_.camera.vehicle_from_cam, cell);
+    }
+  }
+
+ private:
+  static FrameOptions FrameOptionsOf(const SweepConfig& c) {
+    FrameOptions o;
+    o.render = c.render;
+    o.images = !c.network.empty();
+    return o;
+  }
+
+  // The network's detections of the car: those whose box it finds as KeypointAccuracy counts.
+  std::vector<KeypointDetection> Detect(const Frame& frame, const CarLabel& truth) {
+    std::unique_ptr<OnnxYoloPose>& net = networks_.local();
+    if (!net) net = std::make_unique<OnnxYoloPose>(c_.network, c_.network_options);
+    const Image<std::uint8_t>& rgb = frame.image.rgb;
+    const cv::Mat image(rgb.height, rgb.width, CV_8UC3, const_cast<std::uint8_t*>(rgb.data.data()));
+    std::vector<KeypointDetection> found;
+    const double min_iou = KeypointAccuracyOptions{}.min_iou;
+    for (KeypointDetection& k : net->Detect(image)) {
+      if (BoxIou(k.box, truth.box2d) >= min_iou) found.push_back(k);
+    }
+    return found;
+  }
+
+  void SaveFrame(std::size_t g, int r, const Frame& frame) const {
+    const std::string dir =
+        (std::filesystem::path(options_.frames_dir) /
+         (FrameName(static_cast<std::int64_t>(g), 0) + "_r" + std::to_string(r)))
+            .string();
+    ImageWriteOptions write;
+    write.description = frame.image_description;
+    WriteImage(dir + "/rgb.jpg", frame.image.rgb, write);
+    WriteTextAtomically(dir + "/labels.json", FrameLabelsToJson(frame.labels));
+  }
+
+  const SweepConfig& c_;
+  const SweepOptions& options_;
+  const CarAsset car_;
+  const CarModel model_;
+  const std::vector<Variant> variants_;
+  std::vector<OracleKeypoints> oracles_;
+  std::vector<PnpEstimator> estimators_;
+  StagePool stages_;  // a stage per thread (each moves its own cars)
+  const FramePipeline pipeline_;
+  tbb::enumerable_thread_specific<std::unique_ptr<OnnxYoloPose>> networks_;
+};
+
+}  // namespace
+
+std::uint64_t SweepRepeatSeed(std::uint64_t seed, int repeat) {
+  return HashCombine(seed, static_cast<std::uint64_t>(repeat));
+}
+
+FramePlan SweepCellPlan(const SweepConfig& c, const CarDimensions& car, std::int64_t cell,
+                        double range_m, double heading_deg, double lateral_m) {
+  // The box centre `range` from the camera: along the track by the remaining distance.
+  const Eigen::Vector3d mount = c.camera.vehicle_from_cam.translation();
+  const double dy = lateral_m - mount.y(), dz = 0.5 * car.height - mount.z();
+  const double along = std::sqrt(std::max(0.0, range_m * range_m - dy * dy - dz * dz));
+  FramePlan plan;
+  plan.frame = cell;
+  plan.ego = {c.ego_s, c.ego_d, 0.0};
+  const CarOnTrack car_pose{c.ego_s + mount.x() + along, c.ego_d + lateral_m, heading_deg * kDeg};
+  plan.cars = {PlannedCar{car_pose, std::nullopt, CarOnTrackRate{}}};
+  return plan;
+}
+
+SweepResult RunSweep(const SweepConfig& c, const SweepOptions& options) {
   std::optional<tbb::global_control> limit;
   if (options.threads > 0) {
     limit.emplace(tbb::global_control::max_allowed_parallelism, options.threads);
   }
-  StagePool stages({scene}, car);  // a stage per thread (each moves its own cars)
-  tbb::enumerable_thread_specific<std::unique_ptr<OnnxYoloPose>> networks;
-  std::unique_ptr<RayTable> rays;
-  if (!c.network.empty()) {
-    // Fail on a bad model before any cell runs.
-    networks.local() = std::make_unique<OnnxYoloPose>(c.network, c.network_options);
-    rays = std::make_unique<RayTable>(cam);
-  }
-  const Labeler labeler(car);
-  // A network's detection is the car's when it finds it as KeypointAccuracy counts it.
-  const double found_iou = KeypointAccuracyOptions{}.min_iou;
-  const Eigen::Vector3d mount = camera.vehicle_from_cam.translation();
+  SweepRun run(c, options);
+  std::vector<Geometry> geometry;
+  for (double r : c.range_m)
+    for (double h : c.heading_deg)
+      for (double l : c.lateral_m) geometry.push_back({r, h, l});
+  const std::size_t num_variants = run.variants().size();
+  SweepResult result;
+  result.cells.resize(geometry.size() * num_variants);
+  result.pose_evaluations =
+      static_cast<std::int64_t>(result.cells.size()) * static_cast<std::int64_t>(c.repeats);
+  // Each cell's own parallel work (rendering) is isolated, so that a waiting thread never takes
+  // up another cell on the stage it is using.
   tbb::parallel_for(std::size_t{0}, geometry.size(), [&](std::size_t g) {
-    Stage& stage = stages.Local(0);
-    const Geometry& geo = geometry[g];
-    // The box centre `range` from the camera: along the track by the remaining distance.
-    const double dy = geo.lateral - mount.y(), dz = 0.5 * car.dims.height - mount.z();
-    const double along = std::sqrt(std::max(0.0, geo.range * geo.range - dy * dy - dz * dz));
-    const Eigen::Isometry3d world_from_ego = stage.WorldFromCarOnTrack(c.ego_s, c.ego_d, 0.0);
-    stage.SetCars({{stage.WorldFromCarOnTrack(c.ego_s + mount.x() + along, c.ego_d + geo.lateral,
-                                              geo.heading * kDeg),
-                    {}}});
-    const Eigen::Isometry3d world_from_cam = world_from_ego * camera.vehicle_from_cam;
-    FrameLabels labels = labeler.Label(stage.world(), cam, world_from_cam);
-    labels.vehicle_from_cam = camera.vehicle_from_cam;
-    labels.frame = static_cast<std::int64_t>(g);
-    const CarLabel& truth = labels.cars.at(0);
-    const Eigen::Isometry3d ego_from_car = camera.vehicle_from_cam * truth.cam_from_car;
-    const double true_yaw = std::atan2(ego_from_car.linear()(1, 0), ego_from_car.linear()(0, 0));
-    // A network's keypoints: one render and one forward pass per repeat, shared by the variants.
-    std::vector<std::vector<KeypointDetection>> rendered(c.network.empty() ? 0 : c.repeats);
-    for (int r = 0; r < static_cast<int>(rendered.size()); ++r) {
-      std::unique_ptr<OnnxYoloPose>& net = networks.local();
-      if (!net) net = std::make_unique<OnnxYoloPose>(c.network, c.network_options);
-      RenderOptions ro = c.render;
-      ro.seed = HashCombine(c.seed, HashCombine(g, static_cast<std::uint64_t>(r)));
-      RenderResult image =
-          Render(stage.world(), *rays, world_from_cam, stage.shading(), stage.lighting(), ro);
-      const cv::Mat rgb(image.rgb.height, image.rgb.width, CV_8UC3, image.rgb.data.data());
-      for (KeypointDetection& k : net->Detect(rgb)) {
-        if (BoxIou(k.box, truth.box2d) >= found_iou) rendered[r].push_back(k);
-      }
-    }
-    for (std::size_t v = 0; v < variants.size(); ++v) {
-      SweepCell& cell = result.cells[g * variants.size() + v];
-      cell.range_m = geo.range;
-      cell.heading_deg = geo.heading;
-      cell.lateral_m = geo.lateral;
-      cell.noise_px = variants[v].noise_px;
-      cell.t_vis = variants[v].t_vis;
-      cell.pnp = variants[v].pnp;
-      cell.focal_error = variants[v].focal_error;
-      cell.distortion_error = variants[v].distortion_error;
-      cell.visible_keypoints = truth.num_visible;
-      cell.repeats = c.repeats;
-      std::vector<double> t, depth, lateral, yaw;
-      for (int r = 0; r < c.repeats; ++r) {
-        const std::uint64_t seed = HashCombine(c.seed, static_cast<std::uint64_t>(r));
-        const std::vector<KeypointDetection> keypoints =
-            c.network.empty() ? oracles[v].Detect(labels, seed) : rendered[r];
-        std::optional<Detection3D> best;
-        for (const KeypointDetection& k : keypoints) {
-          if (c.network.empty() && k.source_id != truth.id) continue;
-          const PoseEstimate e = estimators[v].Estimate(k);
-          if (e.status == PoseStatus::kOk && (!best || e.detection.score > best->score)) {
-            best = e.detection;
-          }
-        }
-        if (!best) continue;
-        const Eigen::Vector3d dt =
-            best->cam_from_car.translation() - truth.cam_from_car.translation();
-        t.push_back((best->position_ego - ego_from_car.translation()).head<2>().norm());
-        depth.push_back(std::abs(dt.z()));
-        lateral.push_back(std::abs(dt.x()));
-        yaw.push_back(std::abs(std::remainder(best->yaw_ego - true_yaw, 2.0 * std::numbers::pi)) /
-                      kDeg);
-      }
-      cell.detected = static_cast<int>(t.size());
-      cell.detection_rate = static_cast<double>(cell.detected) / c.repeats;
-      cell.translation_median = Percentile(t, 0.5);
-      cell.translation_p90 = Percentile(t, 0.9);
-      cell.depth_median = Percentile(depth, 0.5);
-      cell.depth_p90 = Percentile(depth, 0.9);
-      cell.lateral_median = Percentile(lateral, 0.5);
-      cell.lateral_p90 = Percentile(lateral, 0.9);
-      cell.yaw_median_deg = Percentile(yaw, 0.5);
-      cell.yaw_p90_deg = Percentile(yaw, 0.9);
-    }
+    tbb::this_task_arena::isolate(
+        [&] { run.RunCell(g, geometry[g], &result.cells[g * num_variants]); });
   });
   return result;
 }

@@ -3,15 +3,36 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "sparksim/geometry/option_error.h"
+
 namespace sparksim {
 
 void KittiOptions::Check() const {
-  if (crop_width <= 0 || crop_height <= 0) {
-    throw std::invalid_argument("KittiOptions: crop_width and crop_height must be positive");
-  }
+  if (crop_width <= 0) throw OptionError("crop_width", "must be positive");
+  if (crop_height <= 0) throw OptionError("crop_height", "must be positive");
   if (box != Box::kAmodal && box != Box::kMask && box != Box::kKeypoints) {
-    throw std::invalid_argument("KittiOptions: unknown box");
+    throw OptionError("box", "unknown box");
   }
+}
+
+const char* KittiBoxName(KittiOptions::Box box) {
+  switch (box) {
+    case KittiOptions::Box::kAmodal:
+      return "amodal";
+    case KittiOptions::Box::kMask:
+      return "mask";
+    case KittiOptions::Box::kKeypoints:
+      return "keypoints";
+  }
+  return "amodal";
+}
+
+KittiOptions::Box ParseKittiBox(const std::string& name) {
+  for (const KittiOptions::Box box :
+       {KittiOptions::Box::kAmodal, KittiOptions::Box::kMask, KittiOptions::Box::kKeypoints}) {
+    if (name == KittiBoxName(box)) return box;
+  }
+  throw OptionError("box", "expected amodal, mask or keypoints, got '" + name + "'");
 }
 
 CameraIntrinsics KittiCamera(const CameraIntrinsics& camera, const KittiOptions& options) {

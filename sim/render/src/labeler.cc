@@ -281,31 +281,38 @@ double Labeler::SurfaceTolerance(double distance_m) const {
 }
 
 FrameLabels Labeler::Label(const World& world, const Camera& camera,
-                           const Eigen::Isometry3d& world_from_cam) const {
+                           const Eigen::Isometry3d& world_from_cam, double time) const {
   FrameLabels labels;
   labels.camera = camera.intrinsics();
   labels.world_from_cam = world_from_cam;
   const Eigen::Isometry3d cam_from_world = world_from_cam.inverse();
   for (int i = 0; i < world.num_cars(); ++i) {
-    labels.cars.push_back(LabelCar(world, camera, cam_from_world, world_from_cam, i));
+    CarLabel& label = labels.cars.emplace_back();
+    label.id = i + 1;
+    label.world_from_car = world.WorldFromCar(i, time);
+    label.cam_from_car = cam_from_world * label.world_from_car;
+    label.length = car_.dims.length;
+    label.width = car_.dims.width;
+    label.height = car_.dims.height;
+    const int hidden_by_others = LabelKeypoints(world, camera, world_from_cam, time, label);
+    LabelRangeAndHeading(world_from_cam, label);
+    if (!LabelSilhouette(camera, label)) continue;  // entirely behind the camera
+    // Occlusion estimate without an image: keypoints hidden by other cars or the track among
+    // those in the image.
+    label.occlusion = label.num_in_image > 0 ? double(hidden_by_others) / label.num_in_image : 0.0;
+    label.occlusion_from_pixels = false;
+    label.kitti_occluded = KittiOccludedLevel(label.occlusion);
   }
   return labels;
 }
 
-CarLabel Labeler::LabelCar(const World& world, const Camera& camera,
-                           const Eigen::Isometry3d& cam_from_world,
-                           const Eigen::Isometry3d& world_from_cam, int index) const {
-  CarLabel label;
-  label.id = index + 1;
-  label.world_from_car = world.world_from_car(index);
-  label.cam_from_car = cam_from_world * label.world_from_car;
-  label.length = car_.dims.length;
-  label.width = car_.dims.width;
-  label.height = car_.dims.height;
-
-  // Keypoints: projection, then one occlusion ray each.
+int Labeler::LabelKeypoints(const World& world, const Camera& camera,
+                            const Eigen::Isometry3d& world_from_cam, double time,
+                            CarLabel& label) const {
+  const int index = label.id - 1;
   const Eigen::Vector3d eye = world_from_cam.translation();
   const Eigen::Vector3f eye_f = eye.cast<float>();
+  const float ray_time = static_cast<float>(time);
   int hidden_by_others = 0;
   for (int k = 0; k < kNumKeypoints; ++k) {
     KeypointLabel& kp = label.keypoints[k];
@@ -320,9 +327,9 @@ CarLabel Labeler::LabelCar(const World& world, const Camera& camera,
     const double dist = to_kp.norm();
     const double reach = dist - SurfaceTolerance(dist);
     const std::optional<RayHit> hit =
-        reach > 0.0
-            ? world.Intersect(eye_f, (to_kp / dist).cast<float>(), 0.0f, static_cast<float>(reach))
-            : std::nullopt;
+        reach > 0.0 ? world.Intersect(eye_f, (to_kp / dist).cast<float>(), 0.0f,
+                                      static_cast<float>(reach), ray_time)
+                    : std::nullopt;
     if (!hit) {
       kp.vis = kVisible;
       ++label.num_visible;
@@ -340,8 +347,11 @@ CarLabel Labeler::LabelCar(const World& world, const Camera& camera,
       ++hidden_by_others;
     }
   }
+  return hidden_by_others;
+}
 
-  // Geometry of the box.
+void Labeler::LabelRangeAndHeading(const Eigen::Isometry3d& world_from_cam, CarLabel& label) {
+  const Eigen::Vector3d eye = world_from_cam.translation();
   const Eigen::Vector3d centre_world =
       label.world_from_car * Eigen::Vector3d(0, 0, label.height / 2);
   const Eigen::Vector3d to_centre = centre_world - eye;
@@ -357,15 +367,16 @@ CarLabel Labeler::LabelCar(const World& world, const Camera& camera,
   if (heading < 0.0) heading += kTwoPi;
   label.heading = heading >= kTwoPi ? 0.0 : heading;
   label.azimuth = std::atan2(to_centre.dot(left), to_centre.dot(forward));
+}
 
+bool Labeler::LabelSilhouette(const Camera& camera, CarLabel& label) const {
   // Silhouette candidates in the camera frame, clipped at the near plane.
   const std::vector<Eigen::Vector2d> image_points =
       ProjectHull(car_hull_, camera, label.cam_from_car);
   if (image_points.empty()) {  // entirely behind the camera
     label.truncation = 1.0;
-    return label;
+    return false;
   }
-
   Eigen::AlignedBox2d box;
   for (const Eigen::Vector2d& p : image_points) box.extend(p);
   const CameraIntrinsics& in = camera.intrinsics();
@@ -378,90 +389,100 @@ CarLabel Labeler::LabelCar(const World& world, const Camera& camera,
   } else if (box.intersection(image).isEmpty()) {
     label.truncation = 1.0;
   } else {
-    // Across the border. Truncation: the share of the car's convex silhouette outside the
-    // image. Box: the union of the parts' convex silhouettes clipped to the image.
-    const std::vector<cv::Point2f> rect = {{-0.5f, -0.5f},
-                                           {in.width - 0.5f, -0.5f},
-                                           {in.width - 0.5f, in.height - 0.5f},
-                                           {-0.5f, in.height - 0.5f}};
-    auto clip_to_image = [&](const std::vector<Eigen::Vector2d>& points, double* total_area,
-                             Eigen::AlignedBox2d& box_inside) {
-      std::vector<cv::Point2f> pts;
-      pts.reserve(points.size());
-      for (const Eigen::Vector2d& p : points) {
-        pts.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
-      }
-      std::vector<cv::Point2f> hull, inside;
-      cv::convexHull(pts, hull);
-      if (total_area) *total_area = PolygonArea(hull);
-      if (hull.size() < 3) return 0.0f;
-      const float area = cv::intersectConvexConvex(hull, rect, inside, true);
-      if (area > 0.0f) {
-        for (const cv::Point2f& p : inside) box_inside.extend(Eigen::Vector2d(p.x, p.y));
-      }
-      return area;
-    };
-    double total = 0.0;
-    Eigen::AlignedBox2d whole_inside;
-    const float inside_area = clip_to_image(image_points, &total, whole_inside);
-    label.truncation =
-        inside_area > 0.0f && total > 0.0 ? std::clamp(1.0 - inside_area / total, 0.0, 1.0) : 1.0;
-    // The parts' boxes are a union: a part whose bound within the image lies inside the union
-    // so far changes nothing, nor does one whose bound misses the image. Parts without a bound
-    // come first, then the others by the size of their bound, so most small ones are skipped.
-    struct PartBound {
-      const HullShape* part;
-      std::optional<Eigen::AlignedBox2d> bound;  // inside the image
-      double area;
-    };
-    thread_local std::vector<PartBound> parts;
-    parts.clear();
-    for (const HullShape& part : part_hulls_) {
-      std::optional<Eigen::AlignedBox2d> bound;
-      if (options_.skip_covered_parts) bound = BoundHullImage(part, camera, label.cam_from_car);
-      if (bound) {
-        *bound = bound->intersection(image);
-        if (bound->isEmpty()) continue;
-      }
-      parts.push_back({&part, bound, bound ? bound->volume() : kInf});
-    }
-    std::stable_sort(parts.begin(), parts.end(),
-                     [](const PartBound& a, const PartBound& b) { return a.area > b.area; });
-    Eigen::AlignedBox2d clipped;
-    for (const PartBound& candidate : parts) {
-      if (candidate.bound && clipped.contains(*candidate.bound)) continue;
-      const HullShape& part = *candidate.part;
-      const std::vector<Eigen::Vector2d> part_points =
-          ProjectHull(part, camera, label.cam_from_car);
-      Eigen::AlignedBox2d part_box;
-      for (const Eigen::Vector2d& p : part_points) part_box.extend(p);
-      if (part_box.isEmpty() || part_box.intersection(image).isEmpty()) continue;  // outside
-      if (image.contains(part_box)) {  // inside: its silhouette's box, unclipped
-        clipped.extend(part_box);
-        continue;
-      }
-      clip_to_image(part_points, nullptr, clipped);
-    }
-    clipped = clipped.intersection(image);
-    label.in_view = !clipped.isEmpty() && clipped.volume() > 0.0;
-    if (label.in_view) {
-      label.box2d = {clipped.min().x(), clipped.min().y(), clipped.max().x(), clipped.max().y()};
-    } else {
-      label.truncation = 1.0;
-    }
+    LabelAcrossBorder(camera, image_points, image, label);
   }
+  return true;
+}
 
-  // Occlusion estimate without an image: keypoints hidden by other cars or the track among
-  // those in the image.
-  label.occlusion = label.num_in_image > 0 ? double(hidden_by_others) / label.num_in_image : 0.0;
-  label.occlusion_from_pixels = false;
-  label.kitti_occluded = KittiOccludedLevel(label.occlusion);
-  return label;
+namespace {
+
+// The convex hull of `points` clipped to the convex polygon `rect`: its area (returned), the
+// hull's own area (in `total_area`, when given), and the clipped part's box added to
+// `box_inside`.
+float ClipToImage(const std::vector<Eigen::Vector2d>& points, const std::vector<cv::Point2f>& rect,
+                  double* total_area, Eigen::AlignedBox2d& box_inside) {
+  std::vector<cv::Point2f> pts;
+  pts.reserve(points.size());
+  for (const Eigen::Vector2d& p : points) {
+    pts.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+  }
+  std::vector<cv::Point2f> hull, inside;
+  cv::convexHull(pts, hull);
+  if (total_area) *total_area = PolygonArea(hull);
+  if (hull.size() < 3) return 0.0f;
+  const float area = cv::intersectConvexConvex(hull, rect, inside, true);
+  if (area > 0.0f) {
+    for (const cv::Point2f& p : inside) box_inside.extend(Eigen::Vector2d(p.x, p.y));
+  }
+  return area;
+}
+
+}  // namespace
+
+void Labeler::LabelAcrossBorder(const Camera& camera,
+                                const std::vector<Eigen::Vector2d>& image_points,
+                                const Eigen::AlignedBox2d& image, CarLabel& label) const {
+  // Truncation: the share of the car's convex silhouette outside the image. Box: the union of
+  // the parts' convex silhouettes clipped to the image.
+  const CameraIntrinsics& in = camera.intrinsics();
+  const std::vector<cv::Point2f> rect = {{-0.5f, -0.5f},
+                                         {in.width - 0.5f, -0.5f},
+                                         {in.width - 0.5f, in.height - 0.5f},
+                                         {-0.5f, in.height - 0.5f}};
+  double total = 0.0;
+  Eigen::AlignedBox2d whole_inside;
+  const float inside_area = ClipToImage(image_points, rect, &total, whole_inside);
+  label.truncation =
+      inside_area > 0.0f && total > 0.0 ? std::clamp(1.0 - inside_area / total, 0.0, 1.0) : 1.0;
+  // The parts' boxes are a union: a part whose bound within the image lies inside the union
+  // so far changes nothing, nor does one whose bound misses the image. Parts without a bound
+  // come first, then the others by the size of their bound, so most small ones are skipped.
+  struct PartBound {
+    const HullShape* part;
+    std::optional<Eigen::AlignedBox2d> bound;  // inside the image
+    double area;
+  };
+  thread_local std::vector<PartBound> parts;
+  parts.clear();
+  for (const HullShape& part : part_hulls_) {
+    std::optional<Eigen::AlignedBox2d> bound;
+    if (options_.skip_covered_parts) bound = BoundHullImage(part, camera, label.cam_from_car);
+    if (bound) {
+      *bound = bound->intersection(image);
+      if (bound->isEmpty()) continue;
+    }
+    parts.push_back({&part, bound, bound ? bound->volume() : kInf});
+  }
+  std::stable_sort(parts.begin(), parts.end(),
+                   [](const PartBound& a, const PartBound& b) { return a.area > b.area; });
+  Eigen::AlignedBox2d clipped;
+  for (const PartBound& candidate : parts) {
+    if (candidate.bound && clipped.contains(*candidate.bound)) continue;
+    const std::vector<Eigen::Vector2d> part_points =
+        ProjectHull(*candidate.part, camera, label.cam_from_car);
+    Eigen::AlignedBox2d part_box;
+    for (const Eigen::Vector2d& p : part_points) part_box.extend(p);
+    if (part_box.isEmpty() || part_box.intersection(image).isEmpty()) continue;  // outside
+    if (image.contains(part_box)) {  // inside: its silhouette's box, unclipped
+      clipped.extend(part_box);
+      continue;
+    }
+    ClipToImage(part_points, rect, nullptr, clipped);
+  }
+  clipped = clipped.intersection(image);
+  label.in_view = !clipped.isEmpty() && clipped.volume() > 0.0;
+  if (label.in_view) {
+    label.box2d = {clipped.min().x(), clipped.min().y(), clipped.max().x(), clipped.max().y()};
+  } else {
+    label.truncation = 1.0;
+  }
 }
 
 void Labeler::AddImageMeasurements(const World& world, const RayTable& rays,
                                    const Eigen::Isometry3d& world_from_cam,
-                                   const Image<std::uint16_t>& ids, FrameLabels& labels) const {
+                                   const Image<std::uint16_t>& ids, FrameLabels& labels,
+                                   double time) const {
+  const float ray_time = static_cast<float>(time);
   const Eigen::Matrix3f rotation = world_from_cam.linear().cast<float>();
   const Eigen::Vector3f eye = world_from_cam.translation().cast<float>();
   for (CarLabel& car : labels.cars) {
@@ -480,7 +501,7 @@ void Labeler::AddImageMeasurements(const World& world, const RayTable& rays,
         }
         const std::optional<Eigen::Vector3f> ray = rays.Ray(x, y);
         if (ray && world.HitsCarAlone(car.id - 1, eye, rotation * *ray, 0.0f,
-                                      std::numeric_limits<float>::infinity())) {
+                                      std::numeric_limits<float>::infinity(), ray_time)) {
           ++amodal;
         }
       }

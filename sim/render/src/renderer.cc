@@ -9,6 +9,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "sparksim/geometry/option_error.h"
 #include "sparksim/geometry/random.h"
 
 namespace sparksim {
@@ -261,6 +262,7 @@ class Tracer {
       packet.dz[i] = ok ? r20 * x + r21 * y + r22 : 1.0f;
       packet.tnear[i] = 0.0f;
       packet.tfar[i] = kInf;
+      packet.time[i] = options_.time_s;
       active += ok;
     }
     if (active == 0) {
@@ -329,6 +331,7 @@ class Tracer {
       shadow.dz[i] = lz;
       shadow.tnear[i] = 0.0f;
       shadow.tfar[i] = kInf;
+      shadow.time[i] = options_.time_s;
       num_shadow += cast;
     }
     bool occluded[16] = {};
@@ -428,15 +431,14 @@ void Lighting::Check() const {
 }
 
 void RenderOptions::Check() const {
-  if (spp < 1 || SquareRoot(spp) < 0)
-    throw std::invalid_argument("RenderOptions: spp must be a square");
+  if (spp < 1 || SquareRoot(spp) < 0) throw OptionError("spp", "must be a square (1, 4, 9, ...)");
   if (edge_spp < 1 || SquareRoot(edge_spp) < 0) {
-    throw std::invalid_argument("RenderOptions: edge_spp must be a square");
+    throw OptionError("edge_spp", "must be a square (1, 4, 9, ...)");
   }
-  if (!(exposure > 0.0f)) throw std::invalid_argument("RenderOptions: exposure must be positive");
-  if (!(edge_luminance >= 0.0f) || !(edge_depth >= 0.0f)) {
-    throw std::invalid_argument("RenderOptions: edge thresholds must be non-negative");
-  }
+  if (!(exposure > 0.0f)) throw OptionError("exposure", "must be positive");
+  if (!(edge_luminance >= 0.0f)) throw OptionError("edge_luminance", "must be non-negative");
+  if (!(edge_depth >= 0.0f)) throw OptionError("edge_depth", "must be non-negative");
+  if (!std::isfinite(time_s)) throw OptionError("time_s", "must be finite");
 }
 
 RenderResult Render(const World& world, const RayTable& rays,
@@ -447,36 +449,20 @@ RenderResult Render(const World& world, const RayTable& rays,
   return result;
 }
 
-void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
-                const ShadingTables& shading, const Lighting& lighting,
-                const RenderOptions& options, RenderResult& result) {
-  options.Check();
-  lighting.Check();
-  if (shading.car_materials.empty() && world.num_cars() > 0) {
-    throw std::invalid_argument("Render: no car materials");
-  }
-  const int w = rays.width();
-  const int h = rays.height();
-  RayCounters counters;
-  const Tracer tracer(world, rays, world_from_cam, shading, lighting, options);
+namespace {
 
-  // Pass 1: the centre of every pixel, 4x4 pixels per packet, 16x16-pixel tiles. The buffer
-  // is kept between frames (every entry is overwritten), so a frame loop does not pay for
-  // fresh pages each time.
-  // A named reference: the worker threads must all use the calling thread's buffer.
-  static thread_local std::vector<Sample> scratch;
-  std::vector<Sample>& centre = scratch;
-  centre.resize(static_cast<std::size_t>(w) * h);
-  // What the edge test reads of each centre sample, packed (it reads 9 neighbours per pixel):
-  // the surface key with the top bit set where there is no ray, luma, inverse depth.
-  struct EdgeInfo {
-    std::uint32_t key;
-    float luma;
-    float inv_depth;
-  };
-  static thread_local std::vector<EdgeInfo> edge_scratch;
-  std::vector<EdgeInfo>& edge_info = edge_scratch;
-  edge_info.resize(static_cast<std::size_t>(w) * h);
+// What the edge test reads of each centre sample, packed (it reads 9 neighbours per pixel):
+// the surface key with the top bit set where there is no ray, luma, inverse depth.
+struct EdgeInfo {
+  std::uint32_t key;
+  float luma;
+  float inv_depth;
+};
+
+// Pass 1: the centre of every pixel, 4x4 pixels per packet, 16x16-pixel tiles, into `centre`
+// and `edge_info` (w x h, every entry overwritten).
+void TraceCentres(const Tracer& tracer, int w, int h, std::vector<Sample>& centre,
+                  std::vector<EdgeInfo>& edge_info, RayCounters& counters) {
   const int tiles_x = (w + kTile - 1) / kTile;
   const int tiles_y = (h + kTile - 1) / kTile;
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y), [&](const auto& range) {
@@ -512,59 +498,66 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
     }
     counters.Add(count);
   });
+}
 
-  // Pass 2: edges, then the final samples of every pixel.
-  if (result.rgb.width != w || result.rgb.height != h || result.rgb.channels != 3) {
-    result.rgb = Image<std::uint8_t>(w, h, 3);
-    result.depth = Image<float>(w, h, 1);
-    result.ids = Image<std::uint16_t>(w, h, 1);
-    result.samples = Image<std::uint16_t>(w, h, 1);
+// The edge test of pass 2. An edge: another object or material, or a luminance step, among
+// the 8 neighbours; or a depth discontinuity or crease. On a plane the inverse depth is affine
+// in the image, so a smooth surface seen at a grazing angle (the road towards the horizon) is
+// not an edge however fast its depth grows: the test is the second difference of inverse
+// depth across the pixel, along the 4 directions.
+class EdgeTest {
+ public:
+  EdgeTest(const std::vector<EdgeInfo>& info, int w, int h, const RenderOptions& options)
+      : info_(info),
+        w_(w),
+        h_(h),
+        luminance_edges_(options.edge_luminance > 0.0f),
+        edge_luminance_(options.edge_luminance),
+        edge_depth_(options.edge_depth) {}
+
+  bool operator()(int x, int y) const {
+    return y > 0 && y < h_ - 1 && x > 0 && x < w_ - 1 ? Interior(x, y) : Border(x, y);
   }
-  static const SrgbQuantizer quantize;
-  std::atomic<std::uint64_t> edge_pixels{0};
-  std::atomic<std::uint64_t> invalid_pixels{0};
-  // An edge: another object or material, or a luminance step, among the 8 neighbours; or a
-  // depth discontinuity or crease. On a plane the inverse depth is affine in the image, so a
-  // smooth surface seen at a grazing angle (the road towards the horizon) is not an edge
-  // however fast its depth grows: the test is the second difference of inverse depth across
-  // the pixel, along the 4 directions.
-  const bool luminance_edges = options.edge_luminance > 0.0f;
-  auto is_edge = [&](int x, int y) {
-    const EdgeInfo& c = edge_info[static_cast<std::size_t>(y) * w + x];
+
+ private:
+  // Any pixel, with bounds checks.
+  bool Border(int x, int y) const {
+    const EdgeInfo& c = info_[static_cast<std::size_t>(y) * w_ + x];
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
         const int nx = x + dx;
         const int ny = y + dy;
-        if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-        const EdgeInfo& s = edge_info[static_cast<std::size_t>(ny) * w + nx];
+        if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= w_ || ny >= h_) continue;
+        const EdgeInfo& s = info_[static_cast<std::size_t>(ny) * w_ + nx];
         if (s.key != c.key) return true;  // another surface, or a ray against none
-        if (luminance_edges && std::abs(s.luma - c.luma) > options.edge_luminance) return true;
+        if (luminance_edges_ && std::abs(s.luma - c.luma) > edge_luminance_) return true;
       }
     }
     // No surface (inverse depth 0: nothing hit), or the image border: no depth test.
-    if (c.inv_depth == 0.0f || x == 0 || y == 0 || x == w - 1 || y == h - 1) return false;
+    if (c.inv_depth == 0.0f || x == 0 || y == 0 || x == w_ - 1 || y == h_ - 1) return false;
     const float inv = c.inv_depth;
-    const float limit = options.edge_depth * inv;
+    const float limit = edge_depth_ * inv;
     constexpr int kDirections[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
     for (const auto& d : kDirections) {
-      const EdgeInfo& a = edge_info[static_cast<std::size_t>(y + d[1]) * w + x + d[0]];
-      const EdgeInfo& b = edge_info[static_cast<std::size_t>(y - d[1]) * w + x - d[0]];
+      const EdgeInfo& a = info_[static_cast<std::size_t>(y + d[1]) * w_ + x + d[0]];
+      const EdgeInfo& b = info_[static_cast<std::size_t>(y - d[1]) * w_ + x - d[0]];
       if (std::abs(2.0f * inv - a.inv_depth - b.inv_depth) > limit) return true;
     }
     return false;
-  };
-  // The neighbour test of an interior pixel, on three row pointers (no bounds checks).
-  auto is_edge_interior = [&](int x, int y) {
-    const EdgeInfo* const row = &edge_info[static_cast<std::size_t>(y) * w + x];
-    const EdgeInfo* const above = row - w;
-    const EdgeInfo* const below = row + w;
+  }
+
+  // An interior pixel, on three row pointers (no bounds checks).
+  bool Interior(int x, int y) const {
+    const EdgeInfo* const row = &info_[static_cast<std::size_t>(y) * w_ + x];
+    const EdgeInfo* const above = row - w_;
+    const EdgeInfo* const below = row + w_;
     const std::uint32_t key = row->key;
     const bool other_key = (above[-1].key ^ key) | (above[0].key ^ key) | (above[1].key ^ key) |
                            (row[-1].key ^ key) | (row[1].key ^ key) | (below[-1].key ^ key) |
                            (below[0].key ^ key) | (below[1].key ^ key);
     if (other_key) return true;  // another surface, or a ray against none
-    if (luminance_edges) {
-      const float l = row->luma, t = options.edge_luminance;
+    if (luminance_edges_) {
+      const float l = row->luma, t = edge_luminance_;
       for (const EdgeInfo* n :
            {above - 1, above, above + 1, row - 1, row + 1, below - 1, below, below + 1}) {
         if (std::abs(n->luma - l) > t) return true;
@@ -572,34 +565,53 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
     }
     const float inv = row->inv_depth;
     if (inv == 0.0f) return false;  // no surface: no depth test
-    const float limit = options.edge_depth * inv;
+    const float limit = edge_depth_ * inv;
     return std::abs(2.0f * inv - row[1].inv_depth - row[-1].inv_depth) > limit ||
            std::abs(2.0f * inv - below[0].inv_depth - above[0].inv_depth) > limit ||
            std::abs(2.0f * inv - below[1].inv_depth - above[-1].inv_depth) > limit ||
            std::abs(2.0f * inv - above[1].inv_depth - below[-1].inv_depth) > limit;
-  };
+  }
+
+  const std::vector<EdgeInfo>& info_;
+  int w_, h_;
+  bool luminance_edges_;
+  float edge_luminance_, edge_depth_;
+};
+
+// The columns of row y inside a supersample box (grown by a pixel), as [x0, x1].
+void SupersampleSpans(const RenderOptions& options, int y, int w,
+                      std::vector<std::array<int, 2>>& spans) {
+  spans.clear();
+  for (const auto& b : options.supersample_boxes) {
+    if (!(y >= b[1] - 1.0 && y <= b[3] + 1.0)) continue;
+    const double x0 = std::max(std::ceil(b[0] - 1.0), -1.0);
+    const double x1 = std::min(std::floor(b[2] + 1.0), static_cast<double>(w));
+    if (x0 <= x1) spans.push_back({static_cast<int>(x0), static_cast<int>(x1)});
+  }
+}
+
+// Pass 2: every pixel's depth and id from its centre sample, and its colour from the centre
+// alone or, at edges and in supersample boxes, from edge_spp samples.
+void ShadePixels(const Tracer& tracer, const std::vector<Sample>& centre, const EdgeTest& is_edge,
+                 const RenderOptions& options, RenderResult& result, RayCounters& counters) {
+  const int w = result.rgb.width, h = result.rgb.height;
+  static const SrgbQuantizer quantize;
+  std::atomic<std::uint64_t> edge_pixels{0};
+  std::atomic<std::uint64_t> invalid_pixels{0};
   tbb::parallel_for(
       tbb::blocked_range<int>(0, h, 4),
       [&](const auto& range) {
         RayCount count;
         std::uint64_t edges = 0, invalid = 0;
-        // The columns of a row inside a supersample box (grown by a pixel), as [x0, x1].
         std::vector<std::array<int, 2>> spans;
         for (int y = range.begin(); y != range.end(); ++y) {
-          spans.clear();
-          for (const auto& b : options.supersample_boxes) {
-            if (!(y >= b[1] - 1.0 && y <= b[3] + 1.0)) continue;
-            const double x0 = std::max(std::ceil(b[0] - 1.0), -1.0);
-            const double x1 = std::min(std::floor(b[2] + 1.0), static_cast<double>(w));
-            if (x0 <= x1) spans.push_back({static_cast<int>(x0), static_cast<int>(x1)});
-          }
+          SupersampleSpans(options, y, w, spans);
           const std::size_t row = static_cast<std::size_t>(y) * w;
           const Sample* const centre_row = &centre[row];
           float* const depth_row = &result.depth.data[row];
           std::uint16_t* const id_row = &result.ids.data[row];
           std::uint16_t* const samples_row = &result.samples.data[row];
           std::uint8_t* const rgb_row = &result.rgb.data[3 * row];
-          const bool interior_row = y > 0 && y < h - 1;
           for (int x = 0; x < w; ++x) {
             const Sample& c = centre_row[x];
             invalid += !c.valid;
@@ -611,9 +623,7 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
             } else {
               bool edge = false;
               for (const auto& span : spans) edge |= x >= span[0] && x <= span[1];
-              edge = edge ||
-                     (interior_row && x > 0 && x < w - 1 ? is_edge_interior(x, y) : is_edge(x, y));
-              if (edge) {
+              if (edge || is_edge(x, y)) {
                 n = options.edge_spp;
                 ++edges;
               }
@@ -631,10 +641,44 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
         invalid_pixels.fetch_add(invalid, std::memory_order_relaxed);
       },
       tbb::simple_partitioner());
-  result.stats.primary_rays = counters.primary_rays.load();
-  result.stats.shadow_rays = counters.shadow_rays.load();
   result.stats.edge_pixels = edge_pixels.load();
   result.stats.invalid_pixels = invalid_pixels.load();
+}
+
+}  // namespace
+
+void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
+                const ShadingTables& shading, const Lighting& lighting,
+                const RenderOptions& options, RenderResult& result) {
+  options.Check();
+  lighting.Check();
+  if (shading.car_materials.empty() && world.num_cars() > 0) {
+    throw std::invalid_argument("Render: no car materials");
+  }
+  const int w = rays.width();
+  const int h = rays.height();
+  RayCounters counters;
+  const Tracer tracer(world, rays, world_from_cam, shading, lighting, options);
+  // The buffers are kept between frames (every entry is overwritten), so a frame loop does
+  // not pay for fresh pages each time. Named references: the worker threads must all use the
+  // calling thread's buffers.
+  static thread_local std::vector<Sample> centre_scratch;
+  static thread_local std::vector<EdgeInfo> edge_scratch;
+  std::vector<Sample>& centre = centre_scratch;
+  std::vector<EdgeInfo>& edge_info = edge_scratch;
+  centre.resize(static_cast<std::size_t>(w) * h);
+  edge_info.resize(static_cast<std::size_t>(w) * h);
+  TraceCentres(tracer, w, h, centre, edge_info, counters);
+
+  if (result.rgb.width != w || result.rgb.height != h || result.rgb.channels != 3) {
+    result.rgb = Image<std::uint8_t>(w, h, 3);
+    result.depth = Image<float>(w, h, 1);
+    result.ids = Image<std::uint16_t>(w, h, 1);
+    result.samples = Image<std::uint16_t>(w, h, 1);
+  }
+  ShadePixels(tracer, centre, EdgeTest(edge_info, w, h, options), options, result, counters);
+  result.stats.primary_rays = counters.primary_rays.load();
+  result.stats.shadow_rays = counters.shadow_rays.load();
 }
 
 void StratifiedSamplePositions(int x, int y, int n, std::uint64_t seed, std::uint64_t pixel,

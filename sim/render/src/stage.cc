@@ -122,8 +122,10 @@ Stage& StagePool::Local(int scene) {
 void Stage::SetCars(const std::vector<CarPlacement>& cars) {
   std::vector<Eigen::Isometry3d> poses;
   shading_.car_materials.clear();
+  bool moving = false;
   for (const CarPlacement& c : cars) {
     poses.push_back(c.world_from_car);
+    moving = moving || c.motion.has_value();
     std::vector<ShadingMaterial> materials = car_materials_;
     if (c.livery && livery_material_ >= 0) {
       const Material& m = car_.materials[livery_material_];
@@ -133,7 +135,15 @@ void Stage::SetCars(const std::vector<CarPlacement>& cars) {
     shading_.car_materials.push_back(std::move(materials));
   }
   if (shading_.car_materials.empty()) shading_.car_materials = {car_materials_};
-  world_.SetCars(poses);
+  if (!moving) {
+    world_.SetCars(poses);
+    return;
+  }
+  std::vector<PoseTrajectory> motions;
+  for (const CarPlacement& c : cars) {
+    motions.push_back(c.motion ? *c.motion : PoseTrajectory(c.world_from_car));
+  }
+  world_.SetCars(motions);
 }
 
 Eigen::Isometry3d Stage::WorldFromCarOnTrack(double s, double d, double yaw) const {
@@ -143,13 +153,39 @@ Eigen::Isometry3d Stage::WorldFromCarOnTrack(double s, double d, double yaw) con
   return pose;
 }
 
+namespace {
+
+// The poses over `window` of a car at `pose` moving at `rate`; unset when it does not move
+// within it.
+std::optional<PoseTrajectory> MotionOnTrack(const Stage& stage, const CarOnTrack& pose,
+                                            const CarOnTrackRate& rate, const TimeWindow& window) {
+  if (window.still() || rate.at_rest()) return std::nullopt;
+  std::vector<double> times;
+  std::vector<Eigen::Isometry3d> poses;
+  for (int i = 0; i < kMotionSamples; ++i) {
+    const double f = i / (kMotionSamples - 1.0);
+    const double t = window.start_s * (1.0 - f) + window.end_s * f;  // both ends exact
+    const CarOnTrack at = CarOnTrackAt(pose, rate, t);
+    times.push_back(t);
+    poses.push_back(stage.WorldFromCarOnTrack(at.s, at.d, at.yaw));
+  }
+  return PoseTrajectory(std::move(times), std::move(poses));
+}
+
+}  // namespace
+
 PlacedFrame PlaceFrame(Stage& stage, const FramePlan& plan, const CameraConfig& camera) {
+  plan.window.Check();
   PlacedFrame placed;
   placed.world_from_ego = stage.WorldFromCarOnTrack(plan.ego.s, plan.ego.d, plan.ego.yaw);
   placed.world_from_cam = placed.world_from_ego * camera.vehicle_from_cam;
+  const std::optional<PoseTrajectory> ego_motion =
+      MotionOnTrack(stage, plan.ego, plan.ego_rate, plan.window);
+  placed.world_from_cam_motion =
+      ego_motion ? *ego_motion * camera.vehicle_from_cam : PoseTrajectory(placed.world_from_cam);
   for (const PlannedCar& car : plan.cars) {
-    placed.cars.push_back(
-        {stage.WorldFromCarOnTrack(car.pose.s, car.pose.d, car.pose.yaw), car.livery});
+    placed.cars.push_back({stage.WorldFromCarOnTrack(car.pose.s, car.pose.d, car.pose.yaw),
+                           car.livery, MotionOnTrack(stage, car.pose, car.rate, plan.window)});
   }
   stage.SetCars(placed.cars);
   placed.lighting = plan.sun ? LightingFromScene(stage.scene(), *plan.sun) : stage.lighting();

@@ -3,6 +3,7 @@
 
 #include <embree3/rtcore.h>
 #include <embree3/rtcore_config.h>
+#include <embree3/rtcore_quaternion.h>
 
 #include <algorithm>
 #include <atomic>
@@ -97,6 +98,26 @@ void SetInstanceTransform(RTCGeometry inst, const Eigen::Isometry3d& world_from_
   rtcCommitGeometry(inst);
 }
 
+// An instance's poses over time as Embree motion-blur time steps (quaternion decompositions,
+// so that Embree interpolates the rotation by slerp, as PoseTrajectory::At does).
+void SetInstanceMotion(RTCGeometry inst, const PoseTrajectory& world_from_object) {
+  const std::vector<Eigen::Isometry3d>& poses = world_from_object.poses();
+  rtcSetGeometryTimeStepCount(inst, static_cast<unsigned>(poses.size()));
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    const Eigen::Quaterniond q(poses[k].linear());
+    const Eigen::Vector3d& t = poses[k].translation();
+    RTCQuaternionDecomposition qd;
+    rtcInitQuaternionDecomposition(&qd);
+    rtcQuaternionDecompositionSetQuaternion(&qd, static_cast<float>(q.w()),
+                                            static_cast<float>(q.x()), static_cast<float>(q.y()),
+                                            static_cast<float>(q.z()));
+    rtcQuaternionDecompositionSetTranslation(&qd, static_cast<float>(t.x()),
+                                             static_cast<float>(t.y()), static_cast<float>(t.z()));
+    rtcSetGeometryTransformQuaternion(inst, static_cast<unsigned>(k), &qd);
+  }
+  rtcCommitGeometry(inst);
+}
+
 RTCRay MakeRay(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear, float tfar) {
   RTCRay ray;
   ray.org_x = origin.x();
@@ -114,7 +135,16 @@ RTCRay MakeRay(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float 
   return ray;
 }
 
-void FillRay16(const RayPacket16& rays, RTCRay16& ray) {
+// `window` maps a ray's time (s) to Embree's [0, 1] over the moving cars' sample times.
+struct TimeMap {
+  float start = 0.0f;
+  float inverse_span = 0.0f;  // 0: nothing moves, every ray at Embree time 0
+  float operator()(float t) const {
+    return inverse_span == 0.0f ? 0.0f : std::clamp((t - start) * inverse_span, 0.0f, 1.0f);
+  }
+};
+
+void FillRay16(const RayPacket16& rays, const TimeMap& time, RTCRay16& ray) {
   std::memcpy(ray.org_x, rays.ox, sizeof(rays.ox));
   std::memcpy(ray.org_y, rays.oy, sizeof(rays.oy));
   std::memcpy(ray.org_z, rays.oz, sizeof(rays.oz));
@@ -124,7 +154,7 @@ void FillRay16(const RayPacket16& rays, RTCRay16& ray) {
   std::memcpy(ray.tnear, rays.tnear, sizeof(rays.tnear));
   std::memcpy(ray.tfar, rays.tfar, sizeof(rays.tfar));
   for (int i = 0; i < 16; ++i) {
-    ray.time[i] = 0.0f;
+    ray.time[i] = time(rays.time[i]);
     ray.mask[i] = 0xFFFFFFFFu;
     ray.id[i] = static_cast<unsigned>(i);
     ray.flags[i] = 0;
@@ -168,12 +198,23 @@ struct World::Impl {
   // A pool of car instances, kept between frames; the first `attached` are in `top` (geometry
   // ID i + 1 is car i).
   std::vector<GeometryHandle> car_instances;
+  std::vector<unsigned> instance_steps;  // each pooled instance's motion-blur time steps
   std::size_t attached = 0;
   std::vector<Eigen::Matrix3f> car_rotation;  // world_from_car rotations, for normals
   // Each car's frame for single rays: car_from_world, and its bounding sphere's centre in the
-  // world frame.
+  // world frame (at time 0; moving cars are moved to the ray's time).
   std::vector<Eigen::Isometry3d> car_from_world;
   std::vector<Eigen::Vector3d> car_centre;
+  // The moving cars' poses over time; motion_of[i] indexes car i's, -1 when it is at rest.
+  std::vector<PoseTrajectory> car_motion;
+  std::vector<int> motion_of;
+  TimeMap time_map;
+
+  // Car `car`'s pose at `time`, when it moves (nullptr when at rest).
+  const PoseTrajectory* Motion(std::size_t car) const {
+    const int m = motion_of[car];
+    return m < 0 ? nullptr : &car_motion[static_cast<std::size_t>(m)];
+  }
   // The top-level BVH is built on the first packet query after SetCars (single rays do without
   // it), under the mutex when several threads render at once.
   std::atomic<bool> top_committed{false};
@@ -193,13 +234,25 @@ struct World::Impl {
   RTCDevice device() const { return geometry->device.get(); }
   ErrorLog* errors() const { return &geometry->errors; }
 
-  // A ray (origin, direction) moved into car `car`'s frame, in which its scene is traced.
+  // A ray (origin, direction) moved into car `car`'s frame at `time`, in which its scene is
+  // traced.
   std::pair<Eigen::Vector3f, Eigen::Vector3f> RayInCar(std::size_t car,
                                                        const Eigen::Vector3f& origin,
-                                                       const Eigen::Vector3f& dir) const {
-    const Eigen::Isometry3d& from_world = car_from_world.at(car);
+                                                       const Eigen::Vector3f& dir,
+                                                       float time) const {
+    if (const PoseTrajectory* motion = Motion(car)) {
+      const Eigen::Isometry3d from_world = motion->At(time).inverse();
+      return {(from_world * origin.cast<double>()).cast<float>(),
+              (from_world.linear() * dir.cast<double>()).cast<float>()};
+    }
+    const Eigen::Isometry3d& from_world = car_from_world[car];
     return {(from_world * origin.cast<double>()).cast<float>(),
             (from_world.linear() * dir.cast<double>()).cast<float>()};
+  }
+  // Car `car`'s world_from_car rotation at `time`, for normals.
+  Eigen::Matrix3f Rotation(std::size_t car, float time) const {
+    const PoseTrajectory* motion = Motion(car);
+    return motion ? motion->At(time).linear().cast<float>() : car_rotation[car];
   }
 };
 
@@ -251,20 +304,49 @@ void World::MakeTopScene() {
   rtcSetGeometryInstancedScene(impl_->static_instance.get(), impl_->geometry->static_scene.get());
   SetInstanceTransform(impl_->static_instance.get(), Eigen::Isometry3d::Identity());
   rtcAttachGeometryByID(impl_->top.get(), impl_->static_instance.get(), kStaticInstanceId);
-  SetCars({});
+  PlaceCars(0, nullptr, nullptr);
 }
 
 World::~World() = default;
 
 void World::SetCars(std::span<const Eigen::Isometry3d> world_from_car) {
+  PlaceCars(world_from_car.size(), world_from_car.data(), nullptr);
+}
+
+void World::SetCars(std::span<const PoseTrajectory> world_from_car) {
+  PlaceCars(world_from_car.size(), nullptr, world_from_car.data());
+}
+
+void World::PlaceCars(std::size_t n, const Eigen::Isometry3d* poses,
+                      const PoseTrajectory* motions) {
+  // The moving cars' common sample times: Embree's time steps.
+  const PoseTrajectory* window = nullptr;
+  for (std::size_t i = 0; motions && i < n; ++i) {
+    const PoseTrajectory& motion = motions[i];
+    if (!motion.moving()) continue;
+    if (!motion.uniform()) {
+      throw std::invalid_argument("World::SetCars: a moving car's poses are not equally spaced");
+    }
+    if (window && motion.times() != window->times()) {
+      throw std::invalid_argument("World::SetCars: moving cars must share their sample times");
+    }
+    window = &motion;
+  }
+  impl_->time_map = {};
+  if (window) {
+    impl_->time_map.start = static_cast<float>(window->times().front());
+    impl_->time_map.inverse_span =
+        static_cast<float>(1.0 / (window->times().back() - window->times().front()));
+  }
   RTCDevice device = impl_->device();
   RTCScene top = impl_->top.get();
-  world_from_car_.assign(world_from_car.begin(), world_from_car.end());
-  const std::size_t n = world_from_car_.size();
+  world_from_car_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) world_from_car_[i] = poses ? poses[i] : motions[i].At(0.0);
   std::vector<GeometryHandle>& pool = impl_->car_instances;
   for (std::size_t i = pool.size(); i < n; ++i) {
     pool.emplace_back(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE));
     rtcSetGeometryInstancedScene(pool.back().get(), impl_->geometry->car_scene.get());
+    impl_->instance_steps.push_back(1);
   }
   for (std::size_t i = n; i < impl_->attached; ++i) {
     rtcDetachGeometry(top, static_cast<unsigned>(i + 1));
@@ -272,8 +354,21 @@ void World::SetCars(std::span<const Eigen::Isometry3d> world_from_car) {
   impl_->car_rotation.clear();
   impl_->car_from_world.clear();
   impl_->car_centre.clear();
+  impl_->car_motion.clear();
+  impl_->motion_of.assign(n, -1);
   for (std::size_t i = 0; i < n; ++i) {
-    SetInstanceTransform(pool[i].get(), world_from_car_[i]);
+    if (motions && motions[i].moving()) {
+      impl_->motion_of[i] = static_cast<int>(impl_->car_motion.size());
+      impl_->car_motion.push_back(motions[i]);
+      SetInstanceMotion(pool[i].get(), motions[i]);
+      impl_->instance_steps[i] = static_cast<unsigned>(motions[i].poses().size());
+    } else {
+      if (impl_->instance_steps[i] != 1) {
+        rtcSetGeometryTimeStepCount(pool[i].get(), 1);
+        impl_->instance_steps[i] = 1;
+      }
+      SetInstanceTransform(pool[i].get(), world_from_car_[i]);
+    }
     if (i >= impl_->attached) {
       rtcAttachGeometryByID(top, pool[i].get(), static_cast<unsigned>(i + 1));
     }
@@ -284,6 +379,11 @@ void World::SetCars(std::span<const Eigen::Isometry3d> world_from_car) {
   impl_->attached = n;
   impl_->top_committed.store(false, std::memory_order_release);
   CheckDevice(device, "placing the cars", impl_->errors());
+}
+
+Eigen::Isometry3d World::WorldFromCar(int i, double time) const {
+  const PoseTrajectory* motion = impl_->Motion(static_cast<std::size_t>(i));
+  return motion ? motion->At(time) : world_from_car_.at(static_cast<std::size_t>(i));
 }
 
 namespace {
@@ -298,14 +398,17 @@ int CarFromInstance(unsigned inst_id) {
 // Single rays are traced against the static scene and, in their own frames, against the cars
 // their segment passes near (a bounding-sphere test), without the top-level BVH.
 bool World::MayHitCar(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
-                      float tnear, float tfar) const {
+                      float tnear, float tfar, float time) const {
   const Eigen::Vector3d o = origin.cast<double>(), d = dir.cast<double>();
   const double dd = d.squaredNorm();
   if (!(dd > 0.0)) return true;
   // A margin for Embree's conservative float traversal.
   const double r = impl_->geometry->car_radius * (1.0 + 1e-6) + 1e-4;
   // The point of the segment nearest the centre.
-  const Eigen::Vector3d to_centre = impl_->car_centre[car] - o;
+  const PoseTrajectory* motion = impl_->Motion(static_cast<std::size_t>(car));
+  const Eigen::Vector3d centre =
+      motion ? motion->At(time) * impl_->geometry->car_centre : impl_->car_centre[car];
+  const Eigen::Vector3d to_centre = centre - o;
   const double t =
       std::clamp(to_centre.dot(d) / dd, static_cast<double>(tnear), static_cast<double>(tfar));
   return (to_centre - t * d).squaredNorm() <= r * r;
@@ -328,7 +431,7 @@ bool IntersectScene(RTCScene scene, const Eigen::Vector3f& origin, const Eigen::
 }  // namespace
 
 std::optional<RayHit> World::Intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
-                                       float tnear, float tfar) const {
+                                       float tnear, float tfar, float time) const {
   std::optional<RayHit> best;
   const auto take = [&](const RTCRayHit& rh, int car, const Eigen::Vector3f& n) {
     RayHit& hit = best.emplace();
@@ -343,12 +446,13 @@ std::optional<RayHit> World::Intersect(const Eigen::Vector3f& origin, const Eige
   RTCRayHit rh;
   // The cars first: a hit on one shortens the ray through the static scene.
   for (int car = 0; car < num_cars(); ++car) {
-    if (!MayHitCar(car, origin, dir, tnear, tfar)) continue;
-    const auto [o, d] = impl_->RayInCar(static_cast<std::size_t>(car), origin, dir);
+    if (!MayHitCar(car, origin, dir, tnear, tfar, time)) continue;
+    const std::size_t c = static_cast<std::size_t>(car);
+    const auto [o, d] = impl_->RayInCar(c, origin, dir, time);
     if (IntersectScene(impl_->geometry->car_scene.get(), o, d, tnear, tfar, rh)) {
       // Embree reports the normal in the car's frame.
       take(rh, car,
-           impl_->car_rotation[car] * Eigen::Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+           impl_->Rotation(c, time) * Eigen::Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
     }
   }
   if (IntersectScene(impl_->geometry->static_scene.get(), origin, dir, tnear, tfar, rh)) {
@@ -358,9 +462,10 @@ std::optional<RayHit> World::Intersect(const Eigen::Vector3f& origin, const Eige
 }
 
 bool World::Occluded(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
-                     float tfar) const {
+                     float tfar, float time) const {
   for (int car = 0; car < num_cars(); ++car) {
-    if (MayHitCar(car, origin, dir, tnear, tfar) && HitsCarAlone(car, origin, dir, tnear, tfar)) {
+    if (MayHitCar(car, origin, dir, tnear, tfar, time) &&
+        HitsCarAlone(car, origin, dir, tnear, tfar, time)) {
       return true;
     }
   }
@@ -372,7 +477,7 @@ void World::Intersect16(const RayPacket16& rays, HitPacket16& hits) const {
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   alignas(64) RTCRayHit16 rh;
-  FillRay16(rays, rh.ray);
+  FillRay16(rays, impl_->time_map, rh.ray);
   for (int i = 0; i < 16; ++i) {
     rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
@@ -388,7 +493,7 @@ void World::Intersect16(const RayPacket16& rays, HitPacket16& hits) const {
     }
     const int car = CarFromInstance(rh.hit.instID[0][i]);
     Eigen::Vector3f n(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]);
-    if (car >= 0) n = impl_->car_rotation[car] * n;
+    if (car >= 0) n = impl_->Rotation(static_cast<std::size_t>(car), rays.time[i]) * n;
     n.normalize();
     hits.t[i] = rh.ray.tfar[i];
     hits.car[i] = car;
@@ -403,7 +508,7 @@ void World::Occluded16(const RayPacket16& rays, bool occluded[16]) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   alignas(64) RTCRay16 ray;
-  FillRay16(rays, ray);
+  FillRay16(rays, impl_->time_map, ray);
   rtcOccluded16(rays.valid, impl_->Top(), &context, &ray);
   for (int i = 0; i < 16; ++i) {
     occluded[i] = rays.valid[i] && ray.tfar[i] == -std::numeric_limits<float>::infinity();
@@ -411,9 +516,9 @@ void World::Occluded16(const RayPacket16& rays, bool occluded[16]) const {
 }
 
 bool World::HitsCarAlone(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
-                         float tnear, float tfar) const {
+                         float tnear, float tfar, float time) const {
   // The ray in the car's frame, traced against the car's own scene.
-  const auto [o, d] = impl_->RayInCar(static_cast<std::size_t>(car), origin, dir);
+  const auto [o, d] = impl_->RayInCar(static_cast<std::size_t>(car), origin, dir, time);
   return AnyHit(impl_->geometry->car_scene.get(), o, d, tnear, tfar);
 }
 

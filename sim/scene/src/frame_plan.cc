@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <stdexcept>
 
 namespace sparksim {
 namespace {
@@ -44,6 +45,17 @@ bool FootprintsOverlap(const Eigen::Isometry3d& world_from_a, const Eigen::Isome
     }
   }
   return true;
+}
+
+CarOnTrack CarOnTrackAt(const CarOnTrack& pose, const CarOnTrackRate& rate, double t) {
+  if (rate.at_rest()) return pose;
+  return {pose.s + rate.s * t, pose.d + rate.d * t, pose.yaw + rate.yaw * t};
+}
+
+void TimeWindow::Check() const {
+  if (!std::isfinite(start_s) || !std::isfinite(end_s) || !(start_s <= 0.0) || !(end_s >= 0.0)) {
+    throw std::invalid_argument("TimeWindow: needs finite start_s <= 0 <= end_s");
+  }
 }
 
 }  // namespace sparksim

@@ -78,6 +78,38 @@ double Pchip(const std::vector<double>& x, const std::vector<double>& y, double 
   return y[k] + h01 * (y[k + 1] - y[k]) + h * (h10 * m0 + h11 * m1);
 }
 
+// The derivative of Pchip(x, y, t) in t: 0 outside [x.front(), x.back()) (the held ends), the
+// right derivative at a knot.
+double PchipDerivative(const std::vector<double>& x, const std::vector<double>& y, double t) {
+  if (t < x.front() || t >= x.back()) return 0.0;
+  const std::size_t k =
+      static_cast<std::size_t>(std::upper_bound(x.begin(), x.end(), t) - x.begin()) - 1;
+  const double h = x[k + 1] - x[k];
+  const double u = (t - x[k]) / h;
+  const double m0 = PchipSlope(x, y, k);
+  const double m1 = PchipSlope(x, y, k + 1);
+  // d/du of the basis above, times du/dt = 1 / h.
+  const double d10 = 3.0 * u * u - 4.0 * u + 1.0;
+  const double d01 = -6.0 * u * u + 6.0 * u;
+  const double d11 = 3.0 * u * u - 2.0 * u;
+  return d01 * (y[k + 1] - y[k]) / h + d10 * m0 + d11 * m1;
+}
+
+// Keyframes as columns: the knots and each coordinate's values.
+struct KeyframeColumns {
+  std::vector<double> t, s, d, yaw;
+};
+KeyframeColumns Columns(const std::vector<Keyframe>& keyframes) {
+  KeyframeColumns c;
+  for (const Keyframe& k : keyframes) {
+    c.t.push_back(k.t);
+    c.s.push_back(k.s);
+    c.d.push_back(k.d);
+    c.yaw.push_back(k.yaw);
+  }
+  return c;
+}
+
 Eigen::Isometry3d WorldFromCar(const Track& track, const CarOnTrack& car) {
   Eigen::Isometry3d pose = track.WorldFromTrack(car.s, car.d);
   pose.linear() = pose.linear() * Eigen::AngleAxisd(car.yaw, Eigen::Vector3d::UnitZ());
@@ -130,14 +162,17 @@ CarOnTrack Motion::At(double t) const {
   const Keyframe& first = keyframes.front();
   if (speed) return {first.s + *speed * (t - first.t), first.d, first.yaw};
   if (keyframes.size() == 1) return {first.s, first.d, first.yaw};
-  std::vector<double> x, s, d, yaw;
-  for (const Keyframe& k : keyframes) {
-    x.push_back(k.t);
-    s.push_back(k.s);
-    d.push_back(k.d);
-    yaw.push_back(k.yaw);
-  }
-  return {Pchip(x, s, t), Pchip(x, d, t), Pchip(x, yaw, t)};
+  const KeyframeColumns c = Columns(keyframes);
+  return {Pchip(c.t, c.s, t), Pchip(c.t, c.d, t), Pchip(c.t, c.yaw, t)};
+}
+
+CarOnTrackRate Motion::RateAt(double t) const {
+  if (keyframes.empty()) throw std::logic_error("Motion::RateAt: no keyframes");
+  if (speed) return {*speed, 0.0, 0.0};
+  if (keyframes.size() == 1) return {};
+  const KeyframeColumns c = Columns(keyframes);
+  return {PchipDerivative(c.t, c.s, t), PchipDerivative(c.t, c.d, t),
+          PchipDerivative(c.t, c.yaw, t)};
 }
 
 Motion KeyframedMotion(std::vector<Keyframe> keyframes) {
@@ -200,9 +235,15 @@ FramePlan Scenario::Plan(std::int64_t frame, std::uint64_t /*seed*/) const {
   plan.time_s = FrameTime(frame);
   plan.scene = 0;
   plan.ego = EgoAt(plan.time_s);
+  plan.ego_rate = ego_.RateAt(plan.time_s);
   const std::vector<CarOnTrack> poses = OpponentsAt(plan.time_s);
   for (std::size_t i = 0; i < poses.size(); ++i) {
-    plan.cars.push_back(PlannedCar{poses[i], opponents_[i].livery});
+    CarOnTrackRate rate = opponents_[i].motion.RateAt(plan.time_s);
+    if (opponents_[i].relative_to_ego) {  // offsets from the ego: their rates add
+      rate.s += plan.ego_rate.s;
+      rate.d += plan.ego_rate.d;
+    }
+    plan.cars.push_back(PlannedCar{poses[i], opponents_[i].livery, rate});
   }
   plan.sun = sun_;
   if (exposure_) plan.exposure = *exposure_;

@@ -26,27 +26,22 @@
 //   data.yaml                         Ultralytics dataset file                (yolo)
 //   annotations/keypoints_{split}.json  COCO keypoints                        (coco)
 //   kitti/ImageSets/{split}.txt                                               (kitti)
-// Splits that have no frame get no files.
+// Splits that have no frame get no files. Each format's files come from its adapter
+// (dataset_format.h: format_yolo.h, format_kitti.h, format_coco.h, format_images.h), the
+// frames from the frame pipeline (sparksim/render/frame.h).
 #pragma once
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "sparksim/dataset/dataset_format.h"
+#include "sparksim/dataset/layout.h"
 #include "sparksim/io/kitti_format.h"
 #include "sparksim/render/renderer.h"
 #include "sparksim/scene/frame_plan.h"
 
 namespace sparksim {
-
-struct DatasetFormats {
-  bool yolo = false;
-  bool kitti = false;
-  bool coco = false;
-};
-
-// "yolo,kitti,coco" (any subset, comma separated) -> formats; std::invalid_argument otherwise.
-DatasetFormats ParseDatasetFormats(const std::string& text);
 
 struct Shard {
   int index = 0;  // 0 .. count - 1
@@ -84,7 +79,10 @@ struct DatasetOptions {
   ExistingOutput existing = ExistingOutput::kRefuse;
   int threads = 0;  // worker threads, 0: all cores
 
-  void Check() const;  // std::invalid_argument naming the option
+  // OptionError naming the field ("num_frames", "render.edge_spp", "kitti.crop_width").
+  void Check() const;
+  // The part of the options that decides the files (the formats' settings).
+  DatasetSettings Settings() const;
 };
 
 struct DatasetRunStats {
@@ -104,29 +102,5 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
 // output directory (all shards done). Returns the number of frames; throws InputError naming
 // the first missing frame when some are incomplete.
 std::int64_t MergeDataset(const std::string& out);
-
-// The zero-padded frame name (at least 6 digits; more when num_frames needs them).
-std::string FrameName(std::int64_t frame, std::int64_t num_frames);
-
-// Where frame `frame`'s labels are, relative to the output directory: `dir`/NNNNNN.json
-// (line 0: the whole file), or with packs `dir`/PPPPPP.jsonl and the frame's 1-based line.
-struct LabelsLocation {
-  std::string file;
-  int line = 0;
-};
-LabelsLocation FrameLabelsLocation(std::int64_t frame, std::int64_t num_frames, int pack,
-                                   const std::string& dir = "gt");
-
-// The anti-aliasing jitter seed of frame `frame` (datasets and `sparksim render` alike, so a
-// rendered frame equals its dataset image).
-std::uint64_t FrameRenderSeed(std::uint64_t seed, std::int64_t frame);
-
-// The metadata (ImageDescription) of a frame's images: scene, seed, frame, camera intrinsics
-// as JSON text; datasets and `sparksim render` alike.
-std::string FrameImageDescription(const std::string& scene, std::uint64_t seed, std::int64_t frame,
-                                  const CameraIntrinsics& camera);
-
-// The camera scaled by `scale` (image size and intrinsics; pixel-centre convention kept).
-CameraIntrinsics ScaleIntrinsics(const CameraIntrinsics& camera, double scale);
 
 }  // namespace sparksim

@@ -52,6 +52,10 @@ struct CameraIntrinsics {
   bool operator==(const CameraIntrinsics&) const = default;
 };
 
+// The camera scaled by `scale` (image size rounded, focal lengths and principal point scaled,
+// the pixel-centre convention kept); `scale` 1 returns it unchanged.
+CameraIntrinsics ScaleIntrinsics(const CameraIntrinsics& camera, double scale);
+
 struct Projection {
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();  // pixels, as cv::projectPoints
   bool in_front = false;                         // Z > 0

@@ -45,7 +45,7 @@ struct ScenarioRunOptions {
   std::uint64_t seed = 0;
   int threads = 0;
 
-  void Check() const;  // std::invalid_argument naming the option
+  void Check() const;  // OptionError naming the field
 };
 
 struct ExpectationCheck {

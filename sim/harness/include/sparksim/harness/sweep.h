@@ -48,11 +48,13 @@
 #include <string>
 #include <vector>
 
+#include "sparksim/asset/asset.h"
 #include "sparksim/detector/onnx_yolo_pose.h"
 #include "sparksim/detector/oracle_keypoints.h"
 #include "sparksim/detector/pnp.h"
 #include "sparksim/io/camera_io.h"
 #include "sparksim/render/renderer.h"
+#include "sparksim/scene/frame_plan.h"
 
 namespace sparksim {
 
@@ -94,6 +96,9 @@ struct SweepCell {
 struct SweepOptions {
   std::string asset = "assets/eav24/eav24.glb";
   int threads = 0;
+  // With a network: each cell's rendered frames, as DIR/GGGGGG_rR/rgb.jpg (JPEG q95, the
+  // dataset's encoding) and labels.json, for cell G and repeat R. Empty: none.
+  std::string frames_dir;
 };
 
 struct SweepResult {
@@ -103,6 +108,15 @@ struct SweepResult {
 
 // Runs the grid. Deterministic: the same config gives the same cells whatever the threads.
 SweepResult RunSweep(const SweepConfig& config, const SweepOptions& options = {});
+
+// The frame of geometry cell `cell` (frame number `cell`): on scene 0, the ego at (ego_s,
+// ego_d), the opponent's box centre `range_m` from the camera along the track, `lateral_m` to
+// the left of the ego's line, turned by `heading_deg`. Every command renders it alike
+// (`sparksim render --scene S --ego s=..,d=.. --car s=..,d=..,yaw_deg=.. --frame cell`).
+FramePlan SweepCellPlan(const SweepConfig& config, const CarDimensions& car, std::int64_t cell,
+                        double range_m, double heading_deg, double lateral_m);
+// The seed of repeat `repeat` (the oracle's, and with the cell's frame number the render's).
+std::uint64_t SweepRepeatSeed(std::uint64_t seed, int repeat);
 
 std::string SweepCsvHeader();
 std::string SweepCsv(const SweepResult& result);  // header + rows, '\n'-terminated

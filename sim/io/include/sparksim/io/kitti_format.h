@@ -40,9 +40,14 @@ struct KittiOptions {
   // Which 2D box label_2 gets (see above).
   enum class Box { kAmodal, kMask, kKeypoints } box = Box::kAmodal;
 
-  // Throws std::invalid_argument when a value is out of range.
+  // OptionError naming the field when a value is out of range.
   void Check() const;
 };
+
+// "amodal", "mask", "keypoints" and back; ParseKittiBox throws OptionError("box", ...) for
+// another name.
+const char* KittiBoxName(KittiOptions::Box box);
+KittiOptions::Box ParseKittiBox(const std::string& name);
 
 // The rectified KITTI camera (see above). Throws std::invalid_argument when the crop is larger
 // than the image.

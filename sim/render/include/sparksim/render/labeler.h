@@ -58,23 +58,33 @@ class Labeler {
  public:
   explicit Labeler(const CarAsset& car, const LabelOptions& options = {});
 
-  // Labels the cars of `world` (ids 1..N in World::SetCars order).
+  // Labels the cars of `world` (ids 1..N in World::SetCars order) as they are at `time`
+  // (seconds from the frame's timestamp; World::WorldFromCar), seen from the camera at
+  // `world_from_cam` (its pose at that time); visibility rays are traced at that time.
   FrameLabels Label(const World& world, const Camera& camera,
-                    const Eigen::Isometry3d& world_from_cam) const;
+                    const Eigen::Isometry3d& world_from_cam, double time = 0.0) const;
 
   // With a rendered instance-id image: visible boxes, and occlusion from pixels (visible id
-  // pixels / amodal pixels, the latter traced against each car alone).
+  // pixels / amodal pixels, the latter traced against each car alone at `time`).
   void AddImageMeasurements(const World& world, const RayTable& rays,
                             const Eigen::Isometry3d& world_from_cam,
-                            const Image<std::uint16_t>& ids, FrameLabels& labels) const;
+                            const Image<std::uint16_t>& ids, FrameLabels& labels,
+                            double time = 0.0) const;
 
   // The visibility tolerance at `distance_m`.
   double SurfaceTolerance(double distance_m) const;
 
  private:
-  CarLabel LabelCar(const World& world, const Camera& camera,
-                    const Eigen::Isometry3d& cam_from_world,
-                    const Eigen::Isometry3d& world_from_cam, int index) const;
+  // The steps of labelling one car whose id and poses are set: keypoints with visibility
+  // (returns how many other cars or the track hide); distance, heading and azimuth; the
+  // silhouette's box and truncation (false when it is entirely behind the camera), across the
+  // image border from the parts' clipped silhouettes.
+  int LabelKeypoints(const World& world, const Camera& camera,
+                     const Eigen::Isometry3d& world_from_cam, double time, CarLabel& label) const;
+  static void LabelRangeAndHeading(const Eigen::Isometry3d& world_from_cam, CarLabel& label);
+  bool LabelSilhouette(const Camera& camera, CarLabel& label) const;
+  void LabelAcrossBorder(const Camera& camera, const std::vector<Eigen::Vector2d>& image_points,
+                         const Eigen::AlignedBox2d& image, CarLabel& label) const;
 
   // A convex hull's vertices and edges in the car frame.
   struct HullShape {

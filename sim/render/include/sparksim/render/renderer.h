@@ -76,6 +76,9 @@ struct RenderOptions {
   bool shadows = true;
   float exposure = 0.6f;   // multiplies radiance before tone mapping (mid-grey asphalt in sun)
   std::uint64_t seed = 0;  // jitter seed
+  // The time every ray is traced at, seconds from the frame's timestamp: moving cars are
+  // where they are then (World), and `world_from_cam` must be the camera's pose then.
+  float time_s = 0.0f;
   // Image regions [x1, y1, x2, y2] where every pixel gets edge_spp samples, edge or not: the
   // boxes of small, distant cars, whose thin parts (wing endplates, the camera dome) can fall
   // between pixel centres and so escape the edge test.

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "sparksim/asset/asset.h"
+#include "sparksim/geometry/trajectory.h"
 #include "sparksim/io/camera_io.h"
 #include "sparksim/render/renderer.h"
 #include "sparksim/render/world.h"
@@ -26,8 +27,16 @@ struct StageOptions {
 
 // A car placed on the stage.
 struct CarPlacement {
-  Eigen::Isometry3d world_from_car = Eigen::Isometry3d::Identity();
+  CarPlacement() = default;
+  CarPlacement(const Eigen::Isometry3d& world_from_car,
+               std::optional<Eigen::Vector3f> livery = std::nullopt,
+               std::optional<PoseTrajectory> motion = std::nullopt)
+      : world_from_car(world_from_car), livery(std::move(livery)), motion(std::move(motion)) {}
+
+  Eigen::Isometry3d world_from_car = Eigen::Isometry3d::Identity();  // at the timestamp
   std::optional<Eigen::Vector3f> livery;  // replaces the asset's `livery_primary` colour
+  // Its poses over the frame's window when it moves (World::SetCars); unset: at rest.
+  std::optional<PoseTrajectory> motion;
 };
 
 class Stage {
@@ -89,15 +98,22 @@ Lighting LightingFromScene(const Scene& scene, const Sun& sun);
 
 // A FramePlan realised on a stage: the cars are set, the poses and the light are known.
 struct PlacedFrame {
-  Eigen::Isometry3d world_from_ego = Eigen::Isometry3d::Identity();
-  Eigen::Isometry3d world_from_cam = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d world_from_ego = Eigen::Isometry3d::Identity();  // at the timestamp
+  Eigen::Isometry3d world_from_cam = Eigen::Isometry3d::Identity();  // at the timestamp
+  PoseTrajectory world_from_cam_motion;  // over the window (one pose when the ego is at rest)
   std::vector<CarPlacement> cars;
   Lighting lighting;
 };
 
+// Poses sampled over a window that is not a still: kMotionSamples equally spaced times from
+// start_s to end_s (the ray tracer's motion-blur time steps).
+inline constexpr int kMotionSamples = 9;
+
 // Places the plan's ego and cars on `stage` (Stage::SetCars) with the camera mounted on the
-// ego car: world_from_cam = world_from_ego * camera.vehicle_from_cam. Throws
-// std::out_of_range for a car off an open track.
+// ego car: world_from_cam = world_from_ego * camera.vehicle_from_cam. Over a window that is
+// not a still, every car with a non-zero rate and the camera (when the ego moves) get their
+// poses at kMotionSamples times (FramePlan: constant rates in track coordinates, on the
+// track's surface). Throws std::out_of_range for a car off an open track.
 PlacedFrame PlaceFrame(Stage& stage, const FramePlan& plan, const CameraConfig& camera);
 
 }  // namespace sparksim

@@ -1,6 +1,14 @@
 // The ray-tracing world: the static scene (track, barriers, props) built once, and one car
 // mesh (one BVH) instanced per car; only the instance transforms change per frame.
 //
+// Time. Each car has a pose over the frame's time window (a PoseTrajectory), and every ray
+// carries a time (seconds relative to the frame's timestamp): a ray meets each car where the
+// car is at the ray's time. Cars at rest (one pose) are where they are at every time, and rays
+// against them trace exactly as without time. Moving cars are traced with Embree's motion
+// blur (their sampled poses as time steps, interpolated like PoseTrajectory::At: linear
+// translation, slerp rotation) by packets, and at the exact PoseTrajectory::At pose by single
+// rays; the two agree to float precision.
+//
 // Every Embree call of the project lives in world.cc, behind this interface: no Embree type
 // appears in a header. Embree device errors become std::runtime_error.
 #pragma once
@@ -15,6 +23,7 @@
 #include <Eigen/Geometry>
 
 #include "sparksim/asset/asset.h"
+#include "sparksim/geometry/trajectory.h"
 
 namespace sparksim {
 
@@ -46,7 +55,8 @@ struct RayPacket16 {
   alignas(64) float dz[16];
   alignas(64) float tnear[16];
   alignas(64) float tfar[16];
-  alignas(64) int valid[16];  // -1 active, 0 inactive (Embree's convention)
+  alignas(64) int valid[16];        // -1 active, 0 inactive (Embree's convention)
+  alignas(64) float time[16] = {};  // s, relative to the frame's timestamp
 };
 
 struct HitPacket16 {
@@ -76,26 +86,33 @@ class World {
   World(const World&) = delete;
   World& operator=(const World&) = delete;
 
-  // Places the cars for the next queries. The small top-level BVH over the instances is rebuilt
-  // by the first packet query after it; single rays do without.
+  // Places the cars for the next queries, at rest. The small top-level BVH over the instances
+  // is rebuilt by the first packet query after it; single rays do without.
   void SetCars(std::span<const Eigen::Isometry3d> world_from_car);
+  // Places the cars with their poses over time. The moving ones (more than one sample) must
+  // share one set of sample times, equally spaced (the frame's window); std::invalid_argument
+  // otherwise.
+  void SetCars(std::span<const PoseTrajectory> world_from_car);
   int num_cars() const { return static_cast<int>(world_from_car_.size()); }
+  // Car i's pose at the frame's timestamp (time 0).
   const Eigen::Isometry3d& world_from_car(int i) const { return world_from_car_[i]; }
+  // Car i's pose at `time`.
+  Eigen::Isometry3d WorldFromCar(int i, double time) const;
 
-  // Closest hit along origin + t * dir for t in [tnear, tfar].
+  // Closest hit along origin + t * dir for t in [tnear, tfar], at `time`.
   std::optional<RayHit> Intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
-                                  float tnear, float tfar) const;
-  // Any hit along the segment (shadow and visibility rays).
-  bool Occluded(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
-                float tfar) const;
+                                  float tnear, float tfar, float time = 0.0f) const;
+  // Any hit along the segment (shadow and visibility rays), at `time`.
+  bool Occluded(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear, float tfar,
+                float time = 0.0f) const;
   void Intersect16(const RayPacket16& rays, HitPacket16& hits) const;
   // occluded[i] is true where lane i hits anything in [tnear, tfar] (inactive lanes: false).
   void Occluded16(const RayPacket16& rays, bool occluded[16]) const;
 
   // Whether the ray hits car `car` alone, as if nothing else were in the world (amodal
-  // masks).
+  // masks), at `time`.
   bool HitsCarAlone(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
-                    float tfar) const;
+                    float tfar, float time = 0.0f) const;
 
   // Bytes held by the meshes' vertex and index buffers (BVH memory is Embree's own).
   std::size_t geometry_bytes() const;
@@ -104,9 +121,11 @@ class World {
   struct Geometry;
   struct Impl;
   void MakeTopScene();
-  // False when the segment [tnear, tfar] of the ray certainly misses car `car`.
+  // SetCars of n cars, at rest at `poses` or moving along `motions` (one of them null).
+  void PlaceCars(std::size_t n, const Eigen::Isometry3d* poses, const PoseTrajectory* motions);
+  // False when the segment [tnear, tfar] of the ray certainly misses car `car` at `time`.
   bool MayHitCar(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
-                 float tfar) const;
+                 float tfar, float time) const;
   std::unique_ptr<Impl> impl_;
   std::vector<Eigen::Isometry3d> world_from_car_;
 };

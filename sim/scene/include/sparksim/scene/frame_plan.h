@@ -1,7 +1,14 @@
 // What one frame shows, before anything is rendered: which scene, where the ego car (and so
-// the camera) and the opponents stand in track coordinates, their liveries, the sun and the
-// exposure. Scripted scenarios (scenario.h) and random datasets (random_frames.h) both produce
-// FramePlans; `sparksim render`, `dataset` and `export-scene` consume them.
+// the camera) and the opponents stand in track coordinates and how they move over the frame's
+// time window, their liveries, the sun and the exposure. Scripted scenarios (scenario.h) and
+// random datasets (random_frames.h) both produce FramePlans; the frame pipeline
+// (sparksim/render/frame.h) turns one into labels and images.
+//
+// Time. A frame has a timestamp (time_s) and a window [start_s, end_s] around it, in seconds
+// relative to the timestamp, over which the camera integrates light and reads its rows out.
+// Over the window each car moves at constant rates in track coordinates (s, d, yaw): a car
+// at (s, d, yaw) with rates (ds, dd, dyaw) stands at (s + ds t, d + dd t, yaw + dyaw t) at
+// time t, on the track's surface. A zero window (the default) is a still: nothing moves.
 #pragma once
 
 #include <cstdint>
@@ -26,17 +33,42 @@ struct CarOnTrack {
   double yaw = 0.0;
 };
 
+// Rates of a CarOnTrack's coordinates: ds/dt (m/s along the track), dd/dt (m/s across, left
+// positive) and dyaw/dt (rad/s).
+struct CarOnTrackRate {
+  double s = 0.0;
+  double d = 0.0;
+  double yaw = 0.0;
+
+  bool at_rest() const { return s == 0.0 && d == 0.0 && yaw == 0.0; }
+};
+
+// The pose at time t (relative to the timestamp) of a car at `pose` moving at `rate`.
+CarOnTrack CarOnTrackAt(const CarOnTrack& pose, const CarOnTrackRate& rate, double t);
+
+// The frame's time window relative to its timestamp, seconds: start_s <= 0 <= end_s.
+struct TimeWindow {
+  double start_s = 0.0;
+  double end_s = 0.0;
+
+  bool still() const { return start_s == end_s; }
+  void Check() const;  // std::invalid_argument unless finite with start_s <= 0 <= end_s
+};
+
 struct PlannedCar {
-  CarOnTrack pose;
+  CarOnTrack pose;                        // at the frame's timestamp
   std::optional<Eigen::Vector3f> livery;  // linear RGB; unset: the asset's own colour
+  CarOnTrackRate rate;                    // its motion over the window
 };
 
 struct FramePlan {
   std::int64_t frame = 0;        // index in the source (scenario frame or dataset frame)
   double time_s = 0.0;           // scenario time; random datasets: 0
   int scene = 0;                 // index into FrameSource::scenes()
-  CarOnTrack ego;                // the camera car
+  CarOnTrack ego;                // the camera car, at the timestamp
+  CarOnTrackRate ego_rate;       // its motion over the window
   std::vector<PlannedCar> cars;  // the opponents, ids 1..N in this order
+  TimeWindow window;             // exposure and readout around the timestamp; zero: a still
   std::optional<Sun> sun;        // replaces the scene's sun when set
   double exposure = 0.6;         // RenderOptions::exposure
   std::string split = "test";    // train | val | test

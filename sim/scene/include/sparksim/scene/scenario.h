@@ -122,6 +122,10 @@ struct Motion {
   // The pose at time t (see the interpolation rules above); outside the keyframes' times the
   // end values are held (constant-speed motions extrapolate). Requires at least one keyframe.
   CarOnTrack At(double t) const;
+  // The rates of At's coordinates at time t (the derivative of the interpolation; zero where
+  // the end values are held, the speed for constant-speed motions): the plan's motion over a
+  // frame's window.
+  CarOnTrackRate RateAt(double t) const;
 };
 
 // A motion with keyframes through `keyframes` (t strictly increasing; not checked here).

@@ -1,0 +1,23 @@
+// Options structs report bad values as OptionError with the field's name; a command reports
+// them with the flag its user typed.
+#pragma once
+
+#include <span>
+#include <string>
+#include <string_view>
+#include <utility>
+
+#include "sparksim/geometry/option_error.h"
+
+namespace sparksim {
+
+// The flag of option `key`: the flag `renames` gives for it, else "--" and the key's last
+// part (after a '.') with '-' for '_' ("render.edge_spp" -> "--edge-spp").
+using FlagRename = std::pair<std::string_view, std::string_view>;
+using FlagRenames = std::span<const FlagRename>;
+std::string FlagOf(const std::string& key, FlagRenames renames = {});
+
+// The error as an InputError (exit code 2) naming the flag.
+[[noreturn]] void ThrowAsFlag(const OptionError& e, FlagRenames renames = {});
+
+}  // namespace sparksim

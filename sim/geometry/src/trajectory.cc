@@ -1,0 +1,64 @@
+#include "sparksim/geometry/trajectory.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+namespace sparksim {
+
+PoseTrajectory::PoseTrajectory() : PoseTrajectory(Eigen::Isometry3d::Identity()) {}
+
+PoseTrajectory::PoseTrajectory(const Eigen::Isometry3d& pose) : times_{0.0}, poses_{pose} {}
+
+PoseTrajectory::PoseTrajectory(std::vector<double> times, std::vector<Eigen::Isometry3d> poses)
+    : times_(std::move(times)), poses_(std::move(poses)) {
+  if (times_.empty() || times_.size() != poses_.size()) {
+    throw std::invalid_argument("PoseTrajectory: needs as many times as poses, at least one");
+  }
+  for (std::size_t i = 0; i < times_.size(); ++i) {
+    if (!std::isfinite(times_[i]) || (i > 0 && !(times_[i] > times_[i - 1]))) {
+      throw std::invalid_argument("PoseTrajectory: times must be finite and strictly increasing");
+    }
+    if (!poses_[i].matrix().allFinite()) {
+      throw std::invalid_argument("PoseTrajectory: poses must be finite");
+    }
+  }
+}
+
+Eigen::Isometry3d PoseTrajectory::At(double t) const {
+  if (poses_.size() == 1 || !(t > times_.front())) return poses_.front();
+  if (!(t < times_.back())) return poses_.back();
+  const auto upper = std::upper_bound(times_.begin(), times_.end(), t);
+  const std::size_t i = static_cast<std::size_t>(upper - times_.begin()) - 1;
+  const double f = (t - times_[i]) / (times_[i + 1] - times_[i]);
+  const Eigen::Isometry3d& a = poses_[i];
+  const Eigen::Isometry3d& b = poses_[i + 1];
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = Eigen::Quaterniond(a.linear())
+                      .slerp(f, Eigen::Quaterniond(b.linear()))
+                      .normalized()
+                      .toRotationMatrix();
+  pose.translation() = a.translation() + f * (b.translation() - a.translation());
+  return pose;
+}
+
+bool PoseTrajectory::uniform() const {
+  if (times_.size() <= 2) return true;
+  const double span = times_.back() - times_.front();
+  const double step = span / static_cast<double>(times_.size() - 1);
+  for (std::size_t i = 1; i + 1 < times_.size(); ++i) {
+    if (std::abs(times_[i] - (times_.front() + step * static_cast<double>(i))) > 1e-9 * span) {
+      return false;
+    }
+  }
+  return true;
+}
+
+PoseTrajectory PoseTrajectory::operator*(const Eigen::Isometry3d& b_from_a) const {
+  PoseTrajectory out = *this;
+  for (Eigen::Isometry3d& pose : out.poses_) pose = pose * b_from_a;
+  return out;
+}
+
+}  // namespace sparksim
