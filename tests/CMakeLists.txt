@@ -25,9 +25,11 @@ add_executable(sparksim_tests
   render/renderer_test.cc
   render/scene_export_test.cc
   render/world_test.cc
+  dataset/dataset_format_test.cc
   dataset/dataset_test.cc
   harness/detector_pipeline_test.cc
   harness/frame_identity_test.cc
+  harness/metrics_test.cc
   harness/sweep_test.cc
 )
 target_include_directories(sparksim_tests PRIVATE support)

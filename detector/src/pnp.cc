@@ -107,22 +107,6 @@ std::string_view PnpMethodName(PnpMethod method) {
   return "unknown";
 }
 
-std::string_view PoseStatusName(PoseStatus status) {
-  switch (status) {
-    case PoseStatus::kOk:
-      return "ok";
-    case PoseStatus::kTooFewPoints:
-      return "too_few_points";
-    case PoseStatus::kSolverFailed:
-      return "solver_failed";
-    case PoseStatus::kBehindCamera:
-      return "behind_camera";
-    case PoseStatus::kBelowRoad:
-      return "below_road";
-  }
-  return "unknown";
-}
-
 void PnpOptions::Check() const {
   const auto fail = [](const std::string& why) {
     throw std::invalid_argument("PnpOptions: " + why);

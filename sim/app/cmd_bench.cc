@@ -290,11 +290,8 @@ void BM_Dataset(benchmark::State& state, bool labels_only, std::int64_t frames, 
   const std::string config = Path("scenarios/random_default.yaml");
   const std::string asset = Path("assets/eav24/eav24.glb");
   const CarAsset car = LoadCarAsset(asset);
-  RandomFramesLoadOptions load;
-  load.car_length = car.dims.length;
-  load.car_width = car.dims.width;
-  load.car_height = car.dims.height;
-  const std::unique_ptr<RandomFrames> source = LoadRandomFrames(config, load);
+  const std::unique_ptr<RandomFrames> source =
+      LoadRandomFrames(config, RandomFramesLoadOptions::ForCar(car.dims));
   DatasetOptions o;
   o.out = (std::filesystem::temp_directory_path() /
            ("sparksim_bench_dataset." + std::to_string(::getpid())))

@@ -87,17 +87,10 @@ void RunDatasetCommand(const DatasetArgs& a) {
   std::unique_ptr<FrameSource> source;
   std::string source_file;
   if (!a.scenario.empty()) {
-    ScenarioLoadOptions options;
-    options.car_length = car.dims.length;
-    options.car_width = car.dims.width;
-    source = LoadScenario(a.scenario, options);
+    source = LoadScenario(a.scenario, ScenarioLoadOptions::ForCar(car.dims));
     source_file = a.scenario;
   } else {
-    RandomFramesLoadOptions options;
-    options.car_length = car.dims.length;
-    options.car_width = car.dims.width;
-    options.car_height = car.dims.height;
-    source = LoadRandomFrames(a.random, options);
+    source = LoadRandomFrames(a.random, RandomFramesLoadOptions::ForCar(car.dims));
     source_file = a.random;
   }
   o.num_frames = a.frames > 0 ? a.frames : source->num_frames();

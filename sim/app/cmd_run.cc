@@ -10,6 +10,7 @@
 #include "detector_args.h"
 #include "option_flags.h"
 #include "sparksim/core/file_util.h"
+#include "sparksim/harness/metrics.h"
 #include "sparksim/harness/scenario_run.h"
 
 namespace sparksim {
@@ -53,9 +54,10 @@ int RunCommand(const RunArgs& a) {
   const bool many = fs::is_directory(a.input);
   const std::vector<std::string> files =
       many ? ScenarioFilesIn(a.input) : std::vector<std::string>{a.input};
-  std::string summary =
-      "| scenario | frames | detector | KITTI AP% | nuScenes AP% | ATE m | AOE rad | result |\n"
-      "|---|---|---|---|---|---|---|---|\n";
+  constexpr std::string_view kSummaryColumns[] = {"kitti_bev_ap_r40", "nuscenes_ap", "ate_m",
+                                                  "aoe_rad"};
+  std::string summary = "| scenario | frames | detector " + MetricColumns(kSummaryColumns) +
+                        " result |\n|---|---|---|---|---|---|---|---|\n";
   int failed = 0;
   for (const std::string& file : files) {
     ScenarioRunOptions one = o;
@@ -63,12 +65,9 @@ int RunCommand(const RunArgs& a) {
     const ScenarioReport r = RunScenario(file, one);
     std::cout << ScenarioReportTable(r) << std::flush;
     failed += !r.passed;
-    char row[256];
-    std::snprintf(row, sizeof(row), "| %s | %lld | %s | %.1f | %.1f | %.3f | %.4f | %s |\n",
-                  r.scenario.c_str(), static_cast<long long>(r.frames), r.detector.c_str(),
-                  r.overall.kitti_bev_ap_r40, r.overall.nuscenes_ap, r.overall.ate_m,
-                  r.overall.aoe_rad, r.passed ? "pass" : "**FAIL**");
-    summary += row;
+    summary += "| " + r.scenario + " | " + std::to_string(r.frames) + " | " + r.detector + " " +
+               MetricCells({&r.overall, nullptr}, kSummaryColumns, /*line=*/true) + " " +
+               (r.passed ? "pass" : "**FAIL**") + " |\n";
   }
   if (many) {
     WriteTextAtomically((fs::path(a.out) / "summary.md").string(), summary);

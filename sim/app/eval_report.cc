@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "sparksim/core/file_util.h"
+#include "sparksim/harness/metrics.h"
 #include "sparksim/harness/scenario_run.h"
 
 namespace sparksim {
@@ -19,15 +20,11 @@ void WriteEvalReport(const std::vector<EvalFrame>& frames, const std::string& ou
   j["frames"] = frames.size();
   j["overall"] = EvalMetricsJson(overall);
   Json bins = Json::array();
-  std::string md =
-      "| bin | GT | KITTI AP% | nuScenes AP% | ATE m | AOE rad | det. rate |\n"
-      "|---|---|---|---|---|---|---|\n";
-  const auto row = [&md](const std::string& name, const EvalMetrics& m) {
-    char line[200];
-    std::snprintf(line, sizeof(line), "| %s | %d | %.1f | %.1f | %.3f | %.3f | %.2f |\n",
-                  name.c_str(), m.num_ground_truth, m.kitti_bev_ap_r40, m.nuscenes_ap, m.ate_m,
-                  m.aoe_rad, m.detection_rate);
-    md += line;
+  constexpr std::string_view kColumns[] = {"ground_truth", "kitti_bev_ap_r40", "nuscenes_ap",
+                                           "ate_m",        "aoe_rad",          "detection_rate"};
+  std::string md = "| bin " + MetricColumns(kColumns) + "\n|---|---|---|---|---|---|---|\n";
+  const auto row = [&md, &kColumns](const std::string& name, const EvalMetrics& m) {
+    md += "| " + name + " " + MetricCells({&m, nullptr}, kColumns) + "\n";
   };
   row("overall", overall);
   for (const EvalBin& b : EvaluateBinned(frames)) {

@@ -138,19 +138,11 @@ FrameSelection::FrameSelection(const FrameArgs& args) : seed_(args.seed) {
   const int sources = !args.scenario.empty() + !args.random.empty() + !args.scene.empty();
   CheckInput(sources == 1, "", 0, "--scenario/--random/--scene", "give exactly one of them");
   car_ = LoadCarAsset(args.asset);
-  const double length = car_.dims.length, width = car_.dims.width;
   if (!args.scenario.empty()) {
-    ScenarioLoadOptions options;
-    options.car_length = length;
-    options.car_width = width;
-    source_ = LoadScenario(args.scenario, options);
+    source_ = LoadScenario(args.scenario, ScenarioLoadOptions::ForCar(car_.dims));
     source_file_ = args.scenario;
   } else if (!args.random.empty()) {
-    RandomFramesLoadOptions options;
-    options.car_length = length;
-    options.car_width = width;
-    options.car_height = car_.dims.height;
-    source_ = LoadRandomFrames(args.random, options);
+    source_ = LoadRandomFrames(args.random, RandomFramesLoadOptions::ForCar(car_.dims));
     source_file_ = args.random;
   } else {
     CheckInput(args.frames.empty(), "", 0, "--frames", "only with --scenario or --random");

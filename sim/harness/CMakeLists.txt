@@ -5,6 +5,7 @@ add_library(sparksim_harness
   src/ablation.cc
   src/detector_config.cc
   src/detector_pipeline.cc
+  src/metrics.cc
   src/scenario_run.cc
   src/sweep.cc
 )

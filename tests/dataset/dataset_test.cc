@@ -43,12 +43,7 @@ std::string ScratchDir(const std::string& name) {
 
 const RandomFrames& Source() {
   static const std::unique_ptr<RandomFrames> source = [] {
-    const CarAsset car = LoadCarAsset(kAsset);
-    RandomFramesLoadOptions o;
-    o.car_length = car.dims.length;
-    o.car_width = car.dims.width;
-    o.car_height = car.dims.height;
-    return LoadRandomFrames(kConfig, o);
+    return LoadRandomFrames(kConfig, RandomFramesLoadOptions::ForCar(LoadCarAsset(kAsset).dims));
   }();
   return *source;
 }

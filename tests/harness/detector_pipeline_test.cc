@@ -36,11 +36,8 @@ const CarAsset& Car() {
 // distortion), written once.
 const std::vector<FrameLabels>& RandomLabels() {
   static const std::vector<FrameLabels> labels = [] {
-    RandomFramesLoadOptions lo;
-    lo.car_length = Car().dims.length;
-    lo.car_width = Car().dims.width;
-    lo.car_height = Car().dims.height;
-    const auto source = LoadRandomFrames(kSource + "/scenarios/random_default.yaml", lo);
+    const auto source = LoadRandomFrames(kSource + "/scenarios/random_default.yaml",
+                                         RandomFramesLoadOptions::ForCar(Car().dims));
     const fs::path out = fs::temp_directory_path() /
                          ("sparksim_detector_pipeline_test." + std::to_string(::getpid()));
     fs::remove_all(out);
@@ -201,11 +198,8 @@ TEST(DetectorPipeline, TheFirstBadFrameInFrameOrderIsReported) {
   const fs::path dir =
       fs::temp_directory_path() / ("sparksim_detector_pipeline_bad." + std::to_string(::getpid()));
   fs::remove_all(dir);
-  RandomFramesLoadOptions lo;
-  lo.car_length = Car().dims.length;
-  lo.car_width = Car().dims.width;
-  lo.car_height = Car().dims.height;
-  const auto source = LoadRandomFrames(kSource + "/scenarios/random_default.yaml", lo);
+  const auto source = LoadRandomFrames(kSource + "/scenarios/random_default.yaml",
+                                       RandomFramesLoadOptions::ForCar(Car().dims));
   DatasetOptions o;
   o.out = (dir / "frames").string();
   o.num_frames = 40;

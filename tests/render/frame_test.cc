@@ -20,12 +20,8 @@ std::string Source(const std::string& relative) {
 
 struct Fixture {
   CarAsset car = LoadCarAsset(Source("assets/eav24/eav24.glb"));
-  std::unique_ptr<Scenario> scenario = [&] {
-    ScenarioLoadOptions o;
-    o.car_length = car.dims.length;
-    o.car_width = car.dims.width;
-    return LoadScenario(Source("scenarios/car_train.yaml"), o);
-  }();
+  std::unique_ptr<Scenario> scenario =
+      LoadScenario(Source("scenarios/car_train.yaml"), ScenarioLoadOptions::ForCar(car.dims));
   CameraConfig rig = [&] {
     CameraConfig r = scenario->camera();
     r.intrinsics = ScaleIntrinsics(r.intrinsics, 0.25);

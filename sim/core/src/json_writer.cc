@@ -115,21 +115,6 @@ char* FormatFiniteDouble(char* p, double v) {
   return p + (k - n);
 }
 
-// The text of recently formatted values, by their bits, per thread: labels repeat many values
-// within a frame and across frames (the camera, the car's dimensions, box corners), and the
-// shortest digits cost tens of nanoseconds.
-struct DoubleMemo {
-  struct Entry {
-    std::uint64_t bits = ~std::uint64_t{0};  // a NaN: never stored
-    std::uint32_t size = 0;
-    char text[28];
-  };
-  std::array<Entry, 256> entries;
-
-  Entry& Slot(std::uint64_t bits) { return entries[(bits * 0x9E3779B97F4A7C15ull) >> 56]; }
-};
-thread_local DoubleMemo memo;
-
 }  // namespace
 
 char* FormatJsonDouble(char* p, double v) {
@@ -137,17 +122,7 @@ char* FormatJsonDouble(char* p, double v) {
     std::memcpy(p, "null", 4);
     return p + 4;
   }
-  const std::uint64_t bits = std::bit_cast<std::uint64_t>(v);
-  DoubleMemo::Entry& entry = memo.Slot(bits);
-  if (entry.bits == bits) {
-    std::memcpy(p, entry.text, sizeof(entry.text));  // a fixed size: the writer reserved it
-    return p + entry.size;
-  }
-  char* const end = FormatFiniteDouble(p, v);
-  entry.bits = bits;
-  entry.size = static_cast<std::uint32_t>(end - p);
-  std::memcpy(entry.text, p, sizeof(entry.text));  // fixed size: p has room, trimmed by `size`
-  return end;
+  return FormatFiniteDouble(p, v);
 }
 
 void JsonWriter::PutQuoted(std::string_view s) {

@@ -10,6 +10,7 @@
 #include "sparksim/dataset/dataset.h"
 #include "sparksim/detector/eval_input.h"
 #include "sparksim/harness/detector_pipeline.h"
+#include "sparksim/harness/metrics.h"
 #include "sparksim/io/camera_io.h"
 #include "sparksim/scene/random_frames.h"
 
@@ -92,11 +93,8 @@ AblationResult RunAblation(const std::string& path, const std::string& out,
   root.Check(!rows.empty(), "rows", "needs at least one row");
   file.Finish();
 
-  RandomFramesLoadOptions load;
-  load.car_length = car.dims.length;
-  load.car_width = car.dims.width;
-  load.car_height = car.dims.height;
-  const std::unique_ptr<RandomFrames> source = LoadRandomFrames(random, load);
+  const std::unique_ptr<RandomFrames> source =
+      LoadRandomFrames(random, RandomFramesLoadOptions::ForCar(car.dims));
   DatasetOptions d;
   d.out = (fs::path(out) / "frames").string();
   d.num_frames = count;
@@ -129,36 +127,63 @@ AblationResult RunAblation(const std::string& path, const std::string& out,
   return result;
 }
 
+namespace {
+
+// The ablation's metrics: the paper's four, then the detection rate. Paper values, where a row
+// has them, go beside the first four.
+constexpr std::string_view kAblationColumns[] = {"kitti_bev_ap_r40", "nuscenes_ap", "ate_m",
+                                                 "aoe_rad", "detection_rate"};
+
+}  // namespace
+
 std::string AblationMarkdown(const AblationResult& r) {
   std::string md = "Ablation `" + r.name + "`: " + std::to_string(r.frames) +
                    " random frames (labels only). Paper values (SPARK, Table, real data) in "
                    "brackets.\n\n"
-                   "| row | KITTI AP% | nuScenes AP% | ATE m | AOE rad | det. rate | PnP us/det |\n"
-                   "|---|---|---|---|---|---|---|\n";
+                   "| row " +
+                   MetricColumns(kAblationColumns) +
+                   " PnP us/det |\n|---|---|---|---|---|---|---|\n";
   for (const AblationRowResult& row : r.rows) {
-    const EvalMetrics& m = row.metrics;
-    const auto cell = [&](const char* f, double v, int i) {
-      std::string s = F(f, v);
-      if (row.paper) s += " (" + F(f, (*row.paper)[i]) + ")";
-      return s;
-    };
-    md += "| " + row.name + " | " + cell("%.1f", m.kitti_bev_ap_r40, 0) + " | " +
-          cell("%.1f", m.nuscenes_ap, 1) + " | " + cell("%.3f", m.ate_m, 2) + " | " +
-          cell("%.3f", m.aoe_rad, 3) + " | " + F("%.2f", m.detection_rate) + " | " +
-          F("%.1f", row.pnp_us_per_detection) + " |\n";
+    const BinScores scores{&row.metrics, nullptr};
+    md += "| ";
+    md += row.name;
+    md += " |";
+    for (std::size_t i = 0; i < std::size(kAblationColumns); ++i) {
+      const Metric& metric = MetricNamed(kAblationColumns[i]);
+      md += ' ';
+      md += MetricText(metric, scores);
+      if (row.paper && i < row.paper->size()) {
+        md += " (";
+        md += F(std::string(metric.format).c_str(), (*row.paper)[i]);
+        md += ')';
+      }
+      md += " |";
+    }
+    md += ' ';
+    md += F("%.1f", row.pnp_us_per_detection);
+    md += " |\n";
   }
   return md;
 }
 
 std::string AblationCsv(const AblationResult& r) {
-  std::string csv =
-      "row,detector,kitti_bev_ap_r40,nuscenes_ap,ate_m,aoe_rad,detection_rate,pnp_us_per_"
-      "detection\n";
+  std::string csv = "row,detector";
+  for (std::string_view key : kAblationColumns) {
+    csv += ',';
+    csv += key;
+  }
+  csv += ",pnp_us_per_detection\n";
   for (const AblationRowResult& row : r.rows) {
-    const EvalMetrics& m = row.metrics;
-    csv += row.name + "," + row.detector + "," + F("%.6g", m.kitti_bev_ap_r40) + "," +
-           F("%.6g", m.nuscenes_ap) + "," + F("%.6g", m.ate_m) + "," + F("%.6g", m.aoe_rad) + "," +
-           F("%.6g", m.detection_rate) + "," + F("%.6g", row.pnp_us_per_detection) + "\n";
+    csv += row.name;
+    csv += ',';
+    csv += row.detector;
+    for (std::string_view key : kAblationColumns) {
+      csv += ',';
+      csv += F("%.6g", MetricNamed(key).value({&row.metrics, nullptr}));
+    }
+    csv += ',';
+    csv += F("%.6g", row.pnp_us_per_detection);
+    csv += '\n';
   }
   return csv;
 }

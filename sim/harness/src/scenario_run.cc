@@ -42,43 +42,6 @@ std::vector<EvalFrame> RangeSubset(const std::vector<EvalFrame>& frames, double 
       [&](const EvalDetection& d) { return d.range_m >= lo && d.range_m < hi; });
 }
 
-// A bin without ground truth is not checked. ATE and AOE fail when no detection matched (the
-// evaluator's 1.0 then stands for "not measured", not for an error of 1 m or 1 rad).
-void AddChecks(const Limits& limits, const std::string& bin, const EvalMetrics& m,
-               std::vector<ExpectationCheck>& checks) {
-  const bool has_truth = m.num_ground_truth > 0;
-  const bool measured = m.matched > 0;
-  if (limits.min_recall) {
-    checks.push_back({"recall", bin, *limits.min_recall, m.detection_rate, has_truth,
-                      !has_truth || m.detection_rate >= *limits.min_recall, ""});
-  }
-  if (limits.max_ate_m) {
-    checks.push_back({"ATE", bin, *limits.max_ate_m, m.ate_m, has_truth,
-                      !has_truth || (measured && m.ate_m <= *limits.max_ate_m), "m"});
-  }
-  if (limits.max_aoe) {
-    checks.push_back({"AOE", bin, *limits.max_aoe * kDeg, m.aoe_rad * kDeg, has_truth,
-                      !has_truth || (measured && m.aoe_rad <= *limits.max_aoe), "deg"});
-  }
-}
-
-// The keypoint source's 2D limits. A bin without a car in view is not checked; the keypoint
-// error fails when no car was found.
-void AddKeypointChecks(const Limits& limits, const std::string& bin, const KeypointAccuracyBin& k,
-                       std::vector<ExpectationCheck>& checks) {
-  const bool has_truth = k.cars > 0;
-  if (limits.min_found_2d) {
-    checks.push_back({"found 2D", bin, *limits.min_found_2d, k.recall(), has_truth,
-                      !has_truth || k.recall() >= *limits.min_found_2d, ""});
-  }
-  if (limits.max_keypoint_error_px) {
-    const double median = k.ErrorQuantile(0.5);
-    checks.push_back(
-        {"keypoint error", bin, *limits.max_keypoint_error_px, median, has_truth,
-         !has_truth || (std::isfinite(median) && median <= *limits.max_keypoint_error_px), "px"});
-  }
-}
-
 // The keypoint source's accuracy over the cars whose range is in [lo, hi).
 KeypointAccuracyBin KeypointBin(const DetectRunResult& run, double lo, double hi, double t_vis) {
   KeypointAccuracyOptions o;
@@ -89,13 +52,19 @@ KeypointAccuracyBin KeypointBin(const DetectRunResult& run, double lo, double hi
   return accuracy.bins.front();
 }
 
+// The metrics of the per-bin tables of report.md.
+constexpr std::string_view kBinColumns[] = {"ground_truth",
+                                            "kitti_bev_ap_r40",
+                                            "nuscenes_ap",
+                                            "ate_m",
+                                            "aoe_rad",
+                                            "detection_rate",
+                                            "median_depth_error_m",
+                                            "median_lateral_error_m",
+                                            "median_yaw_error_deg"};
+
 std::string MetricsRow(const std::string& label, const EvalMetrics& m) {
-  return "| " + label + " | " + std::to_string(m.num_ground_truth) + " | " +
-         Format("%.1f", m.kitti_bev_ap_r40) + " | " + Format("%.1f", m.nuscenes_ap) + " | " +
-         Format("%.3f", m.ate_m) + " | " + Format("%.3f", m.aoe_rad) + " | " +
-         Format("%.2f", m.detection_rate) + " | " + Format("%.3f", m.median_depth_error_m) + " | " +
-         Format("%.3f", m.median_lateral_error_m) + " | " +
-         Format("%.2f", m.median_yaw_error_rad * kDeg) + " |\n";
+  return "| " + label + " " + MetricCells({&m, nullptr}, kBinColumns) + "\n";
 }
 
 std::string CheckValue(const ExpectationCheck& c, double v) {
@@ -137,10 +106,8 @@ std::vector<std::string> ScenarioFilesIn(const std::string& dir) {
 ScenarioReport RunScenario(const std::string& path, const ScenarioRunOptions& options) {
   options.Check();
   const CarAsset car = LoadCarAsset(options.asset);
-  ScenarioLoadOptions load;
-  load.car_length = car.dims.length;
-  load.car_width = car.dims.width;
-  const std::unique_ptr<Scenario> scenario = LoadScenario(path, load);
+  const std::unique_ptr<Scenario> scenario =
+      LoadScenario(path, ScenarioLoadOptions::ForCar(car.dims));
 
   DetectorPipelineOptions detector = options.detector;
   if (options.detector_from_scenario && scenario->expectations() &&
@@ -199,39 +166,18 @@ ScenarioReport RunScenario(const std::string& path, const ScenarioRunOptions& op
   if (scenario->expectations()) {
     const Expectations& e = *scenario->expectations();
     const double t_vis = detector.pnp.t_vis;
-    AddChecks(e.overall, "overall", report.overall, report.checks);
-    AddKeypointChecks(e.overall, "overall", report.keypoints.overall, report.checks);
+    AddChecks(e.overall, "overall", {&report.overall, &report.keypoints.overall}, report.checks);
     for (const RangeLimits& bin : e.range_bins) {
       const EvalMetrics m = Evaluate(RangeSubset(eval, bin.min_m, bin.max_m));
       report.expect_bins.emplace_back(bin, m);
-      const std::string name = BinName(bin.min_m, bin.max_m);
-      AddChecks(bin.limits, name, m, report.checks);
-      AddKeypointChecks(bin.limits, name, KeypointBin(detections, bin.min_m, bin.max_m, t_vis),
-                        report.checks);
+      const KeypointAccuracyBin k = KeypointBin(detections, bin.min_m, bin.max_m, t_vis);
+      AddChecks(bin.limits, BinName(bin.min_m, bin.max_m), {&m, &k}, report.checks);
     }
   }
   for (const ExpectationCheck& c : report.checks) report.passed = report.passed && c.passed;
   WriteTextAtomically((out / "report.json").string(), ScenarioReportJson(report));
   WriteTextAtomically((out / "report.md").string(), ScenarioReportMarkdown(report));
   return report;
-}
-
-nlohmann::ordered_json EvalMetricsJson(const EvalMetrics& m) {
-  Json j;
-  j["ground_truth"] = m.num_ground_truth;
-  j["detections"] = m.num_detections;
-  j["kitti_bev_ap_r40"] = m.kitti_bev_ap_r40;
-  j["kitti_bev_ap_r40_easy_moderate_hard"] = m.kitti_bev_ap_r40_difficulty;
-  j["nuscenes_ap"] = m.nuscenes_ap;
-  j["nuscenes_ap_0.5_1_2_4m"] = m.nuscenes_ap_per_threshold;
-  j["ate_m"] = m.ate_m;
-  j["aoe_rad"] = m.aoe_rad;
-  j["detection_rate"] = m.detection_rate;
-  j["matched"] = m.matched;
-  j["median_depth_error_m"] = m.median_depth_error_m;
-  j["median_lateral_error_m"] = m.median_lateral_error_m;
-  j["median_yaw_error_deg"] = m.median_yaw_error_rad * kDeg;
-  return j;
 }
 
 nlohmann::ordered_json EvalBinJson(const EvalBin& b) {
@@ -276,9 +222,9 @@ std::string ScenarioReportMarkdown(const ScenarioReport& r) {
   md << r.frames << " frames, detector `" << r.detector << "`.\n\n";
   md << "| Algorithm | KITTI AP% | nuScenes AP% | ATE | AOE | Latency (ms) |\n";
   md << "|---|---|---|---|---|---|\n";
-  md << "| " << r.detector << " | " << Format("%.1f", r.overall.kitti_bev_ap_r40) << " | "
-     << Format("%.1f", r.overall.nuscenes_ap) << " | " << Format("%.3f", r.overall.ate_m) << " | "
-     << Format("%.3f", r.overall.aoe_rad) << " | "
+  constexpr std::string_view kPaperColumns[] = {"kitti_bev_ap_r40", "nuscenes_ap", "ate_m",
+                                                "aoe_rad"};
+  md << "| " << r.detector << " " << MetricCells({&r.overall, nullptr}, kPaperColumns) << " "
      << Format("%.3f", r.keypoint_ms_per_frame) + " + " +
             Format("%.3f", r.pnp_us_per_detection / 1e3)
      << " |\n\n";
@@ -288,9 +234,9 @@ std::string ScenarioReportMarkdown(const ScenarioReport& r) {
      << Format("%.1f", r.overall.kitti_bev_ap_r40_difficulty[2])
      << "). nuScenes AP: mean over 0.5, 1, 2, 4 m; ATE (m) and AOE (rad) at 2 m. Latency: "
         "keypoints per frame + PnP per detection.\n\n";
-  const std::string header =
-      "| bin | GT | KITTI AP% | nuScenes AP% | ATE m | AOE rad | det. rate | depth err m | "
-      "lateral err m | yaw err deg |\n|---|---|---|---|---|---|---|---|---|---|\n";
+  std::string header = "| bin " + MetricColumns(kBinColumns) + "\n|---|";
+  for (std::size_t i = 0; i < std::size(kBinColumns); ++i) header += "---|";
+  header += "\n";
   md << "## By range\n\n" << header;
   for (const EvalBin& b : r.bins) {
     if (b.dimension == "range_m") md << MetricsRow(BinName(b.lo, b.hi), b.metrics);
@@ -309,7 +255,7 @@ std::string ScenarioReportMarkdown(const ScenarioReport& r) {
   if (!r.checks.empty()) {
     md << "\n## Expectations\n\n| check | bin | limit | value | result |\n|---|---|---|---|---|\n";
     for (const ExpectationCheck& c : r.checks) {
-      md << "| " << c.what << " | " << c.bin << " | " << (c.at_least() ? ">= " : "<= ")
+      md << "| " << c.what << " | " << c.bin << " | " << (c.at_least ? ">= " : "<= ")
          << CheckValue(c, c.limit) << " | " << (c.checked ? CheckValue(c, c.value) : "n/a") << " | "
          << (c.checked ? (c.passed ? "pass" : "**FAIL**") : "not checked") << " |\n";
     }
@@ -319,16 +265,19 @@ std::string ScenarioReportMarkdown(const ScenarioReport& r) {
 
 std::string ScenarioReportTable(const ScenarioReport& r) {
   std::ostringstream t;
+  const BinScores overall{&r.overall, nullptr};
+  const auto value = [&](std::string_view key) {
+    return MetricText(MetricNamed(key), overall, /*line=*/true);
+  };
   t << r.scenario << " (" << r.frames << " frames, " << r.detector << "): KITTI AP "
-    << Format("%.1f", r.overall.kitti_bev_ap_r40) << ", nuScenes AP "
-    << Format("%.1f", r.overall.nuscenes_ap) << ", ATE " << Format("%.3f", r.overall.ate_m)
-    << " m, AOE " << Format("%.4f", r.overall.aoe_rad) << " rad, recall "
-    << Format("%.3f", r.overall.detection_rate) << "\n";
+    << value("kitti_bev_ap_r40") << ", nuScenes AP " << value("nuscenes_ap") << ", ATE "
+    << value("ate_m") << " m, AOE " << value("aoe_rad") << " rad, recall "
+    << value("detection_rate") << "\n";
   for (const ExpectationCheck& c : r.checks) {
     char line[160];
     std::snprintf(line, sizeof(line), "  %-4s  %-14s %-10s %s %-12s %-12s\n",
                   c.checked ? (c.passed ? "ok" : "FAIL") : "--", c.what.c_str(), c.bin.c_str(),
-                  c.at_least() ? ">=" : "<=", CheckValue(c, c.limit).c_str(),
+                  c.at_least ? ">=" : "<=", CheckValue(c, c.limit).c_str(),
                   c.checked ? CheckValue(c, c.value).c_str() : "n/a");
     t << line;
   }

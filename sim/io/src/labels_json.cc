@@ -462,6 +462,88 @@ FrameLabels FrameLabelsFromNlohmann(const std::string& text) {
 
 }  // namespace
 
+namespace {
+
+// One car of labels.json's `cars`.
+void WriteCar(JsonWriter& w, const CarLabel& car) {
+  w.BeginObject();
+  w.Key("id");
+  w.Integer(car.id);
+  w.Key("cam_from_car");
+  WriteMatrix(w, car.cam_from_car);
+  w.Key("world_from_car");
+  WriteMatrix(w, car.world_from_car);
+  w.Key("dims");
+  w.BeginObject();
+  w.Key("l");
+  w.Double(car.length);
+  w.Key("w");
+  w.Double(car.width);
+  w.Key("h");
+  w.Double(car.height);
+  w.EndObject();
+  w.Key("keypoints");
+  w.BeginArray();
+  for (const KeypointLabel& kp : car.keypoints) {
+    w.BeginArray();
+    w.Double(kp.uv.x());
+    w.Double(kp.uv.y());
+    w.Integer(kp.vis);
+    w.EndArray();
+  }
+  w.EndArray();
+  w.Key("keypoint_depth_m");
+  w.BeginArray();
+  for (const KeypointLabel& kp : car.keypoints) w.Double(kp.depth_m);
+  w.EndArray();
+  w.Key("occluders");
+  w.BeginArray();
+  for (const KeypointLabel& kp : car.keypoints) WriteOccluder(w, kp);
+  w.EndArray();
+  w.Key("num_visible");
+  w.Integer(car.num_visible);
+  w.Key("num_in_image");
+  w.Integer(car.num_in_image);
+  w.Key("in_view");
+  w.Bool(car.in_view);
+  w.Key("box2d");
+  WriteBox(w, car.box2d);
+  w.Key("box2d_visible");
+  if (car.box2d_visible) {
+    WriteBox(w, *car.box2d_visible);
+  } else {
+    w.Null();
+  }
+  w.Key("truncation");
+  w.Double(car.truncation);
+  w.Key("occlusion");
+  w.Double(car.occlusion);
+  w.Key("occlusion_from_pixels");
+  w.Bool(car.occlusion_from_pixels);
+  w.Key("kitti_occluded");
+  w.Integer(car.kitti_occluded);
+  w.Key("distance_m");
+  w.Double(car.distance_m);
+  w.Key("heading_deg");
+  w.Double(car.heading * kDeg);
+  w.Key("azimuth_deg");
+  w.Double(car.azimuth * kDeg);
+  w.Key("box3d_cam");  // derived from cam_from_car and dims, for convenience
+  w.BeginArray();
+  for (const Eigen::Vector3d& p : BoxCorners(car.length, car.width, car.height)) {
+    const Eigen::Vector3d q = car.cam_from_car * p;
+    w.BeginArray();
+    w.Double(q.x());
+    w.Double(q.y());
+    w.Double(q.z());
+    w.EndArray();
+  }
+  w.EndArray();
+  w.EndObject();
+}
+
+}  // namespace
+
 std::string FrameLabelsToJson(const FrameLabels& labels, JsonLayout layout) {
   if (!IsValidUtf8(labels.scene))
     throw std::invalid_argument("labels.json: 'scene' is not valid UTF-8");
@@ -508,82 +590,7 @@ std::string FrameLabelsToJson(const FrameLabels& labels, JsonLayout layout) {
   WriteMatrix(w, labels.vehicle_from_cam);
   w.Key("cars");
   w.BeginArray();
-  for (const CarLabel& car : labels.cars) {
-    w.BeginObject();
-    w.Key("id");
-    w.Integer(car.id);
-    w.Key("cam_from_car");
-    WriteMatrix(w, car.cam_from_car);
-    w.Key("world_from_car");
-    WriteMatrix(w, car.world_from_car);
-    w.Key("dims");
-    w.BeginObject();
-    w.Key("l");
-    w.Double(car.length);
-    w.Key("w");
-    w.Double(car.width);
-    w.Key("h");
-    w.Double(car.height);
-    w.EndObject();
-    w.Key("keypoints");
-    w.BeginArray();
-    for (const KeypointLabel& kp : car.keypoints) {
-      w.BeginArray();
-      w.Double(kp.uv.x());
-      w.Double(kp.uv.y());
-      w.Integer(kp.vis);
-      w.EndArray();
-    }
-    w.EndArray();
-    w.Key("keypoint_depth_m");
-    w.BeginArray();
-    for (const KeypointLabel& kp : car.keypoints) w.Double(kp.depth_m);
-    w.EndArray();
-    w.Key("occluders");
-    w.BeginArray();
-    for (const KeypointLabel& kp : car.keypoints) WriteOccluder(w, kp);
-    w.EndArray();
-    w.Key("num_visible");
-    w.Integer(car.num_visible);
-    w.Key("num_in_image");
-    w.Integer(car.num_in_image);
-    w.Key("in_view");
-    w.Bool(car.in_view);
-    w.Key("box2d");
-    WriteBox(w, car.box2d);
-    w.Key("box2d_visible");
-    if (car.box2d_visible) {
-      WriteBox(w, *car.box2d_visible);
-    } else {
-      w.Null();
-    }
-    w.Key("truncation");
-    w.Double(car.truncation);
-    w.Key("occlusion");
-    w.Double(car.occlusion);
-    w.Key("occlusion_from_pixels");
-    w.Bool(car.occlusion_from_pixels);
-    w.Key("kitti_occluded");
-    w.Integer(car.kitti_occluded);
-    w.Key("distance_m");
-    w.Double(car.distance_m);
-    w.Key("heading_deg");
-    w.Double(car.heading * kDeg);
-    w.Key("azimuth_deg");
-    w.Double(car.azimuth * kDeg);
-    w.Key("box3d_cam");  // derived from cam_from_car and dims, for convenience
-    w.BeginArray();
-    for (const Eigen::Vector3d& p : BoxCorners(car.length, car.width, car.height)) {
-      const Eigen::Vector3d q = car.cam_from_car * p;
-      w.BeginArray();
-      w.Double(q.x());
-      w.Double(q.y());
-      w.Double(q.z());
-      w.EndArray();
-    }
-    w.EndArray();
-    w.EndObject();
-  }
+  for (const CarLabel& car : labels.cars) WriteCar(w, car);
   w.EndArray();
   w.EndObject();
   return std::move(w).Finish();

@@ -275,29 +275,7 @@ class Tracer {
     // The materials of the lanes that hit a surface.
     PacketLanes lanes;
     std::uint32_t material_of[16];
-    for (int i = 0; i < 16; ++i) {
-      material_of[i] = 0;
-      lanes.ar[i] = lanes.ag[i] = lanes.ab[i] = lanes.spec[i] = 0.0f;
-      lanes.shin[i] = 1.0f;
-      const int car = hits.car[i];  // kNoHit also where the lane has no ray
-      if (car == kNoHit) continue;
-      const ShadingMaterial* material;
-      if (car >= 0) {
-        const auto& table = car < static_cast<int>(shading_.car_materials.size())
-                                ? shading_.car_materials[car]
-                                : shading_.car_materials[0];
-        material_of[i] = shading_.car_triangle_material[hits.primitive[i]];
-        material = &table[material_of[i]];
-      } else {
-        material_of[i] = shading_.static_triangle_material[hits.primitive[i]];
-        material = &shading_.static_materials[material_of[i]];
-      }
-      lanes.ar[i] = material->albedo.x();
-      lanes.ag[i] = material->albedo.y();
-      lanes.ab[i] = material->albedo.z();
-      lanes.spec[i] = material->specular;
-      lanes.shin[i] = material->shininess;
-    }
+    LookUpMaterials(hits, lanes, material_of);
     // The normal facing the ray, the hit's distance, and a shadow ray towards the sun (its
     // origin lifted off the surface).
     RayPacket16 shadow;
@@ -365,6 +343,35 @@ class Tracer {
   }
 
  private:
+  // Each lane's material: its index into its table (material_of), and its albedo and
+  // specular parameters in `lanes` (zero albedo where nothing is hit).
+  void LookUpMaterials(const HitPacket16& hits, PacketLanes& lanes,
+                       std::uint32_t material_of[16]) const {
+    for (int i = 0; i < 16; ++i) {
+      material_of[i] = 0;
+      lanes.ar[i] = lanes.ag[i] = lanes.ab[i] = lanes.spec[i] = 0.0f;
+      lanes.shin[i] = 1.0f;
+      const int car = hits.car[i];  // kNoHit also where the lane has no ray
+      if (car == kNoHit) continue;
+      const ShadingMaterial* material;
+      if (car >= 0) {
+        const auto& table = car < static_cast<int>(shading_.car_materials.size())
+                                ? shading_.car_materials[car]
+                                : shading_.car_materials[0];
+        material_of[i] = shading_.car_triangle_material[hits.primitive[i]];
+        material = &table[material_of[i]];
+      } else {
+        material_of[i] = shading_.static_triangle_material[hits.primitive[i]];
+        material = &shading_.static_materials[material_of[i]];
+      }
+      lanes.ar[i] = material->albedo.x();
+      lanes.ag[i] = material->albedo.y();
+      lanes.ab[i] = material->albedo.z();
+      lanes.spec[i] = material->specular;
+      lanes.shin[i] = material->shininess;
+    }
+  }
+
   Eigen::Vector3f SkyGradient(const Eigen::Vector3f& d) const {
     const float up = std::max(d.z(), 0.0f);
     const float w = std::sqrt(up);

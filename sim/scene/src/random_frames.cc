@@ -319,140 +319,175 @@ std::vector<double> TrackKnots(const Track& track) {
   return out;
 }
 
-std::shared_ptr<const CentrePath> BuildCentrePath(const Track& track, double raise) {
+// Interpolation at the Chebyshev-Lobatto points u_k = -cos(pi k / degree): coefficients =
+// inverse Vandermonde * values.
+struct ChebyshevLobatto {
   using Path = CentrePath;
-  constexpr int kDeg = Path::kDegree;
-  auto path = std::make_shared<Path>();
-  path->length = track.length();
-  path->closed = track.closed();
-  path->raise = raise;
-
-  // Interpolation at the Chebyshev-Lobatto points u_k = -cos(pi k / kDeg): coefficients =
-  // inverse Vandermonde * values.
   Eigen::Matrix<double, Path::kTerms, 1> nodes;
-  Eigen::Matrix<double, Path::kTerms, Path::kTerms> vandermonde;
-  for (int k = 0; k < Path::kTerms; ++k) {
-    nodes(k) = k == 0 ? -1.0 : k == kDeg ? 1.0 : -std::cos(kPi * k / kDeg);
-    for (int j = 0; j < Path::kTerms; ++j) vandermonde(k, j) = std::pow(nodes(k), j);
-  }
-  const Eigen::Matrix<double, Path::kTerms, Path::kTerms> inverse = vandermonde.inverse();
+  Eigen::Matrix<double, Path::kTerms, Path::kTerms> inverse;
 
-  const std::vector<double> knots = TrackKnots(track);
-  for (std::size_t piece = 0; piece + 1 < knots.size(); ++piece) {
-    Path::Run run;
-    run.from = knots[piece];
-    run.to = knots[piece + 1];
-    run.count = std::max(1, static_cast<int>(std::ceil((run.to - run.from) / Path::kCellLength)));
-    run.first = path->num_cells();
-    run.scale = run.count / (run.to - run.from);
-    path->runs.push_back(run);
-    Path::Piece bounds;
-    bounds.end = run.to;
-    for (int i = 0; i < run.count; ++i) {
-      const double s0 = run.CellStart(i);
-      const double s1 = i + 1 == run.count ? run.to : run.CellStart(i + 1);
-      Path::Fit fit;
-      fit.mid = 0.5 * (s0 + s1);
-      const double half = 0.5 * (s1 - s0);
-      fit.inv_half = 1.0 / half;
-      const auto at = [&](double u) { return u <= -1.0 ? s0 : u >= 1.0 ? s1 : fit.mid + half * u; };
-      Eigen::Matrix<double, Path::kTerms, 9> values;
-      for (int k = 0; k < Path::kTerms; ++k) {
-        const CentreAxes e = ExactCentreAxes(track, at(nodes(k)), raise);
-        values.row(k) << e.a.transpose(), e.y.transpose(), e.z.transpose();
-      }
-      // A relative to its value at s0, for precision.
-      Eigen::Matrix<double, 1, 9> base = Eigen::Matrix<double, 1, 9>::Zero();
-      base.head<3>() = values.row(0).head<3>();
-      const Eigen::Matrix<double, 1, 6> start = values.row(0).head<6>();
-      values.rowwise() -= base;
-      Eigen::Matrix<double, Path::kTerms, 9> coeffs = inverse * values;
-      coeffs.row(0) += base;
-      for (int k = 0; k < Path::kTerms; ++k) {
-        for (int j = 0; j < 6; ++j) fit.coeffs[k][j] = coeffs(k, j);
-        for (int j = 0; j < 3; ++j) fit.z_coeffs[k][j] = coeffs(k, 6 + j);
-      }
-      fit.fitted = true;
-      path->fits.push_back(fit);
-      const int cell = path->num_cells() - 1;
-      bool fits = true;
-      for (int j = 0; j < Path::kChecks && fits; ++j) {
-        const double s = at(-1.0 + (2.0 * j + 1.0) / Path::kChecks);
-        const CentreAxes e = ExactCentreAxes(track, s, raise);
-        std::array<double, 9> v, unused;
-        path->Axes(cell, s, &v, &unused);
-        fits = (Eigen::Vector3d(v[0], v[1], v[2]) - e.a).norm() <= Path::kFitTolerance &&
-               (Eigen::Vector3d(v[3], v[4], v[5]) - e.y).norm() <= 0.1 * Path::kFitTolerance &&
-               (Eigen::Vector3d(v[6], v[7], v[8]) - e.z).norm() <= 0.1 * Path::kFitTolerance;
-      }
-      Path::Fit& f = path->fits.back();
-      Path::Node node;
-      node.s0 = s0;
-      node.s1 = s1;
-      node.piece = static_cast<int>(path->pieces.size());
-      node.a = start.head<3>().transpose();
-      node.y = start.tail<3>().transpose();
-      if (fits) {
-        // |d^n/ds^n sum c_k u^k| <= inv_half^n sum k!/(k-n)! |c_k| on |u| <= 1.
-        for (int k = 1; k < Path::kTerms; ++k) {
-          const Eigen::Map<const Eigen::Vector3d> ca(f.coeffs[k].data());
-          const Eigen::Map<const Eigen::Vector3d> cy(f.coeffs[k].data() + 3);
-          f.la += k * ca.norm() * f.inv_half;
-          f.ly += k * cy.norm() * f.inv_half;
-          f.ma += k * (k - 1) * ca.norm() * f.inv_half * f.inv_half;
-          f.my += k * (k - 1) * cy.norm() * f.inv_half * f.inv_half;
-          // The derivative at u = -1.
-          const double sign = k % 2 == 1 ? 1.0 : -1.0;
-          node.da += sign * k * f.inv_half * ca;
-          node.dy += sign * k * f.inv_half * cy;
-        }
-      } else {
-        // Sampled, with the safety factor of a plain estimate; no second-order bounds.
-        f.fitted = false;
-        constexpr int kSamples = 32;
-        CentreAxes prev = ExactCentreAxes(track, s0, raise);
-        double worst_a = 0.0, worst_y = 0.0;
-        for (int j = 1; j <= kSamples; ++j) {
-          const double step = (s1 - s0) / kSamples;
-          const CentreAxes e = ExactCentreAxes(track, s0 + step * j, raise);
-          worst_a = std::max(worst_a, (e.a - prev.a).norm() / step);
-          worst_y = std::max(worst_y, (e.y - prev.y).norm() / step);
-          prev = e;
-        }
-        f.la = 1.25 * worst_a + 0.05;
-        f.ly = 1.25 * worst_y + 0.01;
-        f.ma = f.my = std::numeric_limits<double>::infinity();
-      }
-      path->nodes.push_back(node);
-      path->la = std::max(path->la, f.la);
-      path->ly = std::max(path->ly, f.ly);
-      bounds.la = std::max(bounds.la, f.la);
-      bounds.ly = std::max(bounds.ly, f.ly);
-      bounds.ma = std::max(bounds.ma, f.ma);
-      bounds.my = std::max(bounds.my, f.my);
+  ChebyshevLobatto() {
+    constexpr int kDeg = Path::kDegree;
+    Eigen::Matrix<double, Path::kTerms, Path::kTerms> vandermonde;
+    for (int k = 0; k < Path::kTerms; ++k) {
+      nodes(k) = k == 0 ? -1.0 : k == kDeg ? 1.0 : -std::cos(kPi * k / kDeg);
+      for (int j = 0; j < Path::kTerms; ++j) vandermonde(k, j) = std::pow(nodes(k), j);
     }
-    path->pieces.push_back(bounds);
+    inverse = vandermonde.inverse();
   }
-  // Merge pieces across knots where nothing changes (the derivatives of A and Y agree on both
-  // sides, e.g. between two straights): only kinks need to stop the walk's second-order skips.
+};
+
+// The cell [s0, s1]'s parameter u in [-1, 1] as an s (the ends exact).
+double CellS(const CentrePath::Fit& fit, double s0, double s1, double u) {
+  return u <= -1.0 ? s0 : u >= 1.0 ? s1 : fit.mid + (0.5 * (s1 - s0)) * u;
+}
+
+// The polynomial fit of the centreline's axes over the cell [s0, s1]; `start` gets A and Y at
+// s0.
+CentrePath::Fit FitCell(const Track& track, double raise, const ChebyshevLobatto& cheb, double s0,
+                        double s1, Eigen::Matrix<double, 1, 6>& start) {
+  using Path = CentrePath;
+  Path::Fit fit;
+  fit.mid = 0.5 * (s0 + s1);
+  fit.inv_half = 1.0 / (0.5 * (s1 - s0));
+  Eigen::Matrix<double, Path::kTerms, 9> values;
+  for (int k = 0; k < Path::kTerms; ++k) {
+    const CentreAxes e = ExactCentreAxes(track, CellS(fit, s0, s1, cheb.nodes(k)), raise);
+    values.row(k) << e.a.transpose(), e.y.transpose(), e.z.transpose();
+  }
+  // A relative to its value at s0, for precision.
+  Eigen::Matrix<double, 1, 9> base = Eigen::Matrix<double, 1, 9>::Zero();
+  base.head<3>() = values.row(0).head<3>();
+  start = values.row(0).head<6>();
+  values.rowwise() -= base;
+  Eigen::Matrix<double, Path::kTerms, 9> coeffs = cheb.inverse * values;
+  coeffs.row(0) += base;
+  for (int k = 0; k < Path::kTerms; ++k) {
+    for (int j = 0; j < 6; ++j) fit.coeffs[k][j] = coeffs(k, j);
+    for (int j = 0; j < 3; ++j) fit.z_coeffs[k][j] = coeffs(k, 6 + j);
+  }
+  fit.fitted = true;
+  return fit;
+}
+
+// Whether cell `cell` of `path` (its fit the last one added) meets the exact axes within the
+// fit tolerances at kChecks points.
+bool FitHolds(const CentrePath& path, int cell, const Track& track, double raise, double s0,
+              double s1) {
+  using Path = CentrePath;
+  const Path::Fit& fit = path.fits.back();
+  for (int j = 0; j < Path::kChecks; ++j) {
+    const double s = CellS(fit, s0, s1, -1.0 + (2.0 * j + 1.0) / Path::kChecks);
+    const CentreAxes e = ExactCentreAxes(track, s, raise);
+    std::array<double, 9> v, unused;
+    path.Axes(cell, s, &v, &unused);
+    const bool fits =
+        (Eigen::Vector3d(v[0], v[1], v[2]) - e.a).norm() <= Path::kFitTolerance &&
+        (Eigen::Vector3d(v[3], v[4], v[5]) - e.y).norm() <= 0.1 * Path::kFitTolerance &&
+        (Eigen::Vector3d(v[6], v[7], v[8]) - e.z).norm() <= 0.1 * Path::kFitTolerance;
+    if (!fits) return false;
+  }
+  return true;
+}
+
+// The derivative bounds of a cell: from the fit's coefficients (and the node's derivative at
+// s0), or, where the fit does not hold, sampled with a safety factor.
+void BoundCell(const Track& track, double raise, bool fits, double s0, double s1,
+               CentrePath::Fit& f, CentrePath::Node& node) {
+  using Path = CentrePath;
+  if (fits) {
+    // |d^n/ds^n sum c_k u^k| <= inv_half^n sum k!/(k-n)! |c_k| on |u| <= 1.
+    for (int k = 1; k < Path::kTerms; ++k) {
+      const Eigen::Map<const Eigen::Vector3d> ca(f.coeffs[k].data());
+      const Eigen::Map<const Eigen::Vector3d> cy(f.coeffs[k].data() + 3);
+      f.la += k * ca.norm() * f.inv_half;
+      f.ly += k * cy.norm() * f.inv_half;
+      f.ma += k * (k - 1) * ca.norm() * f.inv_half * f.inv_half;
+      f.my += k * (k - 1) * cy.norm() * f.inv_half * f.inv_half;
+      // The derivative at u = -1.
+      const double sign = k % 2 == 1 ? 1.0 : -1.0;
+      node.da += sign * k * f.inv_half * ca;
+      node.dy += sign * k * f.inv_half * cy;
+    }
+    return;
+  }
+  // Sampled, with the safety factor of a plain estimate; no second-order bounds.
+  f.fitted = false;
+  constexpr int kSamples = 32;
+  CentreAxes prev = ExactCentreAxes(track, s0, raise);
+  double worst_a = 0.0, worst_y = 0.0;
+  for (int j = 1; j <= kSamples; ++j) {
+    const double step = (s1 - s0) / kSamples;
+    const CentreAxes e = ExactCentreAxes(track, s0 + step * j, raise);
+    worst_a = std::max(worst_a, (e.a - prev.a).norm() / step);
+    worst_y = std::max(worst_y, (e.y - prev.y).norm() / step);
+    prev = e;
+  }
+  f.la = 1.25 * worst_a + 0.05;
+  f.ly = 1.25 * worst_y + 0.01;
+  f.ma = f.my = std::numeric_limits<double>::infinity();
+}
+
+// The cells of the run between two knots, fitted and bounded, into `path`.
+void AddRun(const Track& track, double raise, const ChebyshevLobatto& cheb, double from, double to,
+            CentrePath& path) {
+  using Path = CentrePath;
+  Path::Run run;
+  run.from = from;
+  run.to = to;
+  run.count = std::max(1, static_cast<int>(std::ceil((run.to - run.from) / Path::kCellLength)));
+  run.first = path.num_cells();
+  run.scale = run.count / (run.to - run.from);
+  path.runs.push_back(run);
+  Path::Piece bounds;
+  bounds.end = run.to;
+  for (int i = 0; i < run.count; ++i) {
+    const double s0 = run.CellStart(i);
+    const double s1 = i + 1 == run.count ? run.to : run.CellStart(i + 1);
+    Eigen::Matrix<double, 1, 6> start;
+    path.fits.push_back(FitCell(track, raise, cheb, s0, s1, start));
+    const bool fits = FitHolds(path, path.num_cells() - 1, track, raise, s0, s1);
+    Path::Fit& f = path.fits.back();
+    Path::Node node;
+    node.s0 = s0;
+    node.s1 = s1;
+    node.piece = static_cast<int>(path.pieces.size());
+    node.a = start.head<3>().transpose();
+    node.y = start.tail<3>().transpose();
+    BoundCell(track, raise, fits, s0, s1, f, node);
+    path.nodes.push_back(node);
+    path.la = std::max(path.la, f.la);
+    path.ly = std::max(path.ly, f.ly);
+    bounds.la = std::max(bounds.la, f.la);
+    bounds.ly = std::max(bounds.ly, f.ly);
+    bounds.ma = std::max(bounds.ma, f.ma);
+    bounds.my = std::max(bounds.my, f.my);
+  }
+  path.pieces.push_back(bounds);
+}
+
+// Merges pieces across knots where nothing changes (the derivatives of A and Y agree on both
+// sides, e.g. between two straights): only kinks need to stop the walk's second-order skips.
+void MergeSmoothPieces(CentrePath& path) {
+  using Path = CentrePath;
   std::vector<Path::Piece> merged;
   std::vector<int> merged_index;
-  for (std::size_t piece = 0; piece < path->pieces.size(); ++piece) {
+  for (std::size_t piece = 0; piece < path.pieces.size(); ++piece) {
     bool smooth = false;
     if (piece > 0) {
-      const int cell = path->runs[piece].first;
-      const Path::Fit& left = path->fits[cell - 1];
-      if (left.fitted && path->fits[cell].fitted) {
+      const int cell = path.runs[piece].first;
+      const Path::Fit& left = path.fits[cell - 1];
+      if (left.fitted && path.fits[cell].fitted) {
         Eigen::Vector3d da = Eigen::Vector3d::Zero(), dy = Eigen::Vector3d::Zero();
         for (int k = 1; k < Path::kTerms; ++k) {
           da += k * left.inv_half * Eigen::Map<const Eigen::Vector3d>(left.coeffs[k].data());
           dy += k * left.inv_half * Eigen::Map<const Eigen::Vector3d>(left.coeffs[k].data() + 3);
         }
-        smooth = (da - path->nodes[cell].da).norm() <= 1e-10 &&
-                 (dy - path->nodes[cell].dy).norm() <= 1e-11;
+        smooth = (da - path.nodes[cell].da).norm() <= 1e-10 &&
+                 (dy - path.nodes[cell].dy).norm() <= 1e-11;
       }
     }
-    const Path::Piece& p = path->pieces[piece];
+    const Path::Piece& p = path.pieces[piece];
     if (smooth) {
       Path::Piece& m = merged.back();
       m.end = p.end;
@@ -465,8 +500,22 @@ std::shared_ptr<const CentrePath> BuildCentrePath(const Track& track, double rai
     }
     merged_index.push_back(static_cast<int>(merged.size()) - 1);
   }
-  path->pieces = merged;
-  for (Path::Node& node : path->nodes) node.piece = merged_index[node.piece];
+  path.pieces = merged;
+  for (Path::Node& node : path.nodes) node.piece = merged_index[node.piece];
+}
+
+std::shared_ptr<const CentrePath> BuildCentrePath(const Track& track, double raise) {
+  using Path = CentrePath;
+  auto path = std::make_shared<Path>();
+  path->length = track.length();
+  path->closed = track.closed();
+  path->raise = raise;
+  static const ChebyshevLobatto cheb;
+  const std::vector<double> knots = TrackKnots(track);
+  for (std::size_t piece = 0; piece + 1 < knots.size(); ++piece) {
+    AddRun(track, raise, cheb, knots[piece], knots[piece + 1], *path);
+  }
+  MergeSmoothPieces(*path);
 
   const CentreAxes end = ExactCentreAxes(track, track.length(), raise);
   Path::Node last;
@@ -909,16 +958,11 @@ void RandomFramesLoadOptions::Check() const {
   }
 }
 
-std::unique_ptr<RandomFrames> RandomFrames::FromYaml(YamlFile& file,
-                                                     const RandomFramesLoadOptions& options) {
-  options.Check();
-  std::unique_ptr<RandomFrames> out(new RandomFrames());
-  out->options_ = options;
-  RandomFramesConfig& c = out->config_;
-  const YamlMap root = file.Root();
+namespace {
 
-  // Scenes: the files must exist; they are loaded after the configuration is complete.
-  const std::vector<YamlMap> scene_maps = root.MapList("scenes");
+// The `scenes` list: the files must exist; they are loaded after the configuration is complete.
+std::vector<YamlMap> ParseSceneEntries(const YamlMap& root, RandomFramesConfig& c) {
+  std::vector<YamlMap> scene_maps = root.MapList("scenes");
   root.Check(!scene_maps.empty(), "scenes", "needs at least one scene ({file: path, weight: w})");
   for (const YamlMap& entry : scene_maps) {
     RandomFramesConfig::SceneEntry scene;
@@ -931,8 +975,13 @@ std::unique_ptr<RandomFrames> RandomFrames::FromYaml(YamlFile& file,
     entry.Check(scene.weight > 0.0, "weight", "must be positive");
     c.scenes.push_back(scene);
   }
-  out->camera_ = ParseCameraRig(root, "camera");
+  return scene_maps;
+}
 
+// The distributions and the run's keys into `c`; the `ego.d_m` range, when given, for messages
+// about it. `in`: the camera, for the image margin.
+std::optional<RangeField> ParseDistributions(const YamlMap& root, const CameraIntrinsics& in,
+                                             RandomFramesConfig& c) {
   // Distributions.
   {
     RangeField cars = ParseRange(root, "cars", {double(c.cars_min), double(c.cars_max)});
@@ -998,9 +1047,24 @@ std::unique_ptr<RandomFrames> RandomFrames::FromYaml(YamlFile& file,
   root.Check(c.max_attempts >= 1 && c.max_attempts <= kMaxAttempts, "max_attempts",
              "must be in 1.." + std::to_string(kMaxAttempts));
   c.image_margin_px = root.Get<double>("image_margin_px", c.image_margin_px);
-  const CameraIntrinsics& in = out->camera_.intrinsics;
   root.Check(c.image_margin_px > -0.5 * std::min(in.width, in.height), "image_margin_px",
              "must be more than minus half the smaller image side");
+  return ego_d;
+}
+
+}  // namespace
+
+std::unique_ptr<RandomFrames> RandomFrames::FromYaml(YamlFile& file,
+                                                     const RandomFramesLoadOptions& options) {
+  options.Check();
+  std::unique_ptr<RandomFrames> out(new RandomFrames());
+  out->options_ = options;
+  RandomFramesConfig& c = out->config_;
+  const YamlMap root = file.Root();
+  const std::vector<YamlMap> scene_maps = ParseSceneEntries(root, c);
+  out->camera_ = ParseCameraRig(root, "camera");
+  const CameraIntrinsics& in = out->camera_.intrinsics;
+  const std::optional<RangeField> ego_d = ParseDistributions(root, in, c);
   file.Finish();
 
   // Scenes and what the sampler needs of each.
@@ -1131,7 +1195,7 @@ RandomFrame RandomFrames::Sample(std::int64_t frame, std::uint64_t seed) const {
         if (const std::optional<CarOnTrack> pose =
                 PlaceCar(context, ego.s, car.range_m, car.heading, car.lateral_m)) {
           car.plan_index = static_cast<int>(planned.size());
-          planned.push_back({*pose, liveries[i]});
+          planned.push_back({*pose, liveries[i], CarOnTrackRate{}});
           placed[context.num_placed++] = WorldFromCarOnTrack(track, pose->s, pose->d, pose->yaw);
           break;
         }

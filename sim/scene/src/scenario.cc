@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <numbers>
 #include <set>
 #include <sstream>
@@ -19,6 +20,7 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 std::string Num(double v) {
   std::ostringstream out;
@@ -144,15 +146,39 @@ nlohmann::ordered_json MotionJson(const Motion& motion) {
 
 nlohmann::ordered_json LimitsJson(const Limits& limits) {
   nlohmann::ordered_json out = nlohmann::ordered_json::object();
-  if (limits.min_recall) out["min_recall"] = *limits.min_recall;
-  if (limits.max_ate_m) out["max_ate_m"] = *limits.max_ate_m;
-  if (limits.max_aoe) out["max_aoe"] = *limits.max_aoe;
-  if (limits.min_found_2d) out["min_found_2d"] = *limits.min_found_2d;
-  if (limits.max_keypoint_error_px) out["max_keypoint_error_px"] = *limits.max_keypoint_error_px;
+  for (const LimitField& f : LimitFields()) {
+    if (limits.*f.member) out[f.json_key] = *(limits.*f.member);
+  }
   return out;
 }
 
 }  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Expectations.
+
+const std::vector<LimitField>& LimitFields() {
+  static const std::vector<LimitField> fields = {
+      {&Limits::min_recall, "min_recall", "min_recall", 0.0, true, 1.0, true, 1.0,
+       "must be within [0, 1]"},
+      {&Limits::max_ate_m, "max_ate_m", "max_ate_m", 0.0, false, kInf, false, 1.0,
+       "must be positive"},
+      {&Limits::max_aoe, "max_aoe_deg", "max_aoe", 0.0, false, 180.0, true, kDeg,
+       "must be within (0, 180]"},
+      {&Limits::min_found_2d, "min_found_2d", "min_found_2d", 0.0, true, 1.0, true, 1.0,
+       "must be within [0, 1]"},
+      {&Limits::max_keypoint_error_px, "max_keypoint_error_px", "max_keypoint_error_px", 0.0, false,
+       kInf, false, 1.0, "must be positive"},
+  };
+  return fields;
+}
+
+bool Limits::empty() const {
+  for (const LimitField& f : LimitFields()) {
+    if (this->*f.member) return false;
+  }
+  return true;
+}
 
 // ---------------------------------------------------------------------------------------------
 // Motion.
@@ -471,30 +497,13 @@ class ScenarioParser {
 
   static Limits ParseLimits(const YamlMap& map) {
     Limits limits;
-    limits.min_recall = map.GetOptional<double>("min_recall");
-    if (limits.min_recall) {
-      map.Check(*limits.min_recall >= 0.0 && *limits.min_recall <= 1.0, "min_recall",
-                "must be within [0, 1], got " + Num(*limits.min_recall));
-    }
-    limits.max_ate_m = map.GetOptional<double>("max_ate_m");
-    if (limits.max_ate_m) {
-      map.Check(*limits.max_ate_m > 0.0, "max_ate_m",
-                "must be positive, got " + Num(*limits.max_ate_m));
-    }
-    if (const std::optional<double> aoe_deg = map.GetOptional<double>("max_aoe_deg")) {
-      map.Check(*aoe_deg > 0.0 && *aoe_deg <= 180.0, "max_aoe_deg",
-                "must be within (0, 180], got " + Num(*aoe_deg));
-      limits.max_aoe = *aoe_deg * kDeg;
-    }
-    limits.min_found_2d = map.GetOptional<double>("min_found_2d");
-    if (limits.min_found_2d) {
-      map.Check(*limits.min_found_2d >= 0.0 && *limits.min_found_2d <= 1.0, "min_found_2d",
-                "must be within [0, 1], got " + Num(*limits.min_found_2d));
-    }
-    limits.max_keypoint_error_px = map.GetOptional<double>("max_keypoint_error_px");
-    if (limits.max_keypoint_error_px) {
-      map.Check(*limits.max_keypoint_error_px > 0.0, "max_keypoint_error_px",
-                "must be positive, got " + Num(*limits.max_keypoint_error_px));
+    for (const LimitField& f : LimitFields()) {
+      const std::optional<double> value = map.GetOptional<double>(f.yaml_key);
+      if (!value) continue;
+      const bool above = f.lo_inclusive ? *value >= f.lo : *value > f.lo;
+      const bool below = f.hi_inclusive ? *value <= f.hi : *value < f.hi;
+      map.Check(above && below, f.yaml_key, std::string(f.bounds) + ", got " + Num(*value));
+      limits.*f.member = *value * f.scale;
     }
     return limits;
   }

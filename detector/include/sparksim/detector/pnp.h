@@ -73,7 +73,6 @@ struct PnpOptions {
 };
 
 enum class PoseStatus { kOk, kTooFewPoints, kSolverFailed, kBehindCamera, kBelowRoad };
-std::string_view PoseStatusName(PoseStatus status);
 
 struct PoseEstimate {
   PoseStatus status = PoseStatus::kSolverFailed;

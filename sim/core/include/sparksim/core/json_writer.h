@@ -25,8 +25,7 @@ namespace sparksim {
 bool IsValidUtf8(std::string_view s);
 
 // Writes `v` at `p` as nlohmann would (see above) and returns the end; `p` needs 40 characters
-// of room. The texts of recent values are kept per thread (256 of them, by their bits) and
-// copied when a value comes again.
+// of room.
 char* FormatJsonDouble(char* p, double v);
 
 class JsonWriter {
@@ -102,12 +101,6 @@ class JsonWriter {
     *p_++ = '"';
     Put(s);
     *p_++ = '"';
-  }
-  // Text already in this writer's layout, written as the next element(s) of the current array:
-  // e.g. one-line values joined by commas, rendered by other writers in parallel.
-  void Raw(std::string_view text) {
-    BeginValue(text.size());
-    Put(text);
   }
   // Any valid UTF-8 string: escapes '"', '\' and the control characters, like nlohmann.
   void String(std::string_view s) {

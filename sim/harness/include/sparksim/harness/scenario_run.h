@@ -27,6 +27,7 @@
 #include "sparksim/detector/evaluation.h"
 #include "sparksim/detector/keypoint_accuracy.h"
 #include "sparksim/harness/detector_pipeline.h"
+#include "sparksim/harness/metrics.h"
 #include "sparksim/render/renderer.h"
 #include "sparksim/scene/scenario.h"
 
@@ -46,18 +47,6 @@ struct ScenarioRunOptions {
   int threads = 0;
 
   void Check() const;  // OptionError naming the field
-};
-
-struct ExpectationCheck {
-  std::string what;  // "recall", "ATE", "AOE", "found 2D", "keypoint error"
-  std::string bin;   // "overall" or "20-40 m"
-  double limit = 0.0;
-  double value = 0.0;
-  bool checked = false;  // false: no ground truth in the bin
-  bool passed = true;
-  std::string unit;  // "", "m", "deg", "px"
-  // A lower limit (recall, found 2D) rather than an upper one.
-  bool at_least() const { return what == "recall" || what == "found 2D"; }
 };
 
 struct ScenarioReport {
@@ -83,9 +72,6 @@ std::string ScenarioReportMarkdown(const ScenarioReport& report);
 // The readable pass/fail table printed by `sparksim run`.
 std::string ScenarioReportTable(const ScenarioReport& report);
 
-// Every EvalMetrics field as JSON (report.json, `sparksim eval`'s metrics.json); angles in
-// radians except median_yaw_error_deg.
-nlohmann::ordered_json EvalMetricsJson(const EvalMetrics& metrics);
 // One bin: its metrics plus dimension, lo and hi (null for an open end).
 nlohmann::ordered_json EvalBinJson(const EvalBin& bin);
 

@@ -119,6 +119,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "sparksim/asset/asset.h"
 #include "sparksim/core/yaml_reader.h"
 #include "sparksim/geometry/camera.h"
 #include "sparksim/io/camera_io.h"
@@ -136,6 +137,10 @@ struct RandomFramesLoadOptions {
   double car_width = 1.900;   // m, footprint and road band
   double car_height = 0.96;   // m, 3D box height: the box centre is at half of it
 
+  // The options for a car asset of dimensions `car`.
+  static RandomFramesLoadOptions ForCar(const CarDimensions& car) {
+    return {car.length, car.width, car.height};
+  }
   // Throws std::invalid_argument unless all three are positive and finite.
   void Check() const;
 };

@@ -99,6 +99,7 @@
 
 #include <Eigen/Core>
 
+#include "sparksim/asset/asset.h"
 #include "sparksim/io/camera_io.h"
 #include "sparksim/scene/frame_plan.h"
 #include "sparksim/scene/track.h"
@@ -142,10 +143,23 @@ struct Limits {
   std::optional<double> min_found_2d;           // 0..1
   std::optional<double> max_keypoint_error_px;  // px
 
-  bool empty() const {
-    return !min_recall && !max_ate_m && !max_aoe && !min_found_2d && !max_keypoint_error_px;
-  }
+  bool empty() const;
 };
+
+// The fields of Limits, in the order of the checks, with how the expect: block writes them:
+// the parser, ConfigJson and the checks (sparksim/harness/metrics.h) go through this table.
+struct LimitField {
+  std::optional<double> Limits::*member;
+  const char* yaml_key;  // in the expect: block: "max_aoe_deg"
+  const char* json_key;  // in ConfigJson (the stored unit): "max_aoe"
+  double lo;             // bounds of the value as written
+  bool lo_inclusive;
+  double hi;
+  bool hi_inclusive;
+  double scale;        // the value as written to the stored unit (deg to rad)
+  const char* bounds;  // the message when out of bounds: "must be within [0, 1]"
+};
+const std::vector<LimitField>& LimitFields();
 
 struct RangeLimits {
   double min_m = 0.0;  // bin is [min_m, max_m)
@@ -172,6 +186,10 @@ struct ScenarioLoadOptions {
   double car_width = 1.900;   // m
   double min_gap_m = 0.0;     // m, required clearance between two footprints (>= 0)
 
+  // The options for a car asset of dimensions `car` (no gap).
+  static ScenarioLoadOptions ForCar(const CarDimensions& car) {
+    return {car.length, car.width, 0.0};
+  }
   // Throws std::invalid_argument unless length and width are positive and the gap >= 0.
   void Check() const;
 };
