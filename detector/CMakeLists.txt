@@ -8,7 +8,7 @@ target_link_libraries(sparksim_kitti PUBLIC Eigen3::Eigen)
 # sparksim_detector: the SPARK detector (keypoint sources, visibility filter, PnP) and the
 # evaluator. It links OpenCV, Eigen, the plain geometry of sparksim_geometry and the KITTI text
 # formats only, so it can be lifted into a car's stack: no Embree, assimp, OpenImageIO,
-# yaml-cpp or TBB (tests/CMakeLists.txt checks it).
+# yaml-cpp or TBB (sparksim_check_layering in the top CMakeLists.txt checks it).
 add_library(sparksim_detector
   src/detection3d.cc
   src/evaluation.cc
