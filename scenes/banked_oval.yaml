@@ -1,7 +1,7 @@
 # A banked oval: two 400 m straights and two 180 deg turns of 200 m radius banked at 10 deg,
 # driven anticlockwise (left turns, so the outside is the right side). A concrete wall with a
 # debris fence runs around the outside; inside, a flat kerb, an asphalt apron and grass.
-# The loop closes exactly: 400 + pi 200 + 400 + pi 200 m. Keys: sim/include/sparksim/track.h
+# The loop closes exactly: 400 + pi 200 + 400 + pi 200 m. Keys: sim/scene/include/sparksim/scene/track.h
 # and docs/scenes.md.
 name: banked_oval
 closed: true

@@ -1,6 +1,6 @@
 # Tight S-curves: left, right, left, right, radius 35 to 40 m, over a gentle crest. A 2.4 m
 # concrete wall stands close to the inside of every corner, so a car further round the
-# corner is hidden; the outsides have gravel and TecPro. Keys: sim/include/sparksim/track.h
+# corner is hidden; the outsides have gravel and TecPro. Keys: sim/scene/include/sparksim/scene/track.h
 # and docs/scenes.md.
 name: esses
 closed: false

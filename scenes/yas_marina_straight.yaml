@@ -1,7 +1,7 @@
 # A 1.1 km straight ending in a 180 deg hairpin, then a short straight back, after the long
 # back straight of Yas Marina (Abu Dhabi). Concrete walls with debris fences line the
 # straight; the braking zone and the outside of the hairpin have TecPro in front of the
-# wall and a gravel trap. Keys: sim/include/sparksim/track.h and docs/scenes.md.
+# wall and a gravel trap. Keys: sim/scene/include/sparksim/scene/track.h and docs/scenes.md.
 name: yas_marina_straight
 closed: false
 start: {x: 0, y: 0, z: 0, heading_deg: 0}

@@ -120,6 +120,12 @@ add_test(NAME dataset_shard_merge_resume
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/dataset_shard_resume.sh ${SPARKSIM_EXE}
           ${SPARKSIM_SOURCE_DIR} ${CLI_OUT}/dataset_shard_resume)
 set_tests_properties(dataset_shard_merge_resume PROPERTIES TIMEOUT 300)
+# The write-safety model: --force on foreign directories, detect into its input, damaged
+# frames found by resume and merge, signals, kill -9, a full disk, concurrent writers.
+add_test(NAME dataset_write_safety
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/write_safety.sh ${SPARKSIM_EXE}
+          ${SPARKSIM_SOURCE_DIR} ${CLI_OUT}/write_safety)
+set_tests_properties(dataset_write_safety PROPERTIES TIMEOUT 600)
 # Scenario regression: every shipped scenario passes `sparksim run` (labels only, with the
 # detector its expect: block names), one fully rendered; each injected detector fault fails it.
 foreach(scenario ${SHIPPED_SCENARIOS})

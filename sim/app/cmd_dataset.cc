@@ -112,8 +112,12 @@ void RunDatasetCommand(const DatasetArgs& a) {
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  for (const std::string& d : stats.damage) std::cerr << "damaged, made again: " << d << "\n";
   std::cerr << "dataset " << a.out << ": " << stats.frames_written << " frames written";
-  if (stats.frames_skipped > 0) std::cerr << ", " << stats.frames_skipped << " already complete";
+  if (stats.frames_damaged > 0) std::cerr << " (" << stats.frames_damaged << " of them damaged)";
+  if (stats.frames_skipped > 0) {
+    std::cerr << ", " << stats.frames_skipped << " already complete and verified";
+  }
   std::cerr << " (" << stats.cars_labelled << " cars in view) in " << seconds << " s";
   if (o.shard.count > 1) {
     std::cerr << "; shard " << o.shard.index << "/" << o.shard.count

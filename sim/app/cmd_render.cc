@@ -10,6 +10,7 @@
 #include "option_flags.h"
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
+#include "sparksim/core/interrupt.h"
 #include "sparksim/dataset/layout.h"
 #include "sparksim/io/camera_io.h"
 #include "sparksim/io/image_io.h"
@@ -62,6 +63,7 @@ void RunRender(const RenderArgs& a) {
       std::max<std::int64_t>(selection.source().num_frames(), selection.frames().back() + 1);
   Frame frame;
   for (const std::int64_t k : selection.frames()) {
+    ThrowIfInterrupted();
     const FrameSelection::Frame f = selection.Place(k);
     pipeline.Shoot(*f.stage, f.plan, f.placed, a.frame.seed, 0, frame);
     const RenderResult& r = frame.image;

@@ -3,7 +3,9 @@
 # the JSON writer (with its shortest-digits doubles) and the in-memory image.
 add_library(sparksim_core
   src/error.cc
+  src/file_lock.cc
   src/file_util.cc
+  src/interrupt.cc
   src/json_writer.cc
   src/parallel.cc
   src/shortest_double.cc

@@ -5,22 +5,10 @@
 #  2. a run killed with SIGKILL mid-way and resumed is byte-identical to an uninterrupted run,
 #     and the killed run left no torn file under a final name;
 #  3. a non-empty output directory is refused without --resume or --force.
-set -u -o pipefail
-sparksim=$1
-src=$2
-work=$3
-rm -rf "$work" && mkdir -p "$work"
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/lib.sh" "$@"
 
 common=(--random "$src/scenarios/random_default.yaml" --asset "$src/assets/eav24/eav24.glb"
         --format yolo,kitti,coco --resolution-scale 0.2)
-
-# Every file but data.yaml (it records the absolute dataset path) must be identical; data.yaml
-# must be identical once the path line is dropped.
-same_tree() {
-  diff -r -x data.yaml "$1" "$2" >/dev/null || { diff -rq -x data.yaml "$1" "$2" | head; return 1; }
-  diff <(grep -v '^path:' "$1/data.yaml") <(grep -v '^path:' "$2/data.yaml") >/dev/null
-}
 
 # 1. Shards.
 "$sparksim" dataset "${common[@]}" --seed 11 --frames 10 --overlay --out "$work/full" || fail "unsharded run"
@@ -54,7 +42,7 @@ done_frames=$(ls "$work/killed/gt" | grep -c '^[0-9]*\.json$')
 # byte-identical to the uninterrupted run's.
 while IFS= read -r f; do
   cmp -s "$f" "$work/straight/${f#"$work/killed/"}" || fail "torn or different file $f"
-done < <(find "$work/killed" -type f ! -name '.tmp.*')
+done < <(find "$work/killed" -type f ! -name '.tmp.*' ! -path '*/.sparksim/*')
 "$sparksim" dataset "${common[@]}" --seed 11 --frames 48 --out "$work/killed" >/dev/null 2>&1 \
   && fail "a non-empty output directory was accepted without --resume or --force"
 "$sparksim" dataset "${common[@]}" --seed 11 --frames 48 --out "$work/killed" --resume 2>&1 | tee "$work/resume.log" \

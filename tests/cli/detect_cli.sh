@@ -7,12 +7,7 @@
 #  3. bad input exits 2 naming the culprit: an unknown preset, an oracle YAML with an unknown
 #     key (file:line:key), a missing model, the ONNX detector on frames without images;
 #  4. the ONNX detector runs on rendered frames (the test fixture model).
-set -u -o pipefail
-sparksim=$1
-src=$2
-work=$3
-rm -rf "$work" && mkdir -p "$work"
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/lib.sh" "$@"
 asset=(--asset "$src/assets/eav24/eav24.glb")
 
 "$sparksim" dataset --random "$src/scenarios/random_default.yaml" "${asset[@]}" --frames 40 \

@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "sparksim/core/error.h"
 #include "sparksim/core/json_writer.h"
 
 namespace sparksim {
@@ -183,6 +184,34 @@ TEST(JsonWriterTest, RepeatedDoublesGiveTheSameText) {
     std::shuffle(order.begin(), order.end(), rng);
     for (const std::size_t i : order) ASSERT_EQ(format(values[i]), reference[i]) << pass;
   }
+}
+
+}  // namespace
+}  // namespace sparksim
+
+namespace sparksim {
+namespace {
+
+TEST(OutputErrorTest, AnUnwritablePathIsAnOutputErrorNamingTheFile) {
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      fs::temp_directory_path() / ("sparksim_output_error." + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  WriteTextAtomically((dir / "a_file").string(), "x");
+  // A file where a directory must be.
+  const std::string below_file = (dir / "a_file" / "sub" / "out.txt").string();
+  try {
+    WriteTextAtomically(below_file, "y");
+    ADD_FAILURE() << "expected OutputError";
+  } catch (const OutputError& e) {
+    EXPECT_EQ(e.path(), below_file);
+    EXPECT_NE(std::string(e.what()).find("cannot write " + below_file), std::string::npos);
+  }
+  std::vector<std::string> left;
+  for (const auto& e : fs::directory_iterator(dir)) left.push_back(e.path().filename().string());
+  EXPECT_EQ(left, std::vector<std::string>{"a_file"});  // no temporary left behind
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -48,3 +48,30 @@ TEST(YamlReaderTest, WrongTypeAndMissingKeyAreErrors) {
 
 }  // namespace
 }  // namespace sparksim
+
+namespace sparksim {
+namespace {
+
+TEST(YamlReaderTest, DuplicateKeysAreAnErrorNamingBothLines) {
+  try {
+    YamlFile::FromString("a: 1\nb:\n  c: 2\n  d: 3\n  c: 4\n", "dup.yaml");
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "dup.yaml");
+    EXPECT_EQ(e.line(), 5);
+    EXPECT_EQ(e.key(), "b.c");
+    EXPECT_NE(std::string(e.what()).find("first at line 3"), std::string::npos) << e.what();
+  }
+  // Inside lists of mappings too, with the list index in the path.
+  try {
+    YamlFile::FromString("cars:\n  - {s: 1, s: 2}\n", "dup.yaml");
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.key(), "cars[0].s");
+  }
+  // The same key in two mappings is fine.
+  EXPECT_NO_THROW(YamlFile::FromString("a: {x: 1}\nb: {x: 2}\n", "ok.yaml"));
+}
+
+}  // namespace
+}  // namespace sparksim

@@ -24,6 +24,7 @@ namespace fs = std::filesystem;
 class ToyFormat : public DatasetFormat {
  public:
   using DatasetFormat::DatasetFormat;
+  std::vector<std::string> Entries() const override { return {"toy"}; }
   void WriteFrame(const DatasetFrame& f, std::vector<std::string>&) const override {
     int in_view = 0;
     for (const CarLabel& c : f.camera->labels.cars) in_view += c.in_view;

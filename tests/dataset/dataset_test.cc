@@ -18,6 +18,7 @@
 #include "sparksim/asset/asset.h"
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
+#include "sparksim/geometry/option_error.h"
 #include "sparksim/io/frame_dir.h"
 #include "sparksim/io/image_io.h"
 #include "sparksim/io/kitti_format.h"
@@ -62,7 +63,9 @@ DatasetOptions SmallOptions(const std::string& out, std::int64_t frames) {
 std::map<std::string, std::string> Tree(const std::string& dir) {
   std::map<std::string, std::string> files;
   for (const auto& e : fs::recursive_directory_iterator(dir)) {
-    if (e.is_regular_file()) files[fs::relative(e.path(), dir).string()] = ReadFile(e.path());
+    const std::string path = fs::relative(e.path(), dir).string();
+    if (path.rfind(".sparksim", 0) == 0) continue;  // the run's state, not the dataset
+    if (e.is_regular_file()) files[path] = ReadFile(e.path());
   }
   return files;
 }
@@ -295,8 +298,10 @@ TEST(Dataset, PackedLabelsEqualThePerFrameFiles) {
     MergeDataset(sharded);
     ADD_FAILURE() << "expected InputError";
   } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), sharded + "/gt/000010.jsonl");
-    EXPECT_NE(std::string(e.what()).find("frames 10..14"), std::string::npos) << e.what();
+    EXPECT_EQ(e.file(), sharded);
+    EXPECT_NE(std::string(e.what()).find("the pack at frame 10: gt/000010.jsonl: missing"),
+              std::string::npos)
+        << e.what();
   }
   o.shard = {};
   o.existing = ExistingOutput::kResume;
@@ -307,7 +312,7 @@ TEST(Dataset, PackedLabelsEqualThePerFrameFiles) {
   tree.erase("data.yaml");
   EXPECT_TRUE(tree == expected);
 
-  // A torn line names the pack and the line.
+  // A changed pack is found by its record: named with its size against the recorded one.
   std::string text = ReadFile(sharded + "/gt/000005.jsonl");
   text.insert(text.find('\n') + 10, "#");
   WriteTextAtomically(sharded + "/gt/000005.jsonl", text);
@@ -315,8 +320,12 @@ TEST(Dataset, PackedLabelsEqualThePerFrameFiles) {
     MergeDataset(sharded);
     ADD_FAILURE() << "expected InputError";
   } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), sharded + "/gt/000005.jsonl");
-    EXPECT_EQ(e.line(), 2);
+    EXPECT_EQ(e.file(), sharded);
+    EXPECT_NE(std::string(e.what()).find(
+                  "the pack at frame 5: gt/000005.jsonl: " + std::to_string(text.size()) +
+                  " bytes, recorded " + std::to_string(text.size() - 1)),
+              std::string::npos)
+        << e.what();
   }
 }
 
@@ -336,6 +345,50 @@ TEST(Dataset, PackedFramesAreFoundAndRead) {
     EXPECT_EQ(ReadFrameLabels(frames[k]).frame, k);
   }
   EXPECT_EQ(ReadFrameLabels(frames[2]).frame, 2);  // out of order: the pack read again
+}
+
+// `detect` does not trust a pack that lost or gained a line, or was cut off.
+TEST(Dataset, DamagedPacksAreErrorsForTheReader) {
+  const std::string packed = ScratchDir("pack_damaged");
+  DatasetOptions o = SmallOptions(packed, 8);
+  o.labels_only = true;
+  o.formats = ParseDatasetFormats("yolo");
+  o.pack = 4;
+  RunDataset(Source(), kConfig, kAsset, o);
+  const std::string pack = packed + "/gt/000004.jsonl";
+  const std::string text = ReadFile(pack);
+  // A line missing: frame 5's place holds frame 6.
+  const std::size_t second = text.find('\n') + 1, third = text.find('\n', second) + 1;
+  WriteTextAtomically(pack, text.substr(0, second) + text.substr(third));
+  std::vector<FrameFiles> frames = FindFrames(packed);
+  try {
+    for (const FrameFiles& f : frames) ReadFrameLabels(f);
+    ADD_FAILURE() << "a pack with a line missing was read";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), pack);
+    EXPECT_EQ(e.line(), 2);
+    EXPECT_EQ(e.key(), "frame");
+  }
+  // Cut off in its last line.
+  WriteTextAtomically(pack, text.substr(0, text.size() - 20));
+  try {
+    FindFrames(packed);
+    ADD_FAILURE() << "a torn pack was listed";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), pack);
+    EXPECT_EQ(e.line(), 4);
+  }
+}
+
+TEST(Dataset, FrameCountsAreBounded) {
+  DatasetOptions o = SmallOptions(ScratchDir("bounded"), 1);
+  o.num_frames = 1'000'000'000'000;
+  try {
+    o.Check();
+    ADD_FAILURE() << "a trillion frames were accepted";
+  } catch (const OptionError& e) {
+    EXPECT_EQ(e.key(), "num_frames");
+  }
 }
 
 // The random source, except that the frames in `failing` name no scene (an input error).
@@ -438,11 +491,21 @@ TEST(Dataset, RefusesNonEmptyOrForeignDirectories) {
   const DatasetRunStats resumed = RunDataset(Source(), kConfig, kAsset, o);
   EXPECT_EQ(resumed.frames_written, 0);
   EXPECT_EQ(resumed.frames_skipped, 2);
-  // --force: starts again.
+  // --force with a file sparksim did not write: refused, naming it, and nothing deleted.
   o.existing = ExistingOutput::kForce;
   std::ofstream(out + "/stray.txt") << "x";
+  try {
+    RunDataset(Source(), kConfig, kAsset, o);
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.key(), "--out");
+    EXPECT_NE(std::string(e.what()).find("stray.txt"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(fs::exists(out + "/stray.txt"));
+  EXPECT_TRUE(fs::exists(out + "/gt/000001.json"));
+  // --force on the dataset alone: starts again.
+  fs::remove(out + "/stray.txt");
   EXPECT_EQ(RunDataset(Source(), kConfig, kAsset, o).frames_written, 2);
-  EXPECT_FALSE(fs::exists(out + "/stray.txt"));
   // A directory holding something else: refused without --force.
   const std::string other = ScratchDir("other");
   fs::create_directories(other);
@@ -450,6 +513,10 @@ TEST(Dataset, RefusesNonEmptyOrForeignDirectories) {
   o.out = other;
   o.existing = ExistingOutput::kResume;
   EXPECT_THROW(RunDataset(Source(), kConfig, kAsset, o), InputError);
+  // ... and with --force: a directory without dataset.json is never cleared.
+  o.existing = ExistingOutput::kForce;
+  EXPECT_THROW(RunDataset(Source(), kConfig, kAsset, o), InputError);
+  EXPECT_TRUE(fs::exists(other + "/notes.txt"));
 }
 
 TEST(Dataset, ShardAndFormatParsing) {

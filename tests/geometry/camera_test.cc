@@ -356,3 +356,33 @@ TEST(CameraYamlTest, BadFilesNameFileLineAndKey) {
 
 }  // namespace
 }  // namespace sparksim
+
+namespace sparksim {
+namespace {
+
+// A camera whose image would not fit in memory, or whose field of view images no car, is
+// refused before anything is allocated.
+TEST(CameraBoundsTest, HugeImagesAndDegenerateFieldsOfViewAreRefused) {
+  CameraIntrinsics c;
+  c.width = 1920;
+  c.height = 1080;
+  c.fx = c.fy = 1371.0;
+  c.cx = 959.5;
+  c.cy = 539.5;
+  EXPECT_NO_THROW(c.Check());
+  CameraIntrinsics huge = c;
+  huge.width = 100000;
+  EXPECT_THROW(huge.Check(), std::invalid_argument);
+  huge.width = 16000;
+  huge.height = 16000;  // 256 M pixels, each side within bounds
+  EXPECT_THROW(huge.Check(), std::invalid_argument);
+  CameraIntrinsics wide = c;
+  wide.fx = 1.0;  // a field of view of 179.9 deg
+  EXPECT_THROW(wide.Check(), std::invalid_argument);
+  CameraIntrinsics narrow = c;
+  narrow.fx = narrow.fy = 1e9;
+  EXPECT_THROW(narrow.Check(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace sparksim

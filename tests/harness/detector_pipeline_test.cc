@@ -246,14 +246,15 @@ TEST(DetectorPipeline, BadDetectorInputNamesFileLineAndKey) {
   EXPECT_EQ(ParseKeypointSubset("top_camera,wheel_rear_left", "--subset").size(), 2u);
   ExpectInputError([] { ParseKeypointSubset("top_camera,hood", "--subset"); }, "", 0, "--subset",
                    "hood");
-  // A missing model is a clear error, not a crash.
+  // A missing model is bad input naming the file (exit code 2), not an internal error.
   DetectorPipelineOptions o = Options("exact");
   o.detector = ParseDetectorSpec("onnx:/nonexistent/model.onnx");
   try {
     DetectorPipeline p(o);
     ADD_FAILURE() << "expected an error";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent/model.onnx"), std::string::npos);
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "/nonexistent/model.onnx");
+    EXPECT_EQ(e.key(), "detector");
   }
 }
 

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
@@ -98,6 +99,34 @@ TEST(ImageIoTest, JpegQualityChangesTheFile) {
   low.jpeg_quality = 0;
   EXPECT_THROW(WriteImage((dir / "bad.jpg").string(), rgb, low), std::invalid_argument);
   EXPECT_THROW(ReadImageU8("/nonexistent/image.png"), InputError);
+}
+
+}  // namespace
+}  // namespace sparksim
+
+namespace sparksim {
+namespace {
+
+// A truncated JPEG decodes to grey below the cut with only a warning from libjpeg: it is an
+// error naming the file, not a frame.
+TEST(ImageIoTest, ATruncatedImageIsAnError) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("sparksim_truncated." + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  Image<std::uint8_t> rgb(64, 48, 3);
+  for (std::size_t i = 0; i < rgb.data.size(); ++i) rgb.data[i] = static_cast<std::uint8_t>(i * 7);
+  const std::string path = (dir / "rgb.jpg").string();
+  WriteImage(path, rgb);
+  EXPECT_NO_THROW(ReadImageU8(path));
+  const std::string bytes = ReadFile(path);
+  WriteTextAtomically(path, std::string_view(bytes).substr(0, bytes.size() / 2));
+  try {
+    ReadImageU8(path);
+    ADD_FAILURE() << "a half JPEG was read without an error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), path);
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -800,3 +800,28 @@ TEST(TrackGeometryTest, OptionsAreChecked) {
 
 }  // namespace
 }  // namespace sparksim
+
+namespace sparksim {
+namespace {
+
+// Sizes that set how many pieces a scene is made of have lower bounds, checked at parse time
+// (before any triangle is made), naming the key.
+TEST(SceneParseTest, PieceCountsAreBoundedBeforeAnythingIsBuilt) {
+  ExpectInputError(
+      [] {
+        LoadSceneFromString(std::string(kMinimal) +
+                                "left:\n  kerb: {width: 1, height: 0.05, stripe_length: 0.001}\n",
+                            "d.yaml");
+      },
+      "d.yaml", 5, "left.kerb.stripe_length");
+  ExpectInputError(
+      [] {
+        LoadSceneFromString(
+            std::string(kMinimal) + "props:\n  - {type: light_poles, side: left, spacing: 0.01}\n",
+            "e.yaml");
+      },
+      "e.yaml", 5, "props[0].spacing");
+}
+
+}  // namespace
+}  // namespace sparksim

@@ -5,6 +5,7 @@
 #include <cctype>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 #include <tiny_gltf.h>
@@ -108,16 +109,12 @@ tinygltf::Material PbrMaterial(const std::string& name, const Eigen::Vector3f& b
 }
 
 void WriteGltfModel(const tinygltf::Model& model, const std::string& path, bool binary) {
-  WriteFileAtomically(path, [&](const std::string& tmp_path) {
-    std::ofstream out(tmp_path, std::ios::binary);
-    if (!out) throw std::runtime_error("cannot open " + tmp_path + " for writing");
-    tinygltf::TinyGLTF writer;
-    if (!writer.WriteGltfSceneToStream(&model, out, /*prettyPrint=*/!binary, binary)) {
-      throw std::runtime_error("cannot serialise glTF for " + path);
-    }
-    out.close();
-    if (!out) throw std::runtime_error("cannot write " + tmp_path);
-  });
+  std::ostringstream out(std::ios::binary);
+  tinygltf::TinyGLTF writer;
+  if (!writer.WriteGltfSceneToStream(&model, out, /*prettyPrint=*/!binary, binary)) {
+    throw std::runtime_error("cannot serialise glTF for " + path);
+  }
+  WriteTextAtomically(path, out.view());
 }
 
 }  // namespace sparksim::internal

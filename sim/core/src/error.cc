@@ -26,6 +26,9 @@ InputError::InputError(std::string file, int line, std::string key, const std::s
       line_(line),
       key_(std::move(key)) {}
 
+OutputError::OutputError(std::string path, const std::string& reason)
+    : std::runtime_error("cannot write " + path + ": " + reason), path_(std::move(path)) {}
+
 void CheckInput(bool condition, const std::string& file, int line, const std::string& key,
                 const std::string& message) {
   if (!condition) throw InputError(file, line, key, message);

@@ -16,24 +16,6 @@
 
 namespace sparksim {
 
-void WriteFileAtomically(const std::string& path,
-                         const std::function<void(const std::string& tmp_path)>& write) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  if (target.has_parent_path()) fs::create_directories(target.parent_path());
-  // The temporary keeps the extension, so writers that choose a format by extension work.
-  const fs::path tmp = target.parent_path() /
-                       (".tmp." + std::to_string(::getpid()) + "." + target.filename().string());
-  try {
-    write(tmp.string());
-    fs::rename(tmp, target);
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw;
-  }
-}
-
 AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
   namespace fs = std::filesystem;
   const fs::path target(path_);
@@ -42,12 +24,18 @@ AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
              .string();
   fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0 && errno == ENOENT && target.has_parent_path()) {
-    fs::create_directories(target.parent_path());
+    std::error_code ec;
+    fs::create_directories(target.parent_path(), ec);
+    if (ec) {
+      tmp_.clear();
+      throw OutputError(path_, ec.message());
+    }
     fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   }
   if (fd_ < 0) {
     const int err = errno;
-    throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(err));
+    tmp_.clear();
+    throw OutputError(path_, std::strerror(err));
   }
 }
 
@@ -79,7 +67,7 @@ void AtomicFile::Append(std::span<const std::string_view> pieces) {
       if (written < 0 && errno == EINTR) continue;
       if (written < 0) {
         const int err = errno;
-        throw std::runtime_error("cannot write " + tmp_ + ": " + std::strerror(err));
+        throw OutputError(path_, std::strerror(err));
       }
       std::size_t left = static_cast<std::size_t>(written);
       while (n > 0 && left >= first->iov_len) {
@@ -87,7 +75,7 @@ void AtomicFile::Append(std::span<const std::string_view> pieces) {
         ++first;
         --n;
       }
-      if (n > 0 && written == 0) throw std::runtime_error("cannot write " + tmp_ + ": no progress");
+      if (n > 0 && written == 0) throw OutputError(path_, "no progress");
       if (n > 0) {
         first->iov_base = static_cast<char*>(first->iov_base) + left;
         first->iov_len -= left;
@@ -102,7 +90,7 @@ void AtomicFile::Commit() {
   fd_ = -1;
   if (closed != 0 || ::rename(tmp_.c_str(), path_.c_str()) != 0) {
     const int err = errno;
-    throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(err));
+    throw OutputError(path_, std::strerror(err));
   }
   tmp_.clear();
 }

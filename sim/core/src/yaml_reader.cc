@@ -3,6 +3,8 @@
 #include <cmath>
 #include <numbers>
 #include <set>
+#include <string>
+#include <unordered_map>
 
 namespace sparksim {
 namespace internal {
@@ -59,6 +61,35 @@ bool IsFinite(const T& v) {
 
 YamlFile::YamlFile(std::shared_ptr<internal::YamlContext> context) : context_(std::move(context)) {}
 
+namespace {
+
+// Duplicate keys in any mapping of the document: yaml-cpp keeps both and a lookup takes one,
+// so a repeated key would silently override the other.
+void CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
+                          const std::string& path) {
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      CheckNoDuplicateKeys(node[i], file, path + "[" + std::to_string(i) + "]");
+    }
+    return;
+  }
+  if (!node.IsMap()) return;
+  std::unordered_map<std::string, int> seen;  // key -> line
+  for (const auto& kv : node) {
+    const std::string key = kv.first.Scalar();
+    const int line = kv.first.Mark().line + 1;
+    const auto [it, inserted] = seen.emplace(key, line);
+    if (!inserted) {
+      throw InputError(
+          file, line, JoinPath(path, key),
+          "appears twice in one mapping (first at line " + std::to_string(it->second) + ")");
+    }
+    CheckNoDuplicateKeys(kv.second, file, JoinPath(path, key));
+  }
+}
+
+}  // namespace
+
 YamlFile YamlFile::Load(const std::string& path) {
   auto context = std::make_shared<internal::YamlContext>();
   context->file = path;
@@ -70,6 +101,7 @@ YamlFile YamlFile::Load(const std::string& path) {
   } catch (const YAML::Exception& e) {
     throw InputError(path, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
   }
+  CheckNoDuplicateKeys(root, path, "");
   context->Add(root, "");
   return YamlFile(context);
 }
@@ -83,6 +115,7 @@ YamlFile YamlFile::FromString(const std::string& text, const std::string& name) 
   } catch (const YAML::Exception& e) {
     throw InputError(name, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
   }
+  CheckNoDuplicateKeys(root, name, "");
   context->Add(root, "");
   return YamlFile(context);
 }

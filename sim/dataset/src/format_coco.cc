@@ -40,6 +40,7 @@ class CocoMerge : public DatasetFormat::Merge {
 
 class CocoFormat : public DatasetFormat {
  public:
+  std::vector<std::string> Entries() const override { return {"annotations"}; }
   using DatasetFormat::DatasetFormat;
   void WriteFrame(const DatasetFrame&, std::vector<std::string>&) const override {}
   std::any MergeData(std::int64_t frame, const FrameLabels& labels) const override {

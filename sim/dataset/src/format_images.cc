@@ -19,6 +19,7 @@ std::string InSplit(const char* dir, const std::string& split, const std::string
 
 class CameraImages : public DatasetFormat {
  public:
+  std::vector<std::string> Entries() const override { return {"images"}; }
   using DatasetFormat::DatasetFormat;
   bool ReadsCameraImages() const override { return true; }
   void WriteFrame(const DatasetFrame& f, std::vector<std::string>&) const override {
@@ -33,6 +34,7 @@ class CameraImages : public DatasetFormat {
 
 class Overlays : public DatasetFormat {
  public:
+  std::vector<std::string> Entries() const override { return {"overlays"}; }
   using DatasetFormat::DatasetFormat;
   bool ReadsCameraImages() const override { return true; }
   void WriteFrame(const DatasetFrame& f, std::vector<std::string>&) const override {

@@ -25,6 +25,7 @@ class KittiMerge : public DatasetFormat::Merge {
 
 class KittiFormat : public DatasetFormat {
  public:
+  std::vector<std::string> Entries() const override { return {"kitti"}; }
   using DatasetFormat::DatasetFormat;
   std::vector<CameraIntrinsics> Cameras(const CameraIntrinsics& rig) const override {
     return {KittiCamera(rig, settings().kitti)};

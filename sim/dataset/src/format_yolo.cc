@@ -49,6 +49,7 @@ class YoloMerge : public DatasetFormat::Merge {
 
 class YoloFormat : public DatasetFormat {
  public:
+  std::vector<std::string> Entries() const override { return {"labels", "data.yaml"}; }
   using DatasetFormat::DatasetFormat;
   void WriteFrame(const DatasetFrame& f, std::vector<std::string>&) const override {
     WriteTextAtomically(settings().Path(LabelsFile(f.split, f.name)),

@@ -1,13 +1,17 @@
 #include "merge.h"
 
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <filesystem>
+#include <map>
 #include <opencv2/core/version.hpp>
 
+#include "journal.h"
 #include "sparksim/core/error.h"
+#include "sparksim/core/file_lock.h"
 #include "sparksim/dataset/dataset.h"
 #include "sparksim/dataset/layout.h"
 #include "sparksim/geometry/option_error.h"
@@ -290,8 +294,56 @@ void ReadFrames(const MergeWriter& merge, const std::vector<char>& have, Unit& u
 
 }  // namespace internal
 
+namespace {
+
+// Every unit of completion (a pack, or a frame) of the dataset recorded in a journal and
+// verified (sizes and checksums); InputError naming the first few that are not.
+void VerifyDataset(const std::string& out, const DatasetSettings& s) {
+  const std::map<std::int64_t, internal::JournalEntry> journal = internal::ReadJournals(out);
+  const std::int64_t num_units = (s.num_frames + s.pack - 1) / s.pack;
+  std::vector<std::string> problems(static_cast<std::size_t>(num_units));
+  tbb::parallel_for(std::int64_t{0}, num_units, [&](std::int64_t p) {
+    const std::int64_t first = p * s.pack;
+    const std::int64_t size = std::min<std::int64_t>(s.pack, s.num_frames - first);
+    const auto it = journal.find(first);
+    std::string& problem = problems[static_cast<std::size_t>(p)];
+    if (it == journal.end() || it->second.count != size) {
+      problem = "not complete";
+    } else {
+      problem = internal::VerifyEntry(out, it->second);
+    }
+    if (!problem.empty()) {
+      problem =
+          (s.pack > 1 ? "the pack at frame " : "frame ") + std::to_string(first) + ": " + problem;
+    }
+  });
+  std::int64_t bad = 0;
+  std::string listed;
+  for (const std::string& problem : problems) {
+    if (problem.empty()) continue;
+    if (++bad <= 5) listed += "\n  " + problem;
+  }
+  CheckInput(bad == 0, out, 0, "",
+             std::to_string(bad) + " of " + std::to_string(num_units) +
+                 (s.pack > 1 ? " packs" : " frames") + " are missing or damaged:" + listed +
+                 "\nrun the shards that own them again with --resume, then merge");
+}
+
+}  // namespace
+
 std::int64_t MergeDataset(const std::string& out) {
+  namespace fs = std::filesystem;
   internal::MergeWriter merge(out);
+  const std::string lock_path = (fs::path(internal::RunStateDir(out)) / "lock").string();
+  FileLock lock;
+  CheckInput(fs::is_directory(internal::RunStateDir(out)) &&
+                 lock.TryLock(lock_path, FileLock::Mode::kExclusive),
+             out, 0, "",
+             fs::is_directory(internal::RunStateDir(out))
+                 ? "is being written by a sparksim run (it holds " + lock_path +
+                       "): merge after the last shard ends"
+                 : "holds no run records (.sparksim/): not a dataset made by this version");
+  VerifyDataset(out, merge.settings());
   internal::ForEachUnit(
       merge.settings().num_frames, merge.unit_frames(),
       [&](internal::Unit& u) { internal::ReadFrames(merge, {}, u); },

@@ -57,10 +57,24 @@ Interval RadialPolynomial(Interval r2, double a, double b, double c) {
 void CameraIntrinsics::Check() const {
   auto fail = [](const std::string& what) { throw std::invalid_argument("camera: " + what); };
   if (width <= 0 || height <= 0) fail("width and height must be positive");
+  if (width > kMaxImageSide || height > kMaxImageSide ||
+      static_cast<double>(width) * height > kMaxImagePixels) {
+    fail("an image of " + std::to_string(width) + " x " + std::to_string(height) +
+         " pixels is beyond the limits (at most " + std::to_string(kMaxImageSide) +
+         " pixels a side and " + std::to_string(kMaxImagePixels / 1000000) +
+         " M pixels: a frame's buffers take about 60 bytes a pixel)");
+  }
   if (!(fx > 0.0) || !(fy > 0.0) || !std::isfinite(fx) || !std::isfinite(fy)) {
     fail("fx and fy must be positive and finite");
   }
   if (!std::isfinite(cx) || !std::isfinite(cy)) fail("cx and cy must be finite");
+  // A field of view of almost nothing, or of almost half the sphere, images no car.
+  const double hfov = 2.0 * std::atan(0.5 * width / fx), vfov = 2.0 * std::atan(0.5 * height / fy);
+  if (std::min(hfov, vfov) < kMinFovRad || std::max(hfov, vfov) > kMaxFovRad) {
+    fail("fx and fy give a field of view of " + std::to_string(hfov * 180.0 / std::numbers::pi) +
+         " x " + std::to_string(vfov * 180.0 / std::numbers::pi) +
+         " deg; it must lie within 0.5-170 deg");
+  }
   if (!(dist.empty() || dist.size() == 4 || dist.size() == 5 || dist.size() == 8)) {
     fail("distortion needs 0, 4, 5 or 8 coefficients (k1 k2 p1 p2 [k3 [k4 k5 k6]]), got " +
          std::to_string(dist.size()));

@@ -35,6 +35,15 @@ DetectorSpec ParseDetectorSpec(const std::string& text, const std::string& key) 
   return spec;
 }
 
+std::unique_ptr<OnnxYoloPose> LoadNetwork(const std::string& model_path,
+                                          const YoloPoseOptions& options) {
+  try {
+    return std::make_unique<OnnxYoloPose>(model_path, options);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(model_path, 0, "detector", e.what());
+  }
+}
+
 std::string NetworkSidecarPath(const std::string& model_path) {
   return std::filesystem::path(model_path).replace_extension(".yaml").string();
 }

@@ -13,6 +13,7 @@
 
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
+#include "sparksim/core/interrupt.h"
 #include "sparksim/core/parallel.h"
 #include "sparksim/dataset/dataset.h"
 #include "sparksim/detector/eval_input.h"
@@ -68,7 +69,7 @@ DetectorPipeline::DetectorPipeline(const DetectorPipelineOptions& options) : opt
   if (options_.detector.kind == DetectorSpec::Kind::kOracle) {
     oracle_.emplace(options_.oracle);
   } else {
-    network_ = std::make_unique<OnnxYoloPose>(options_.detector.argument, options_.network);
+    network_ = LoadNetwork(options_.detector.argument, options_.network);
   }
 }
 
@@ -136,13 +137,45 @@ std::vector<EvalFrame> EvalFramesOf(const DetectRunResult& run) {
   return frames;
 }
 
+namespace {
+
+// The output directory of a detect run: its summary.json names the detector and the PnP.
+bool IsDetectOutput(const fs::path& out) {
+  try {
+    const nlohmann::json summary = nlohmann::json::parse(ReadFile((out / "summary.json").string()));
+    return summary.is_object() && summary.contains("detector") && summary.contains("pnp");
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+// An output directory is never an input directory, nor one that holds it.
+void CheckOutsideInput(const std::string& out, const std::string& input) {
+  const auto normal = [](const std::string& p) {
+    std::error_code ec;
+    fs::path n = fs::weakly_canonical(fs::absolute(p), ec).lexically_normal();
+    return n.has_filename() ? n : n.parent_path();  // "dir/" is dir
+  };
+  const fs::path o = normal(out), i = normal(input);
+  const auto [end, rest] = std::mismatch(o.begin(), o.end(), i.begin(), i.end());
+  CheckInput(end != o.end(), out, 0, "--out",
+             o == i ? "is the input directory: choose another one"
+                    : "holds the input directory " + input + ": choose another one");
+}
+
+}  // namespace
+
 DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const DetectRunOptions& run) {
   CheckInput(!run.out.empty(), "", 0, "--out", "required");
   std::vector<FrameFiles> frames = FindFrames(run.frames_dir);
   const fs::path out(run.out);
+  CheckOutsideInput(run.out, run.frames_dir);
   if (fs::exists(out / "detections") && !fs::is_empty(out / "detections")) {
     CheckInput(run.force, run.out, 0, "--out",
                "holds detections of an earlier run; give --force to replace them");
+    CheckInput(IsDetectOutput(out), run.out, 0, "--out",
+               "holds a detections/ folder but no summary.json of a detect run: --force replaces "
+               "only a detect run's output (it would delete detections/ and kitti/ there)");
     fs::remove_all(out / "detections");
     fs::remove_all(out / "kitti");
     fs::remove(out / "summary.json");
@@ -178,6 +211,7 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
   // runs OpenCV loops on TBB, and a cancelled loop returns without an error, which would write
   // a frame's detections from a cut-short pass); the first error in frame order is raised.
   const auto detect_frame = [&](std::size_t i) {
+    ThrowIfInterrupted();
     std::unique_ptr<DetectorPipeline>& pipeline = pipelines.local();
     if (!pipeline) pipeline = first ? std::move(first) : MakePipeline(options);
     FrameFiles& f = frames[i];

@@ -16,6 +16,7 @@
 #include "sparksim/asset/asset.h"
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
+#include "sparksim/core/interrupt.h"
 #include "sparksim/core/yaml_reader.h"
 #include "sparksim/dataset/layout.h"
 #include "sparksim/detector/keypoint_accuracy.h"
@@ -223,7 +224,7 @@ class SweepRun {
     }
     if (!c.network.empty()) {
       // Fail on a bad model before any cell runs.
-      networks_.local() = std::make_unique<OnnxYoloPose>(c.network, c.network_options);
+      networks_.local() = LoadNetwork(c.network, c.network_options);
     }
   }
 
@@ -232,6 +233,7 @@ class SweepRun {
   // Geometry cell g: its frame made (rendered once per repeat for a network) and every variant
   // run on it, into cells[0 .. variants).
   void RunCell(std::size_t g, const Geometry& geo, SweepCell* cells) {
+    ThrowIfInterrupted();
     Stage& stage = stages_.Local(0);
     const FramePlan plan = SweepCellPlan(c_, car_.dims, g, geo.range, geo.heading, geo.lateral);
     const PlacedFrame placed = pipeline_.Place(stage, plan);
@@ -287,7 +289,7 @@ class SweepRun {
   // The network's detections of the car: those whose box it finds as KeypointAccuracy counts.
   std::vector<KeypointDetection> Detect(const Frame& frame, const CarLabel& truth) {
     std::unique_ptr<OnnxYoloPose>& net = networks_.local();
-    if (!net) net = std::make_unique<OnnxYoloPose>(c_.network, c_.network_options);
+    if (!net) net = LoadNetwork(c_.network, c_.network_options);
     const Image<std::uint8_t>& rgb = frame.image.rgb;
     const cv::Mat image(rgb.height, rgb.width, CV_8UC3, const_cast<std::uint8_t*>(rgb.data.data()));
     std::vector<KeypointDetection> found;

@@ -49,6 +49,9 @@ std::vector<FrameFiles> FindFrames(const std::string& dir) {
         const std::string text = ReadFile(e.path().string());
         const std::int64_t first = std::stoll(stem);
         const std::size_t lines = PackLines(text).size();
+        CheckInput(text.empty() || text.back() == '\n', e.path().string(),
+                   static_cast<int>(lines) + 1, "",
+                   "the pack's last line is cut off (a torn or truncated file)");
         for (std::size_t line = 0; line < lines; ++line) {
           std::string name = std::to_string(first + static_cast<std::int64_t>(line));
           if (name.size() < stem.size()) name.insert(0, stem.size() - name.size(), '0');
@@ -103,11 +106,22 @@ FrameLabels ReadFrameLabels(const FrameFiles& frame) {
                frame.labels_line, "", "the pack has fewer lines");
     text = pack.lines[static_cast<std::size_t>(frame.labels_line - 1)];
   }
+  FrameLabels labels;
   try {
-    return FrameLabelsFromJson(text);
+    labels = FrameLabelsFromJson(text);
   } catch (const std::invalid_argument& e) {
     throw InputError(frame.labels_path, frame.labels_line, "", e.what());
   }
+  // A dataset's frame is named by its number: a pack with a line missing or one too many, or
+  // a file renamed, does not hold the frame its place says.
+  const bool numbered = !frame.name.empty() && frame.name.size() < 19 &&
+                        std::all_of(frame.name.begin(), frame.name.end(), ::isdigit);
+  if (numbered && labels.frame != std::stoll(frame.name)) {
+    throw InputError(frame.labels_path, frame.labels_line, "frame",
+                     "is " + std::to_string(labels.frame) + " where frame " + frame.name +
+                         " belongs (a line missing or added in a pack, or a renamed file)");
+  }
+  return labels;
 }
 
 }  // namespace sparksim

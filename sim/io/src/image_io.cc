@@ -1,5 +1,6 @@
 #include "sparksim/io/image_io.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <stdexcept>
@@ -25,24 +26,32 @@ void WriteTyped(const std::string& path, const Image<T>& image, const ImageWrite
       image.data.size() != static_cast<std::size_t>(image.width) * image.height * image.channels) {
     throw std::invalid_argument("WriteImage: image size does not match its data");
   }
-  WriteFileAtomically(path, [&](const std::string& tmp) {
-    auto out = OIIO::ImageOutput::create(tmp);
-    if (!out) throw std::runtime_error("cannot write " + path + ": " + OIIO::geterror());
-    OIIO::ImageSpec spec(image.width, image.height, image.channels, TypeOf<T>());
-    spec.attribute("Software", "sparksim");
-    if (!options.description.empty()) spec.attribute("ImageDescription", options.description);
-    spec.attribute("CompressionQuality", options.jpeg_quality);
-    if (std::string_view(out->format_name()) == "openexr") {
-      spec.attribute("Compression", "zip");
-      // OpenEXR files get the wall-clock time (capDate) unless one is given: a fixed one, the
-      // EXIF "unknown", keeps the same frame the same bytes.
-      spec.attribute("DateTime", "0000:00:00 00:00:00");
-    }
-    if (!out->open(tmp, spec) || !out->write_image(TypeOf<T>(), image.data.data()) ||
-        !out->close()) {
-      throw std::runtime_error("cannot write " + path + ": " + out->geterror());
-    }
-  });
+  // Encoded in memory, then written with checked writes: an encoder never sees the disk, so a
+  // full disk is an OutputError naming the file, not an encoder's exit() from a worker thread.
+  std::vector<unsigned char> bytes;
+  OIIO::Filesystem::IOVecOutput proxy(bytes);
+  auto out = OIIO::ImageOutput::create(path, &proxy);  // the format from the extension
+  if (!out) throw OutputError(path, OIIO::geterror());
+  if (!out->supports("ioproxy")) {
+    throw std::logic_error("WriteImage: the " + std::string(out->format_name()) +
+                           " writer cannot encode into memory");
+  }
+  OIIO::ImageSpec spec(image.width, image.height, image.channels, TypeOf<T>());
+  spec.attribute("Software", "sparksim");
+  if (!options.description.empty()) spec.attribute("ImageDescription", options.description);
+  spec.attribute("CompressionQuality", options.jpeg_quality);
+  if (std::string_view(out->format_name()) == "openexr") {
+    spec.attribute("Compression", "zip");
+    // OpenEXR files get the wall-clock time (capDate) unless one is given: a fixed one, the
+    // EXIF "unknown", keeps the same frame the same bytes.
+    spec.attribute("DateTime", "0000:00:00 00:00:00");
+  }
+  if (!out->open(path, spec) || !out->write_image(TypeOf<T>(), image.data.data()) ||
+      !out->close()) {
+    throw OutputError(path, "cannot encode: " + out->geterror());
+  }
+  WriteTextAtomically(path,
+                      std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 template <typename T>
@@ -51,7 +60,9 @@ Image<T> ReadTyped(const std::string& path) {
   if (!in) throw InputError(path, 0, "", "cannot read image: " + OIIO::geterror());
   const OIIO::ImageSpec& spec = in->spec();
   Image<T> image(spec.width, spec.height, spec.nchannels);
-  if (!in->read_image(0, 0, 0, spec.nchannels, TypeOf<T>(), image.data.data())) {
+  // A decoder that only warns (libjpeg on a truncated file fills the rest with grey) still
+  // leaves its message: a half-decoded image is an error, not a frame.
+  if (!in->read_image(0, 0, 0, spec.nchannels, TypeOf<T>(), image.data.data()) || in->has_error()) {
     throw InputError(path, 0, "", "cannot read image: " + in->geterror());
   }
   in->close();

@@ -404,6 +404,15 @@ double ReadPositive(const YamlMap& map, const std::string& key, double default_v
   return v;
 }
 
+// A spacing or a length that sets how many pieces a scene is made of: at least `min` (the
+// bound keeps a scene's triangles, and its memory, to what a track needs).
+double ReadAtLeast(const YamlMap& map, const std::string& key, double default_value, double min,
+                   const std::string& why) {
+  const double v = map.Get<double>(key, default_value);
+  map.Check(v >= min, key, "must be at least " + Num(min) + " m (" + why + "), got " + Num(v));
+  return v;
+}
+
 double ReadNonNegative(const YamlMap& map, const std::string& key, double default_value) {
   const double v = map.Get<double>(key, default_value);
   map.Check(v >= 0.0, key, "must not be negative, got " + Num(v));
@@ -423,7 +432,7 @@ Kerb ParseKerb(const YamlMap& map) {
   kerb.width = ReadNonNegative(map, "width", 1.0);
   kerb.height = ReadNonNegative(map, "height", 0.05);
   map.Check(kerb.height <= 0.3, "height", "kerb height must be at most 0.3 m");
-  kerb.stripe_length = ReadPositive(map, "stripe_length", 1.0);
+  kerb.stripe_length = ReadAtLeast(map, "stripe_length", 1.0, 0.1, "kerb stripes are 1-5 m long");
   const std::vector<Eigen::Vector3f> colors = ReadColorList(map, "colors", {"red", "white"});
   map.Check(colors.size() == 2, "colors", "expected two colours, [a, b]");
   kerb.color_a = colors[0];
@@ -488,12 +497,12 @@ Barrier ParseBarrier(const YamlMap& map) {
     b.height = ReadPositive(map, "height", 0.35 + 0.35 * b.rails);
     map.Check(b.height >= 0.35 * b.rails + 0.1, "height",
               "too low for " + std::to_string(b.rails) + " rails (0.35 m each, 0.1 m clear)");
-    b.post_spacing = ReadPositive(map, "post_spacing", 2.0);
+    b.post_spacing = ReadAtLeast(map, "post_spacing", 2.0, 0.5, "barrier posts stand 2-4 m apart");
     b.color = ReadColor(map, "color", "steel");
   } else if (type == "fence") {
     b.type = BarrierType::kFence;
     b.height = ReadPositive(map, "height", 3.0);
-    b.post_spacing = ReadPositive(map, "post_spacing", 3.0);
+    b.post_spacing = ReadAtLeast(map, "post_spacing", 3.0, 0.5, "fence posts stand 2-4 m apart");
     b.color = ReadColor(map, "color", "dark_grey");
   } else {
     map.Fail("type",
@@ -586,7 +595,8 @@ void ParseProps(const YamlMap& root, const Track& track, Props& props) {
       p.from_s = ReadTrackS(map, "from_s", 0.0, track);
       p.to_s = ReadTrackS(map, "to_s", track.length(), track);
       map.Check(p.from_s <= p.to_s, "to_s", "must not be below from_s");
-      p.spacing = ReadPositive(map, "spacing", p.spacing);
+      p.spacing =
+          ReadAtLeast(map, "spacing", p.spacing, 5.0, "floodlight poles stand 20-60 m apart");
       p.distance = ReadNonNegative(map, "distance", p.distance);
       p.height = ReadPositive(map, "height", p.height);
       props.light_poles.push_back(p);

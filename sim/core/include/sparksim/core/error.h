@@ -1,5 +1,7 @@
 // Errors that reach the user. InputError is bad input (exit code 2): it carries the file,
 // the line (1-based, 0 when unknown) and the key, so the message can point at the culprit.
+// OutputError is an output that cannot be written (a full disk, a read-only file system, a
+// path that is not a directory): also exit code 2, naming the path.
 #pragma once
 
 #include <stdexcept>
@@ -21,6 +23,16 @@ class InputError : public std::runtime_error {
   std::string file_;
   int line_ = 0;
   std::string key_;
+};
+
+class OutputError : public std::runtime_error {
+ public:
+  // "cannot write PATH: REASON".
+  OutputError(std::string path, const std::string& reason);
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
 };
 
 // Throws InputError when `condition` is false. For validating user input, not for

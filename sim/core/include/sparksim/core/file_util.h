@@ -3,17 +3,11 @@
 // file behind.
 #pragma once
 
-#include <functional>
 #include <span>
 #include <string>
 #include <string_view>
 
 namespace sparksim {
-
-// Calls `write(tmp_path)` to produce the file at a temporary path beside `path`, then renames
-// it to `path`. On any exception the temporary file is removed and the exception rethrown.
-void WriteFileAtomically(const std::string& path,
-                         const std::function<void(const std::string& tmp_path)>& write);
 
 // Writes `contents` to `path` atomically; the second form the concatenation of `pieces`
 // (large files assembled from parts, without copying them into one string).
@@ -22,8 +16,8 @@ void WriteTextAtomically(const std::string& path, std::string_view contents);
 
 // A file written atomically in pieces (large files, streamed as they are made): Append writes
 // to the temporary file, Commit renames it into place. Destroyed uncommitted (an exception, a
-// failed write), it removes the temporary file. Errors throw std::runtime_error naming the
-// file. Plain POSIX calls: the hot path of dataset generation.
+// failed write), it removes the temporary file. Errors throw OutputError naming the file. Plain
+// POSIX calls: the hot path of dataset generation.
 class AtomicFile {
  public:
   // Opens the temporary file beside `path`, creating the parent directory when it is missing.

@@ -85,9 +85,15 @@ struct DatasetOptions {
   DatasetSettings Settings() const;
 };
 
+// The most frames one dataset holds: a run keeps a byte per unit of completion, and 100 M is
+// a hundred times the largest datasets the paper's networks are trained on.
+inline constexpr std::int64_t kMaxDatasetFrames = 100'000'000;
+
 struct DatasetRunStats {
   std::int64_t frames_written = 0;  // by this run
-  std::int64_t frames_skipped = 0;  // already complete (resume)
+  std::int64_t frames_skipped = 0;  // already complete (resume), verified
+  std::int64_t frames_damaged = 0;  // recorded complete, found damaged, made again (resume)
+  std::vector<std::string> damage;  // the first few of them: "frame 17: gt/000017.json: ..."
   std::int64_t cars_labelled = 0;   // cars in view in the frames written
   bool finalized = false;           // manifest and split files written
 };

@@ -103,6 +103,10 @@ class DatasetFormat {
   // Directories of per-frame labels files it keeps beside gt/ (KITTI's kitti/gt), laid out
   // and packed like gt/ and written just before it (gt/ marks a frame complete).
   virtual std::vector<std::string> LabelsDirs() const { return {}; }
+  // The names it writes at the top of the dataset directory ("kitti", "data.yaml"): what
+  // `--force` may delete there. A format that writes elsewhere and does not name it makes
+  // `--force` refuse the directory.
+  virtual std::vector<std::string> Entries() const { return {}; }
 
   // Writes the frame's files, and its texts for LabelsDirs() into `labels_texts` (one per
   // directory, in order). Called in parallel on frames in any order.

@@ -23,6 +23,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <vector>
@@ -32,6 +33,13 @@
 #include <Eigen/LU>
 
 namespace sparksim {
+
+// Bounds of a camera that Check() enforces: a side, the pixels of an image, and the field of
+// view in either direction.
+inline constexpr int kMaxImageSide = 16384;
+inline constexpr std::int64_t kMaxImagePixels = 40'000'000;
+inline constexpr double kMinFovRad = 0.5 * 3.14159265358979323846 / 180.0;
+inline constexpr double kMaxFovRad = 170.0 * 3.14159265358979323846 / 180.0;
 
 struct CameraIntrinsics {
   int width = 1920;    // px

@@ -17,6 +17,7 @@
 // the defaults of an exact oracle. Unknown keys are errors naming file, line and key.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -50,6 +51,11 @@ std::string ResolveOraclePreset(const std::string& preset_or_path,
                                 const std::string& referring_file);
 // Parses oracle YAML text; `name` stands for the file in messages.
 OracleOptions ParseOracleYaml(const std::string& text, const std::string& name);
+
+// The network of `model_path`, loaded; InputError naming the model file when it is missing or
+// OpenCV cannot run it (exit code 2, not an internal error).
+std::unique_ptr<OnnxYoloPose> LoadNetwork(const std::string& model_path,
+                                          const YoloPoseOptions& options);
 
 // What the command line says about a network; unset fields come from the sidecar.
 struct NetworkOverrides {
