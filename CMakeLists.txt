@@ -16,6 +16,22 @@ endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -ffp-contract=off -fno-math-errno
                     -fno-trapping-math)
 
+# SPARKSIM_SANITIZE=address,undefined builds everything instrumented (`./run sanitize`): every
+# memory error and every undefined behaviour stops the program with a report.
+set(SPARKSIM_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+if(SPARKSIM_SANITIZE)
+  add_compile_options(-fsanitize=${SPARKSIM_SANITIZE} -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${SPARKSIM_SANITIZE})
+endif()
+
+# SPARKSIM_FUZZ builds the fuzz targets of fuzz/ (clang only, `./run fuzz`).
+option(SPARKSIM_FUZZ "Build the libFuzzer targets (clang)" OFF)
+if(SPARKSIM_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # SPARKSIM_DETECTOR_ONLY builds and tests the detector alone (what a car's stack lifts): plain
 # geometry, the detector and its tests, with OpenCV, Eigen and nlohmann-json; no Embree,
 # assimp, OpenImageIO, yaml-cpp or TBB.
@@ -70,6 +86,11 @@ find_package(benchmark REQUIRED)
 add_subdirectory(assets)
 add_subdirectory(sim)
 sparksim_check_layering()
+
+if(SPARKSIM_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
 
 include(CTest)
 if(BUILD_TESTING)

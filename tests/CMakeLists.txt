@@ -206,6 +206,22 @@ foreach(case
             --scenario ${BAD_SCENARIO}/bad_scenario_${name}.yaml --format yolo
             --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb --out ${CLI_OUT}/bad_scenario_ds)
 endforeach()
+# Values a lax parser would take: a negative seed (an unsigned parse wraps it to 2^64 - 1),
+# a frame count beyond the bound.
+foreach(case
+    "negative_seed|--seed: a seed is a whole number|--seed;-1"
+    "seed_overflow|--seed: a seed is a whole number|--seed;18446744073709551616"
+    "too_many_frames|--frames.*at most 100000000 frames|--frames;1000000000000")
+  string(REPLACE "|" ";" parts "${case}")
+  list(GET parts 0 name)
+  list(GET parts 1 pattern)
+  list(SUBLIST parts 2 -1 flags)
+  add_test(NAME cli_dataset_bounds_${name}
+    COMMAND ${EXPECT} 2 "${pattern}" ${SPARKSIM_EXE} dataset
+            --random ${SPARKSIM_SOURCE_DIR}/scenarios/random_default.yaml --labels-only
+            --format coco --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb ${flags}
+            --out ${CLI_OUT}/dataset_bounds_${name})
+endforeach()
 add_test(NAME cli_dataset_scenario_labels_only
   COMMAND sh -c "\"$@\" && test -s \"$0/manifest.json\" && test -s \"$0/labels/test/000000.txt\""
           ${CLI_OUT}/dataset_scenario ${SPARKSIM_EXE} dataset

@@ -137,7 +137,9 @@ void RegisterDatasetCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--asset", a->asset, "Car asset")->capture_default_str();
   cmd->add_option("--frames", a->frames,
                   "Number of frames (required with --random; default: the scenario's)");
-  cmd->add_option("--seed", a->seed, "Seed of every random draw")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "Seed of every random draw")
+      ->check(SeedValidator())
+      ->capture_default_str();
   cmd->add_option("--format", a->format, "Formats: any of yolo,kitti,coco")->capture_default_str();
   cmd->add_option("--out", a->out, "Output directory");
   cmd->add_option("--shard", a->shard,

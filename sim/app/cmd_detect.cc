@@ -14,6 +14,7 @@
 #include "commands.h"
 #include "detector_args.h"
 #include "eval_report.h"
+#include "option_flags.h"
 
 namespace sparksim {
 namespace {
@@ -61,7 +62,8 @@ void RegisterDetectCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--frames", a->frames, "Frames: a `render` output or a `dataset` directory")
       ->required();
   cmd->add_option("--out", a->out, "Output directory")->required();
-  cmd->add_option("--seed", a->seed, "Seed of the oracle's noise (default: each frame's seed)");
+  cmd->add_option("--seed", a->seed, "Seed of the oracle's noise (default: each frame's seed)")
+      ->check(SeedValidator());
   AddDetectorOptions(*cmd, a->detector);
   cmd->add_flag("--force", a->force, "Replace the detections of an earlier run in --out");
   cmd->add_flag("--eval", a->eval,

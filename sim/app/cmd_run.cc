@@ -94,7 +94,9 @@ void RegisterRunCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--spp", a->spp, "Rendered frames: samples per pixel")->capture_default_str();
   cmd->add_option("--edge-spp", a->edge_spp, "Rendered frames: samples per pixel at edges")
       ->capture_default_str();
-  cmd->add_option("--seed", a->seed, "Seed (oracle noise, anti-aliasing)")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "Seed (oracle noise, anti-aliasing)")
+      ->check(SeedValidator())
+      ->capture_default_str();
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
   AddDetectorOptions(*cmd, a->detector);
   cmd->get_option("--detector")

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "option_flags.h"
 #include "sparksim/core/error.h"
 #include "sparksim/scene/random_frames.h"
 #include "sparksim/scene/scenario.h"
@@ -116,6 +117,7 @@ void AddFrameOptions(CLI::App& cmd, FrameArgs& args, bool multiple_frames) {
   cmd.add_option("--scenario", args.scenario, "Scripted scenario YAML (scenarios/)");
   cmd.add_option("--random", args.random, "Random dataset configuration YAML (with --seed)");
   cmd.add_option("--seed", args.seed, "Seed of the random frames and the anti-aliasing jitter")
+      ->check(SeedValidator())
       ->capture_default_str();
   cmd.add_option("--frame", args.frame,
                  "Frame of the scenario or random configuration; with --scene, the frame's "

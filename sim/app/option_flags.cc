@@ -1,6 +1,8 @@
 #include "option_flags.h"
 
 #include <algorithm>
+#include <charconv>
+#include <cstdint>
 
 #include "sparksim/core/error.h"
 
@@ -17,6 +19,19 @@ std::string FlagOf(const std::string& key, FlagRenames renames) {
 
 void ThrowAsFlag(const OptionError& e, FlagRenames renames) {
   throw InputError("", 0, FlagOf(e.key(), renames), e.message());
+}
+
+CLI::Validator SeedValidator() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        std::uint64_t value = 0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+        if (text.empty() || ec != std::errc() || end != text.data() + text.size()) {
+          return "a seed is a whole number in 0..18446744073709551615, got '" + text + "'";
+        }
+        return "";
+      },
+      "SEED");
 }
 
 }  // namespace sparksim

@@ -2,6 +2,8 @@
 // them with the flag its user typed.
 #pragma once
 
+#include <CLI/CLI.hpp>
+
 #include <span>
 #include <string>
 #include <string_view>
@@ -16,6 +18,10 @@ namespace sparksim {
 using FlagRename = std::pair<std::string_view, std::string_view>;
 using FlagRenames = std::span<const FlagRename>;
 std::string FlagOf(const std::string& key, FlagRenames renames = {});
+
+// A seed flag's check: a whole number in 0 .. 2^64 - 1 written in decimal digits (a parser of
+// unsigned numbers would turn "-1" into 2^64 - 1 without a word).
+CLI::Validator SeedValidator();
 
 // The error as an InputError (exit code 2) naming the flag.
 [[noreturn]] void ThrowAsFlag(const OptionError& e, FlagRenames renames = {});

@@ -2,6 +2,10 @@
 #include "sparksim/core/yaml_reader.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 
 namespace sparksim {
 namespace {
@@ -71,6 +75,31 @@ TEST(YamlReaderTest, DuplicateKeysAreAnErrorNamingBothLines) {
   }
   // The same key in two mappings is fine.
   EXPECT_NO_THROW(YamlFile::FromString("a: {x: 1}\nb: {x: 2}\n", "ok.yaml"));
+}
+
+}  // namespace
+}  // namespace sparksim
+
+namespace sparksim {
+namespace {
+
+TEST(YamlReaderTest, AFileBeyondTheSizeBoundIsRefusedBeforeParsing) {
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("sparksim_big." + std::to_string(::getpid()) + ".yaml"))
+                               .string();
+  {
+    std::ofstream out(path);
+    const std::string line = "- {type: gantry, s: 10}\n";
+    for (int i = 0; i < (5 << 20) / static_cast<int>(line.size()) + 1; ++i) out << line;
+  }
+  try {
+    YamlFile::Load(path);
+    ADD_FAILURE() << "a 5 MB YAML file was parsed";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), path);
+    EXPECT_NE(std::string(e.what()).find("at most 4 MB"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
 }
 
 }  // namespace

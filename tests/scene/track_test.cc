@@ -821,6 +821,10 @@ TEST(SceneParseTest, PieceCountsAreBoundedBeforeAnythingIsBuilt) {
             "e.yaml");
       },
       "e.yaml", 5, "props[0].spacing");
+  std::string many = std::string(kMinimal) + "props:\n";
+  for (int i = 0; i < 1001; ++i) many += "  - {type: gantry, s: 10}\n";
+  ExpectInputError([&] { LoadSceneFromString(many, "f.yaml"); }, "f.yaml", 4, "props",
+                   "at most 1000 entries");
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "sparksim/core/yaml_reader.h"
 
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 #include <set>
 #include <string>
@@ -93,6 +94,16 @@ void CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
 YamlFile YamlFile::Load(const std::string& path) {
   auto context = std::make_shared<internal::YamlContext>();
   context->file = path;
+  // yaml-cpp holds a document as a tree of nodes, about a hundred times the text's size: the
+  // largest configuration sparksim ships is 10 KB.
+  constexpr std::uintmax_t kMaxYamlBytes = 4u << 20;
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxYamlBytes) {
+    throw InputError(path, 0, "",
+                     "a YAML file of " + std::to_string(size >> 20) + " MB: at most " +
+                         std::to_string(kMaxYamlBytes >> 20) + " MB");
+  }
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);

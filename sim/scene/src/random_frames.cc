@@ -964,6 +964,11 @@ namespace {
 std::vector<YamlMap> ParseSceneEntries(const YamlMap& root, RandomFramesConfig& c) {
   std::vector<YamlMap> scene_maps = root.MapList("scenes");
   root.Check(!scene_maps.empty(), "scenes", "needs at least one scene ({file: path, weight: w})");
+  // Every entry is built (its track geometry and BVH, about 10 MB) once per thread.
+  constexpr std::size_t kMaxScenes = 64;
+  root.Check(scene_maps.size() <= kMaxScenes, "scenes",
+             "at most " + std::to_string(kMaxScenes) + " scenes, got " +
+                 std::to_string(scene_maps.size()) + " (give a scene once, with a weight)");
   for (const YamlMap& entry : scene_maps) {
     RandomFramesConfig::SceneEntry scene;
     scene.file = entry.Require<std::string>("file");

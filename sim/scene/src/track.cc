@@ -564,7 +564,14 @@ double ReadTrackS(const YamlMap& map, const std::string& key, std::optional<doub
 }
 
 void ParseProps(const YamlMap& root, const Track& track, Props& props) {
-  for (const YamlMap& map : root.MapList("props")) {
+  const std::vector<YamlMap> maps = root.MapList("props");
+  // A prop entry is a row of objects along the track; thousands of entries are a generated
+  // file gone wrong, and each costs its triangles.
+  constexpr std::size_t kMaxPropEntries = 1000;
+  root.Check(maps.size() <= kMaxPropEntries, "props",
+             "at most " + std::to_string(kMaxPropEntries) + " entries, got " +
+                 std::to_string(maps.size()));
+  for (const YamlMap& map : maps) {
     const std::string type = map.Require<std::string>("type");
     if (type == "grandstand") {
       Grandstand g;

@@ -1,0 +1,2 @@
+width: 1920
+focal_px: 1371
