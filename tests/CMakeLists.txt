@@ -252,3 +252,17 @@ add_test(NAME cli_render_random_frame_equals_dataset_image
 cmp \"$4/render/rgb.jpg\" \"$4\"/ds/images/*/000002.jpg"
           sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR} ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb
           ${CLI_OUT}/render_equals_dataset)
+
+# Instrumented builds (SPARKSIM_SANITIZE, `./run sanitize`) run 3-5 times slower: every test's
+# time limit is five times its own.
+if(SPARKSIM_SANITIZE)
+  get_property(all_tests DIRECTORY PROPERTY TESTS)
+  foreach(test ${all_tests})
+    get_test_property(${test} TIMEOUT timeout)
+    if(NOT timeout)
+      set(timeout 1500)
+    endif()
+    math(EXPR timeout "${timeout} * 5")
+    set_tests_properties(${test} PROPERTIES TIMEOUT ${timeout})
+  endforeach()
+endif()
