@@ -261,11 +261,9 @@ std::vector<char> PacksToMake(const DatasetOptions& o, DatasetRunStats& stats) {
     const std::int64_t first = p * o.pack;
     if (!o.shard.Owns(first, o.pack)) return;
     const std::int64_t size = std::min<std::int64_t>(o.pack, o.num_frames - first);
-    const auto it = journal.find(first);
-    if (it != journal.end() && it->second.count == size) {
-      damage[static_cast<std::size_t>(p)] = internal::VerifyEntry(o.out, it->second);
-      if (damage[static_cast<std::size_t>(p)].empty()) return;
-    }
+    const std::optional<std::string> problem = internal::VerifyUnit(o.out, journal, first, size);
+    if (problem && problem->empty()) return;
+    if (problem) damage[static_cast<std::size_t>(p)] = *problem;
     todo[static_cast<std::size_t>(p)] = 1;
   });
   for (std::int64_t p = 0; p < num_packs; ++p) {

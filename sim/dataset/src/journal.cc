@@ -159,4 +159,12 @@ std::string VerifyEntry(const std::string& out, const JournalEntry& entry) {
   return "";
 }
 
+std::optional<std::string> VerifyUnit(const std::string& out,
+                                      const std::map<std::int64_t, JournalEntry>& journal,
+                                      std::int64_t first, std::int64_t count) {
+  const auto it = journal.find(first);
+  if (it == journal.end() || it->second.count != count) return std::nullopt;
+  return VerifyEntry(out, it->second);
+}
+
 }  // namespace sparksim::internal

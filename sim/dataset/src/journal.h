@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -57,6 +58,12 @@ std::map<std::int64_t, JournalEntry> ReadJournals(const std::string& out);
 // Empty when every file of `entry` is there with its size and checksum; otherwise what is wrong
 // with the first that is not ("images/train/000017.jpg: 81920 bytes, recorded 245760").
 std::string VerifyEntry(const std::string& out, const JournalEntry& entry);
+
+// The unit of frames [first, first + count) against the journal: nullopt when no record of it
+// is there (never completed, or its line torn), "" when its files verify, else what is wrong.
+std::optional<std::string> VerifyUnit(const std::string& out,
+                                      const std::map<std::int64_t, JournalEntry>& journal,
+                                      std::int64_t first, std::int64_t count);
 
 // The CRC-32 (zlib's) of `bytes`.
 std::uint32_t Crc32(std::string_view bytes);

@@ -305,13 +305,8 @@ void VerifyDataset(const std::string& out, const DatasetSettings& s) {
   tbb::parallel_for(std::int64_t{0}, num_units, [&](std::int64_t p) {
     const std::int64_t first = p * s.pack;
     const std::int64_t size = std::min<std::int64_t>(s.pack, s.num_frames - first);
-    const auto it = journal.find(first);
     std::string& problem = problems[static_cast<std::size_t>(p)];
-    if (it == journal.end() || it->second.count != size) {
-      problem = "not complete";
-    } else {
-      problem = internal::VerifyEntry(out, it->second);
-    }
+    problem = internal::VerifyUnit(out, journal, first, size).value_or("not complete");
     if (!problem.empty()) {
       problem =
           (s.pack > 1 ? "the pack at frame " : "frame ") + std::to_string(first) + ": " + problem;
