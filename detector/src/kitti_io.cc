@@ -1,11 +1,14 @@
 #include "sparksim/detector/kitti_io.h"
 
+#include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <map>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
 
 namespace sparksim {
 namespace {
@@ -40,6 +43,14 @@ std::vector<std::string> Split(const std::string& line) {
   std::string word;
   while (words >> word) fields.push_back(word);
   return fields;
+}
+
+bool EqualsIgnoringCase(const std::string& a, const char* b) {
+  const std::string_view v(b);
+  return a.size() == v.size() && std::equal(a.begin(), a.end(), v.begin(), [](char x, char y) {
+           return std::tolower(static_cast<unsigned char>(x)) ==
+                  std::tolower(static_cast<unsigned char>(y));
+         });
 }
 
 // A finite number, or nullopt.
@@ -123,6 +134,11 @@ KittiObject KittiObjectFromPose(const Eigen::Isometry3d& cam_from_car, double le
   return o;
 }
 
+// KITTI's label_2 column names, in order (the devkit's readme).
+constexpr std::array<const char*, 16> kKittiFields = {
+    "type", "truncated", "occluded", "alpha", "bbox_left", "bbox_top", "bbox_right", "bbox_bottom",
+    "h",    "w",         "l",        "x",     "y",         "z",        "rotation_y", "score"};
+
 std::vector<KittiObject> ParseKittiLabelText(const std::string& text) {
   std::vector<KittiObject> objects;
   std::istringstream in(text);
@@ -130,25 +146,30 @@ std::vector<KittiObject> ParseKittiLabelText(const std::string& text) {
   int line_number = 0;
   while (std::getline(in, line)) {
     ++line_number;
-    const auto fail = [&](const std::string& why) {
-      throw std::invalid_argument("KITTI label line " + std::to_string(line_number) + ": " + why);
+    const auto fail = [&](int field, const std::string& why) {
+      throw KittiParseError(line_number, field < 0 ? "" : kKittiFields[field],
+                            "KITTI label line " + std::to_string(line_number) + ": " + why);
     };
     const std::vector<std::string> f = Split(line);
     if (f.empty()) continue;
     if (f.size() != 15 && f.size() != 16) {
-      fail("expected 15 or 16 fields, got " + std::to_string(f.size()));
+      fail(-1, "expected 15 or 16 fields, got " + std::to_string(f.size()));
     }
     const auto number = [&](int i) {
       const std::optional<double> v = ParseNumber(f[i]);
-      if (!v) fail("field " + std::to_string(i + 1) + " '" + f[i] + "' is not a finite number");
+      if (!v) {
+        fail(i, std::string(kKittiFields[i]) + " (field " + std::to_string(i + 1) + ") '" + f[i] +
+                    "' is not a finite number");
+      }
       return *v;
     };
     KittiObject o;
+    o.line = line_number;
     o.type = f[0];
     o.truncated = number(1);
     const double occluded = number(2);
     if (occluded != std::floor(occluded) || std::abs(occluded) > 1e9) {
-      fail("occluded '" + f[2] + "' is not an integer");
+      fail(2, "occluded '" + f[2] + "' is not an integer");
     }
     o.occluded = static_cast<int>(occluded);
     o.alpha = number(3);
@@ -156,6 +177,14 @@ std::vector<KittiObject> ParseKittiLabelText(const std::string& text) {
     o.h = number(8);
     o.w = number(9);
     o.l = number(10);
+    if (!EqualsIgnoringCase(o.type, "DontCare")) {
+      for (const int i : {8, 9, 10}) {
+        if (number(i) < 0.0) {
+          fail(i, std::string(kKittiFields[i]) + " " + f[i] + " of a '" + o.type +
+                      "' box is negative (only DontCare lines have -1 dimensions)");
+        }
+      }
+    }
     o.location = Eigen::Vector3d(number(11), number(12), number(13));
     o.rotation_y = number(14);
     if (f.size() == 16) o.score = number(15);
@@ -197,15 +226,17 @@ KittiCalib ParseKittiCalibText(const std::string& text) {
                                                      {"Tr_imu_to_velo", 12}};
   while (std::getline(in, line)) {
     ++line_number;
+    std::string key;
     const auto fail = [&](const std::string& why) {
-      throw std::invalid_argument("KITTI calib line " + std::to_string(line_number) + ": " + why);
+      throw KittiParseError(line_number, key,
+                            "KITTI calib line " + std::to_string(line_number) + ": " + why);
     };
     if (Split(line).empty()) continue;
     const std::size_t colon = line.find(':');
     if (colon == std::string::npos) fail("expected 'key: numbers'");
     const std::vector<std::string> key_words = Split(line.substr(0, colon));
     if (key_words.size() != 1) fail("expected one key before ':'");
-    const std::string& key = key_words[0];
+    key = key_words[0];
     const auto count = kCounts.find(key);
     if (count == kCounts.end()) continue;  // other keys (e.g. of KITTI raw) are not ours
     if (values.count(key)) fail("'" + key + "' given twice");
@@ -228,7 +259,7 @@ KittiCalib ParseKittiCalibText(const std::string& text) {
       for (int c = 0; c < 4; ++c) m(r, c) = v[4 * r + c];
     return m;
   };
-  if (!values.count("P2")) throw std::invalid_argument("KITTI calib: missing 'P2'");
+  if (!values.count("P2")) throw KittiParseError(0, "P2", "KITTI calib: missing 'P2'");
   KittiCalib calib;
   for (int i = 0; i < 4; ++i) {
     const std::string key = "P" + std::to_string(i);

@@ -1,7 +1,9 @@
 // `sparksim eval --gt DIR --det DIR --out DIR`: scores KITTI-format detections from any
 // pipeline against KITTI-format ground truth (sparksim/detector/evaluation.h). Every
 // `NAME.txt` of --gt is a frame; --det/NAME.txt holds its detections (16 columns, the score
-// last; a missing file: no detections). Only `Car` lines count (other types are left out).
+// last; a missing file: no detections). A --det/NAME.txt without a ground-truth frame is an
+// error (a wrong directory or a renamed frame would otherwise score as if nothing were amiss).
+// Only `Car` lines count (other types are left out).
 // Writes OUT/metrics.json (overall and per bin) and OUT/metrics.md, and prints the overall
 // line.
 #include <algorithm>
@@ -34,9 +36,19 @@ struct EvalArgs {
 std::vector<KittiObject> ReadKitti(const fs::path& path) {
   try {
     return ParseKittiLabelText(ReadFile(path.string()));
-  } catch (const std::invalid_argument& e) {
-    throw InputError(path.string(), 0, "", e.what());
+  } catch (const KittiParseError& e) {
+    throw InputError(path.string(), e.line, e.field, e.what());
   }
+}
+
+// The names (stems) of the NAME.txt files of `dir`, sorted.
+std::vector<fs::path> TextFiles(const std::string& dir) {
+  std::vector<fs::path> files;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() == ".txt") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
 }
 
 bool IsCar(const KittiObject& o) { return o.type == "Car" || o.type == "car"; }
@@ -44,12 +56,20 @@ bool IsCar(const KittiObject& o) { return o.type == "Car" || o.type == "car"; }
 void RunEval(const EvalArgs& a) {
   CheckInput(fs::is_directory(a.gt), a.gt, 0, "--gt", "not a directory");
   CheckInput(fs::is_directory(a.det), a.det, 0, "--det", "not a directory");
-  std::vector<fs::path> files;
-  for (const fs::directory_entry& e : fs::directory_iterator(a.gt)) {
-    if (e.path().extension() == ".txt") files.push_back(e.path());
-  }
-  std::sort(files.begin(), files.end());
+  const std::vector<fs::path> files = TextFiles(a.gt);
   CheckInput(!files.empty(), a.gt, 0, "--gt", "holds no KITTI label files (NAME.txt)");
+  std::vector<std::string> orphans;
+  for (const fs::path& det : TextFiles(a.det)) {
+    if (!fs::exists(fs::path(a.gt) / det.filename())) orphans.push_back(det.filename().string());
+  }
+  if (!orphans.empty()) {
+    std::string names;
+    for (std::size_t i = 0; i < orphans.size() && i < 3; ++i) names += (i ? ", " : "") + orphans[i];
+    if (orphans.size() > 3) names += ", ...";
+    throw InputError(a.det, 0, "--det",
+                     std::to_string(orphans.size()) + " detection file(s) have no ground-truth "
+                     "frame in " + a.gt + ": " + names);
+  }
   std::vector<EvalFrame> frames;
   int detection_files = 0;
   for (const fs::path& gt : files) {
@@ -62,7 +82,7 @@ void RunEval(const EvalArgs& a) {
     if (fs::exists(det)) {
       ++detection_files;
       for (const KittiObject& o : ReadKitti(det)) {
-        CheckInput(o.score.has_value(), det.string(), 0, "score",
+        CheckInput(o.score.has_value(), det.string(), o.line, "score",
                    "detections need the 16th column (score)");
         if (IsCar(o)) f.detections.push_back(EvalDetectionFromKitti(o));
       }

@@ -1,12 +1,14 @@
 # sparksim_core: what every other library of the simulator uses. Errors that name the input
 # (InputError), files written atomically, parallel loops that run to their end, strict YAML,
-# the JSON writer (with its shortest-digits doubles) and the in-memory image.
+# the JSON writer (with its shortest-digits doubles), the in-memory image and the memory left to
+# the process.
 add_library(sparksim_core
   src/error.cc
   src/file_lock.cc
   src/file_util.cc
   src/interrupt.cc
   src/json_writer.cc
+  src/memory.cc
   src/parallel.cc
   src/shortest_double.cc
   src/yaml_reader.cc

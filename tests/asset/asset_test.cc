@@ -975,6 +975,23 @@ TEST(AssimpAssetTest, MissingSidecarNamesTheExpectedFile) {
             dir.File("elsewhere.yaml"));
 }
 
+// An ASCII STL cut off between two facets reads in assimp as a smaller, complete mesh: it is
+// refused by its missing `endsolid` line. Binary STLs carry their triangle count.
+TEST(AssimpAssetTest, TruncatedStlIsRefused) {
+  TempDir dir;
+  const CarAsset asset = MakeTestAsset();
+  const std::string text = StlText(asset, Axes::kGltf, 1.0);
+  WriteText(dir.File("keypoints.yaml"), SidecarText(asset, Axes::kGltf, 1.0));
+  const std::size_t cut = text.rfind("endfacet");
+  ASSERT_NE(cut, std::string::npos);
+  WriteText(dir.File("car.stl"), text.substr(0, cut + 9));  // ends after a whole facet
+  const InputError e = CatchInputError([&] { LoadCarAsset(dir.File("car.stl")); });
+  EXPECT_EQ(e.file(), dir.File("car.stl"));
+  EXPECT_THAT(e.what(), HasSubstr("cut off"));
+  WriteText(dir.File("car.stl"), text + "\n\n");  // trailing blank lines are fine
+  EXPECT_NO_THROW(LoadCarAsset(dir.File("car.stl")));
+}
+
 TEST(AssimpAssetTest, SidecarUnknownKeyNamesFileLineAndKey) {
   TempDir dir;
   const CarAsset asset = MakeTestAsset();

@@ -76,4 +76,15 @@ grep -q '"kitti_bev_ap_r40"' "$work/eval/metrics.json" || fail "metrics.json"
 mkdir -p "$work/noscore" && cp "$work/ds/kitti/label_2/000001.txt" "$work/noscore/"
 [ -s "$work/noscore/000001.txt" ] || cp "$(ls "$work"/ds/kitti/label_2/*.txt | head -1)" "$work/noscore/000001.txt"
 expect2 "score" "$sparksim" eval --gt "$work/ds/kitti/label_2" --det "$work/noscore" --out "$work/bad"
+# A detection with a negative dimension names file, line and column; a detection file without
+# a ground-truth frame is refused by name.
+mkdir -p "$work/negdim" "$work/orphan"
+printf 'Car 0 0 0 1 2 3 4 1.1 1.9 5.2 1 1.5 20 0 0.9\nCar 0 0 0 1 2 3 4 1.1 1.9 -5.2 1 1.5 20 0 0.9\n' \
+  >"$work/negdim/000001.txt"
+expect2 "000001.txt:2: key 'l'.*negative" "$sparksim" eval --gt "$work/ds/kitti/label_2" \
+  --det "$work/negdim" --out "$work/bad"
+cp "$work/negdim/000001.txt" "$work/orphan/frame_999999.txt"
+expect2 "no ground-truth frame.*frame_999999.txt" "$sparksim" eval \
+  --gt "$work/ds/kitti/label_2" --det "$work/orphan" --out "$work/bad"
+[ ! -e "$work/bad/metrics.json" ] || fail "eval left metrics after bad input"
 echo "detect: all checks passed"

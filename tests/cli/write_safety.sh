@@ -14,7 +14,10 @@
 #     byte-identical; a labels-only run on a full disk is exit 2, not an internal error;
 #  6. a second writer on the same output or shard is refused while the first runs, and so is
 #     --force on a directory whose shards run;
-#  7. a run killed while writing dataset.json resumes.
+#  7. a run killed while writing dataset.json resumes;
+#  8. an output on a read-only file system (a read-only tmpfs; a directory without write
+#     permission where mounting is not allowed) is exit 2 naming the path, for dataset, detect,
+#     run and render.
 source "$(dirname "$0")/lib.sh" "$@"
 
 common=(--random "$src/scenarios/random_default.yaml" --asset "$src/assets/eav24/eav24.glb"
@@ -88,8 +91,10 @@ printf 'X' | dd of="$work/damaged/gt/000002.json" bs=1 seek=10 conv=notrunc 2>/d
 grep -q "frame 2: gt/000002.json: its checksum" "$work/flip.log" || fail "a flipped byte went unnoticed"
 same_tree "$work/straight" "$work/damaged" || fail "resume after a flipped byte differs"
 # A journal line that does not check (a byte changed in it): its frame is made again, alone.
+# Frame 20's line: its only record (frames 2, 4, 9 and 13 have later ones, which would win).
 journal=$(find "$work/damaged/.sparksim" -name 'journal.*' ! -name '*.lock' | head -1)
-sed -i '3s/^U /V /' "$journal"
+grep -q '^U 20 1 ' "$journal" || fail "no journal line of frame 20"
+sed -i 's/^U 20 1 /V 20 1 /' "$journal"
 "$sparksim" dataset "${common[@]}" --frames 24 --resume --out "$work/damaged" 2>"$work/journal.log" ||
   fail "resume after a damaged journal line"
 grep -q ": 1 frames written" "$work/journal.log" || { cat "$work/journal.log"; fail "a damaged journal line"; }
@@ -184,4 +189,36 @@ echo "concurrent writers: refused, the first unharmed"
 mkdir -p "$work/cfg" && echo '{"form' >"$work/cfg/.tmp.12345.dataset.json"
 "$sparksim" dataset "${common[@]}" --frames 24 --out "$work/cfg" 2>/dev/null || fail "a run after a torn dataset.json"
 same_tree "$work/straight" "$work/cfg" || fail "run after a torn dataset.json differs"
+echo "torn dataset.json: the run starts afresh"
+
+# 8. A read-only output.
+ro="$work/ro"
+mkdir -p "$ro"
+if mount -t tmpfs -o size=1m,ro tmpfs "$ro" 2>/dev/null; then
+  ro_how="a read-only tmpfs"
+elif [ "$(id -u)" -ne 0 ]; then
+  chmod a-w "$ro"
+  ro_how="a directory without write permission"
+else
+  ro_how=""
+fi
+if [ -n "$ro_how" ]; then
+  asset=(--asset "$src/assets/eav24/eav24.glb")
+  expect_exit 2 "$work/ro_dataset.log" "$sparksim" dataset "${common[@]}" --frames 4 --out "$ro/d"
+  expect_exit 2 "$work/ro_detect.log" "$sparksim" detect --frames "$work/straight" "${asset[@]}" \
+    --detector oracle:exact --out "$ro/det"
+  expect_exit 2 "$work/ro_run.log" "$sparksim" run "$src/scenarios/side_by_side.yaml" --labels-only \
+    "${asset[@]}" --out "$ro/run"
+  expect_exit 2 "$work/ro_render.log" "$sparksim" render --scene "$src/scenes/yas_marina_straight.yaml" \
+    --camera "$src/assets/cameras/eav24_front_left.yaml" "${asset[@]}" --resolution-scale 0.1 \
+    --out "$ro/render"
+  for log in dataset detect run render; do
+    grep -q "$ro/" "$work/ro_$log.log" || { cat "$work/ro_$log.log"; fail "$log on $ro_how names no path"; }
+    grep -q "internal error" "$work/ro_$log.log" && fail "$log on $ro_how is an internal error"
+  done
+  if [ "$ro_how" = "a read-only tmpfs" ]; then umount "$ro"; else chmod u+w "$ro"; fi
+  echo "read-only output ($ro_how): exit 2 naming the path"
+else
+  echo "read-only output: not checked (root without mount: no way to make a read-only directory)"
+fi
 echo "all write-safety checks passed"

@@ -15,6 +15,8 @@
 #include <vector>
 
 #include "sparksim/core/error.h"
+#include "sparksim/core/hex.h"
+#include "sparksim/core/memory.h"
 #include "sparksim/core/json_writer.h"
 
 namespace sparksim {
@@ -212,6 +214,31 @@ TEST(OutputErrorTest, AnUnwritablePathIsAnOutputErrorNamingTheFile) {
   for (const auto& e : fs::directory_iterator(dir)) left.push_back(e.path().filename().string());
   EXPECT_EQ(left, std::vector<std::string>{"a_file"});  // no temporary left behind
   fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace sparksim
+
+namespace sparksim {
+namespace {
+
+TEST(HexTest, PadsToTheWidthAndNeverCuts) {
+  EXPECT_EQ(Hex(0xbeef, 8), "0000beef");
+  EXPECT_EQ(Hex(0, 8), "00000000");
+  EXPECT_EQ(Hex(0xffffffffffffffffull, 16), "ffffffffffffffff");
+  EXPECT_EQ(Hex(0x123456789ull, 8), "123456789");  // wider than asked: all digits kept
+  EXPECT_EQ(Hex(0xcbf29ce484222325ull, 16), "cbf29ce484222325");
+}
+
+TEST(MemoryTest, AvailableMemoryIsSomeOfTheMachinesAndPrintsInUnits) {
+  const std::optional<std::uint64_t> available = AvailableMemoryBytes();
+  ASSERT_TRUE(available.has_value());  // Linux: /proc/meminfo
+  EXPECT_GT(*available, 16ull << 20);
+  EXPECT_LT(*available, 64ull << 40);
+  EXPECT_EQ(ByteSizeText(512), "512 B");
+  EXPECT_EQ(ByteSizeText(3400000000ull), "3.4 GB");
+  EXPECT_EQ(ByteSizeText(120000000ull), "120 MB");
+  EXPECT_EQ(ByteSizeText(25769803776ull), "26 GB");
 }
 
 }  // namespace

@@ -407,6 +407,22 @@ TEST(KittiFormatTest, LabelTextHasFifteenColumnsAndSixDecimals) {
   EXPECT_NE(message(text + "Car 0 0 0 1 2 3\n").find("line 2"), std::string::npos);
   EXPECT_NE(message("Car 0 0.5 0 1 2 3 4 1 2 3 4 5 6 0.5\n").find("occluded"), std::string::npos);
   EXPECT_NE(message("Car 0 0 0 1 2 x 4 1 2 3 4 5 6 0.5\n").find("field 7"), std::string::npos);
+
+  // Negative dimensions: an error naming line and column, except on DontCare lines (KITTI's
+  // own ground truth writes -1 there).
+  try {
+    ParseKittiLabelText(text + "Car 0 0 0 1 2 3 4 1.5 -1.9 5.2 4 5 6 0.5 0.9\n");
+    ADD_FAILURE() << "negative width accepted";
+  } catch (const KittiParseError& e) {
+    EXPECT_EQ(e.line, 2);
+    EXPECT_EQ(e.field, "w");
+    EXPECT_NE(std::string(e.what()).find("negative"), std::string::npos) << e.what();
+  }
+  const std::vector<KittiObject> dont_care =
+      ParseKittiLabelText("DontCare -1 -1 -10 500 180 520 200 -1 -1 -1 -1000 -1000 -1000 -10\n");
+  ASSERT_EQ(dont_care.size(), 1u);
+  EXPECT_EQ(dont_care[0].h, -1.0);
+  EXPECT_EQ(dont_care[0].line, 1);
 }
 
 TEST(KittiFormatTest, CalibTextIsKittisFormat) {

@@ -8,6 +8,7 @@
 
 #include "sparksim/asset/asset.h"
 #include "sparksim/io/camera_io.h"
+#include "sparksim/geometry/option_error.h"
 #include "sparksim/io/labels_json.h"
 #include "sparksim/scene/scenario.h"
 
@@ -199,6 +200,41 @@ TEST(FramePipelineTest, ARenderAtATimeShowsTheCarsWhereTheyAreThen) {
   ASSERT_GT(car_pixels, 500u);
   EXPECT_LE(differ, car_pixels / 500);              // float rounding at silhouette edges
   EXPECT_GT(differ_from_start, 20 * (differ + 1));  // 30 ms of motion moves the silhouettes
+}
+
+}  // namespace
+}  // namespace sparksim
+
+namespace sparksim {
+namespace {
+
+// The memory check before a render: the estimate grows with pixels and frames at once, and a
+// frame that cannot fit is an OptionError naming the size, the amounts and what to lower.
+TEST(FrameMemoryTest, AFrameThatCannotFitIsRefusedUpFront) {
+  CameraIntrinsics small;
+  small.width = 640;
+  small.height = 360;
+  CameraIntrinsics large = small;
+  large.width = 16384;
+  large.height = 2441;
+  const std::uint64_t per_pixel = RenderBytesPerPixel() + 12;
+  EXPECT_GE(RenderBytesPerPixel(), 40u);  // float colour, depth, edge keys, the 8-bit images
+  const std::uint64_t table = 641ull * 361 * 9;
+  EXPECT_EQ(ImageMemoryEstimate({small}, 1), table + 640ull * 360 * per_pixel);
+  EXPECT_EQ(ImageMemoryEstimate({small}, 4), table + 4 * 640ull * 360 * per_pixel);
+  EXPECT_EQ(ImageMemoryEstimate({small, small}, 2), 2 * (table + 2 * 640ull * 360 * per_pixel));
+
+  EXPECT_NO_THROW(CheckImageMemory({small}, 2, 1ull << 30, "resolution_scale"));
+  try {
+    CheckImageMemory({large}, 64, 24ull << 30, "resolution_scale");
+    ADD_FAILURE() << "64 frames of 40 Mpx fit in 24 GiB";
+  } catch (const OptionError& e) {
+    EXPECT_EQ(e.key(), "resolution_scale");
+    EXPECT_NE(e.message().find("16384 x 2441 px, 64 frame(s) at once"), std::string::npos)
+        << e.message();
+    EXPECT_NE(e.message().find("26 GB of memory is available"), std::string::npos) << e.message();
+    EXPECT_NE(e.message().find("--threads"), std::string::npos);
+  }
 }
 
 }  // namespace

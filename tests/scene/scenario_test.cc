@@ -450,6 +450,19 @@ TEST(ScenarioTest, InlineErrors) {
   expect(kYas + "duration_s: 1\nego: {s: 100}\nsun: {elevation_deg: 100}\n", 5,
          "sun.elevation_deg");
   expect(kYas + "duration_s: 1\nego: {s: 100}\nexposure: 0\n", 5, "exposure");
+  // A car on the road but half inside a wall that stands at the road's edge: named with the
+  // barrier's side; yawed across the road it reaches the wall sooner.
+  const std::string kWall =
+      "scene: wall_at_edge.yaml\ncamera: ../../assets/cameras/eav24_front_left.yaml\n";
+  EXPECT_NO_THROW(FromText(kWall + "duration_s: 1\nego: {s: 100, d: 4.0}\n"));
+  ExpectInputError([&] { FromText(kWall + "duration_s: 1\nego: {s: 100, d: 4.5}\n"); }, file, 4,
+                   "ego", "0.45 m into the barrier on the left");
+  ExpectInputError(
+      [&] {
+        FromText(kWall +
+                 "duration_s: 1\nego: {s: 100}\nopponents:\n  - {s: 150, d: -3, yaw_deg: 90}\n");
+      },
+      file, 6, "opponents[0]", "into the barrier on the right");
   // Overlap in the middle of the run: the later car is named with the time.
   ExpectInputError(
       [&] {

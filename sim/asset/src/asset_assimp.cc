@@ -1,8 +1,12 @@
 #include "asset_assimp.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
+#include <string>
 #include <vector>
 
 #include <assimp/material.h>
@@ -148,6 +152,32 @@ class AssimpReader {
   CarAsset asset_;
 };
 
+// assimp reads an ASCII STL cut off between two facets as a complete, smaller mesh. A binary
+// STL has exactly 84 + 50 n bytes (n in bytes 80-83), which assimp checks; an ASCII one must end
+// in its `endsolid` line.
+void CheckStlComplete(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext != ".stl") return;
+  std::ifstream in(path, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (text.size() >= 84) {
+    const auto* b = reinterpret_cast<const unsigned char*>(text.data()) + 80;
+    const std::uint64_t n = b[0] | (b[1] << 8) | (b[2] << 16) | (std::uint64_t{b[3]} << 24);
+    if (text.size() == 84 + 50 * n) return;  // binary
+  }
+  if (text.rfind("solid", 0) != 0) return;  // neither: assimp's own error
+  std::size_t end = text.find_last_not_of(" \t\r\n");
+  const std::size_t line = text.find_last_of('\n', end == std::string::npos ? 0 : end);
+  const std::string last = text.substr(line == std::string::npos ? 0 : line + 1);
+  std::size_t first = last.find_first_not_of(" \t");
+  if (first == std::string::npos || last.compare(first, 8, "endsolid") != 0) {
+    throw InputError(path, 0, "",
+                     "ASCII STL does not end in an 'endsolid' line: the file is cut off (its "
+                     "last line is '" + last.substr(0, 60) + "')");
+  }
+}
+
 }  // namespace
 
 KeypointSidecar ReadKeypointSidecar(const std::string& path) {
@@ -197,6 +227,7 @@ CarAsset ReadCarAssetAssimp(const std::string& path, const AssetLoadOptions& opt
   }
   const KeypointSidecar sidecar = ReadKeypointSidecar(sidecar_path);
 
+  CheckStlComplete(path);
   Assimp::Importer importer;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
                               aiPrimitiveType_POINT | aiPrimitiveType_LINE);

@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
-#include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <map>
@@ -24,6 +23,7 @@
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_lock.h"
 #include "sparksim/core/file_util.h"
+#include "sparksim/core/hex.h"
 #include "sparksim/core/interrupt.h"
 #include "sparksim/core/parallel.h"
 #include "sparksim/geometry/option_error.h"
@@ -59,11 +59,8 @@ Json RunConfigJson(const FrameSource& source, const std::string& source_file,
   // moved) must not join the dataset.
   Json keypoints = Json::array();
   for (const Eigen::Vector3d& k : car.keypoints) keypoints.push_back({k.x(), k.y(), k.z()});
-  char hash[17];
-  std::snprintf(hash, sizeof(hash), "%016llx",
-                static_cast<unsigned long long>(PurposeId(ReadFile(asset_path))));
   j["asset"] = {{"path", asset_path},
-                {"fnv1a64", hash},
+                {"fnv1a64", Hex(PurposeId(ReadFile(asset_path)), 16)},
                 {"dims", {car.dims.length, car.dims.width, car.dims.height}},
                 {"keypoints", keypoints}};
   j["seed"] = o.seed;
@@ -350,6 +347,13 @@ DatasetRun::DatasetRun(const FrameSource& source, const std::string& source_file
   frame_options.images =
       !o.labels_only && std::any_of(outputs_.begin(), outputs_.end(),
                                     [](const auto& output) { return output->ReadsCameraImages(); });
+  if (!o.labels_only) {
+    std::vector<CameraIntrinsics> cameras = {rig.intrinsics};
+    for (const auto& output : outputs_) {
+      for (const CameraIntrinsics& c : output->Cameras(rig.intrinsics)) cameras.push_back(c);
+    }
+    CheckImageMemory(cameras, tbb::this_task_arena::max_concurrency(), "resolution_scale");
+  }
   // Set-up in parallel: the labeler's hulls and every scene's track and BVHs (a shard of a
   // few frames may not use them all; a run of thousands does).
   tbb::parallel_invoke([&] { pipeline_.emplace(car, rig, frame_options); },

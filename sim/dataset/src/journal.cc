@@ -7,24 +7,18 @@
 
 #include <cerrno>
 #include <charconv>
-#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <sstream>
 
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
+#include "sparksim/core/hex.h"
 
 namespace sparksim::internal {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string Hex32(std::uint32_t v) {
-  char buf[9];
-  std::snprintf(buf, sizeof(buf), "%08x", v);
-  return buf;
-}
 
 template <typename T>
 bool ParseNumber(std::string_view s, T& value, int base = 10) {
@@ -103,9 +97,11 @@ void JournalWriter::Record(std::int64_t first, std::int64_t count,
                      std::to_string(files.size());
   for (const std::string& file : files) {
     const std::string bytes = ReadFile((fs::path(out_) / file).string());
-    line += " " + file + " " + std::to_string(bytes.size()) + " " + Hex32(Crc32(bytes));
+    line.append(" ").append(file).append(" ").append(std::to_string(bytes.size()));
+    line.append(" ").append(Hex(Crc32(bytes), 8));
   }
-  line += " " + Hex32(Crc32(line)) + "\n";
+  const std::string line_crc = Hex(Crc32(line), 8);
+  line.append(" ").append(line_crc).append("\n");
   const std::lock_guard<std::mutex> lock(mutex_);
   std::size_t done = 0;
   while (done < line.size()) {

@@ -283,6 +283,10 @@ class SweepRun {
     FrameOptions o;
     o.render = c.render;
     o.images = !c.network.empty();
+    // Checked before the pipeline allocates the camera's ray table.
+    if (o.images) {
+      CheckImageMemory({c.camera.intrinsics}, tbb::this_task_arena::max_concurrency(), "camera");
+    }
     return o;
   }
 

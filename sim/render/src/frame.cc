@@ -1,7 +1,10 @@
 #include "sparksim/render/frame.h"
 
+#include <algorithm>
+
 #include <nlohmann/json.hpp>
 
+#include "sparksim/core/memory.h"
 #include "sparksim/geometry/option_error.h"
 #include "sparksim/geometry/random.h"
 
@@ -66,6 +69,44 @@ void FramePipeline::Shoot(const Stage& stage, const FramePlan& plan, const Place
 void FramePipeline::Make(Stage& stage, const FramePlan& plan, std::uint64_t seed,
                          Frame& frame) const {
   Shoot(stage, plan, Place(stage, plan), seed, 0, frame);
+}
+
+std::uint64_t ImageMemoryEstimate(const std::vector<CameraIntrinsics>& cameras,
+                                  int frames_in_flight) {
+  constexpr std::uint64_t kRayTableNode = sizeof(float) * 2 + 1;  // RayTable: xy and valid
+  constexpr std::uint64_t kFilesPerPixel = 12;  // encoded rgb, depth, ids; the overlay
+  std::uint64_t bytes = 0;
+  for (const CameraIntrinsics& c : cameras) {
+    const std::uint64_t pixels = static_cast<std::uint64_t>(c.width) * c.height;
+    const std::uint64_t nodes = static_cast<std::uint64_t>(c.width + 1) * (c.height + 1);
+    bytes += nodes * kRayTableNode +
+             static_cast<std::uint64_t>(std::max(1, frames_in_flight)) * pixels *
+                 (RenderBytesPerPixel() + kFilesPerPixel);
+  }
+  return bytes;
+}
+
+void CheckImageMemory(const std::vector<CameraIntrinsics>& cameras, int frames_in_flight,
+                      std::uint64_t available_bytes, const std::string& key) {
+  const std::uint64_t need = ImageMemoryEstimate(cameras, frames_in_flight);
+  if (need <= available_bytes) return;
+  std::string sizes;
+  for (const CameraIntrinsics& c : cameras) {
+    sizes += (sizes.empty() ? "" : " and ") + std::to_string(c.width) + " x " +
+             std::to_string(c.height);
+  }
+  throw OptionError(key, "images of " + sizes + " px, " + std::to_string(frames_in_flight) +
+                             " frame(s) at once (one per thread), need about " +
+                             ByteSizeText(need) + "; " + ByteSizeText(available_bytes) +
+                             " of memory is available: lower the resolution (the camera's "
+                             "width and height, or --resolution-scale) or --threads");
+}
+
+void CheckImageMemory(const std::vector<CameraIntrinsics>& cameras, int frames_in_flight,
+                      const std::string& key) {
+  if (const std::optional<std::uint64_t> available = AvailableMemoryBytes()) {
+    CheckImageMemory(cameras, frames_in_flight, *available, key);
+  }
 }
 
 std::uint64_t FrameRenderSeed(std::uint64_t seed, std::int64_t frame) {

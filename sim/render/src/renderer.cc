@@ -654,6 +654,11 @@ void ShadePixels(const Tracer& tracer, const std::vector<Sample>& centre, const 
 
 }  // namespace
 
+std::uint64_t RenderBytesPerPixel() {
+  return sizeof(Sample) + sizeof(EdgeInfo) + 3 * sizeof(std::uint8_t) + sizeof(float) +
+         2 * sizeof(std::uint16_t);
+}
+
 void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
                 const ShadingTables& shading, const Lighting& lighting,
                 const RenderOptions& options, RenderResult& result) {

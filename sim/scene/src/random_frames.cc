@@ -15,6 +15,7 @@
 
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
+#include "sparksim/core/hex.h"
 #include "sparksim/geometry/random.h"
 
 namespace sparksim {
@@ -85,12 +86,6 @@ RangeField ParseRange(const YamlMap& parent, const std::string& key, UniformRang
 }
 
 Json RangeJson(const UniformRange& r) { return Json{{"min", r.min}, {"max", r.max}}; }
-
-std::string Hex64(std::uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
-  return buf;
-}
 
 double Cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return a.x() * b.y() - a.y() * b.x();
@@ -1238,7 +1233,7 @@ std::string RandomFrames::ConfigJson() const {
     scenes.push_back({{"file", c.scenes[i].file},
                       {"name", scenes_[i].name},
                       {"weight", c.scenes[i].weight},
-                      {"fnv1a64", Hex64(scene_hashes_[i])}});
+                      {"fnv1a64", Hex(scene_hashes_[i], 16)}});
   }
   out["scenes"] = scenes;
   out["camera"] = CameraConfigJson(camera_);

@@ -518,6 +518,30 @@ class ScenarioParser {
     return cars_[index].key + " ('" + sc.opponents_[index - 1].name + "')";
   }
 
+  // The car's footprint (yawed in the track frame) clear of the barrier faces on both sides of
+  // the segment it stands on: a car with its centre on the road can still stand in a wall that
+  // has no kerb or run-off in front of it.
+  void CheckClearOfBarriers(const Scene& scene, std::size_t index, const CarOnTrack& pose,
+                            const std::string& when) const {
+    const Track& track = scene.track;
+    const Roadside& roadside = scene.roadside[track.SegmentAt(pose.s)];
+    const double across = 0.5 * options_.car_length * std::abs(std::sin(pose.yaw)) +
+                          0.5 * options_.car_width * std::abs(std::cos(pose.yaw));
+    for (const int side : {+1, -1}) {
+      const SideLayout& layout = side > 0 ? roadside.left : roadside.right;
+      if (layout.barrier.type == BarrierType::kNone) continue;
+      const double face = track.half_width() + layout.BarrierOffset();  // |d| of the face
+      const double reach = side * pose.d + across;                      // towards that side
+      if (reach > face + 1e-9) {
+        FailCar(index, when + " the car at s = " + Num(pose.s) + " m, d = " + Num(pose.d) +
+                           " m reaches " + Num(reach - face) + " m into the barrier on the " +
+                           (side > 0 ? "left" : "right") + " (its face at |d| = " + Num(face) +
+                           " m; footprint " + Num(options_.car_length) + " x " +
+                           Num(options_.car_width) + " m)");
+      }
+    }
+  }
+
   // Every car on the road and no two footprints overlapping, at every frame.
   void CheckFrames(const Scenario& sc) const {
     const Track& track = sc.scenes_.front().track;
@@ -551,6 +575,7 @@ class ScenarioParser {
                          Num(track.half_width()) + " m)");
         }
         pose.s = track.WrapS(pose.s);
+        CheckClearOfBarriers(sc.scenes_.front(), i, pose, when);
         world_from_car.push_back(WorldFromCar(track, pose));
       }
       for (std::size_t j = 1; j < poses.size(); ++j) {

@@ -43,7 +43,9 @@
 
 #include <array>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -62,14 +64,26 @@ struct KittiObject {
   Eigen::Vector3d location = Eigen::Vector3d::Zero();  // bottom centre, camera frame
   double rotation_y = 0.0;
   std::optional<double> score;  // 16th column, detections only
+  int line = 0;                 // 1-based line it was parsed from (0: not parsed)
 };
 
 // One label_2 line ending in '\n' (%.6f for reals, the score too when present). Throws
 // std::invalid_argument for a non-finite value.
 std::string KittiObjectText(const KittiObject& object);
 
+// A label_2 or calib line that does not parse: the 1-based line and the field (KITTI's column
+// names: "h", "score"; "" for the whole line), so that callers can name file, line and key.
+struct KittiParseError : std::invalid_argument {
+  KittiParseError(int line, std::string field, const std::string& message)
+      : std::invalid_argument(message), line(line), field(std::move(field)) {}
+  int line;
+  std::string field;
+};
+
 // Parses label_2 text (15 columns, or 16 with a score; blank lines skipped). Throws
-// std::invalid_argument naming the 1-based line.
+// KittiParseError naming the 1-based line and the field: a wrong column count, a value that is
+// not a finite number, a non-integer `occluded`, or a negative h, w or l on any line but
+// `DontCare` (whose dimensions KITTI writes as -1).
 std::vector<KittiObject> ParseKittiLabelText(const std::string& text);
 
 // Location, rotation_y and alpha of a car pose (bottom centre of the box at the car frame's
@@ -92,7 +106,7 @@ struct KittiCalib {
 
 // Parses calib text: `key: numbers` lines; P2 is required, P0, P1, P3, R0_rect, Tr_velo_to_cam
 // and Tr_imu_to_velo are optional (missing: P as P2, the rest identity); other keys are
-// ignored. Throws std::invalid_argument naming the line on a wrong count or a bad number.
+// ignored. Throws KittiParseError naming the line and key on a wrong count or a bad number.
 KittiCalib ParseKittiCalibText(const std::string& text);
 
 // (x, y, z) in the vehicle frame (x forward, y left, z up) -> (x, -z, y) in KITTI's object

@@ -96,6 +96,21 @@ class FramePipeline {
   std::vector<std::unique_ptr<FrameCamera>> cameras_;
 };
 
+// The memory, bytes, that making `frames_in_flight` frames at once with images through each of
+// `cameras` takes: their ray tables once, and per frame the render's buffers
+// (RenderBytesPerPixel) and the encoded files' and overlay's buffers (12 bytes a pixel at most).
+// An estimate made before anything is allocated; it leaves out the scenes' geometry.
+std::uint64_t ImageMemoryEstimate(const std::vector<CameraIntrinsics>& cameras,
+                                  int frames_in_flight);
+// Throws OptionError(key, ...) when ImageMemoryEstimate exceeds `available_bytes`, naming the
+// image size, the frames at once, both amounts and what to lower.
+void CheckImageMemory(const std::vector<CameraIntrinsics>& cameras, int frames_in_flight,
+                      std::uint64_t available_bytes, const std::string& key);
+// The same against the memory this process has left (AvailableMemoryBytes, sparksim/core);
+// no check where that is unknown.
+void CheckImageMemory(const std::vector<CameraIntrinsics>& cameras, int frames_in_flight,
+                      const std::string& key);
+
 // The anti-aliasing jitter seed of frame `frame` of a source drawn with `seed`.
 std::uint64_t FrameRenderSeed(std::uint64_t seed, std::int64_t frame);
 

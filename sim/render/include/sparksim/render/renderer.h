@@ -109,6 +109,10 @@ struct RenderResult {
 void StratifiedSamplePositions(int x, int y, int n, std::uint64_t seed, std::uint64_t pixel,
                                float* u, float* v);
 
+// The memory one render takes per pixel, bytes: its scratch buffers (kept per thread between
+// frames) and the RenderResult's images.
+std::uint64_t RenderBytesPerPixel();
+
 RenderResult Render(const World& world, const RayTable& rays,
                     const Eigen::Isometry3d& world_from_cam, const ShadingTables& shading,
                     const Lighting& lighting, const RenderOptions& options = {});

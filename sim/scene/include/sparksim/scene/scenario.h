@@ -84,6 +84,8 @@
 //   the last before the last frame (that keyframe's `t`);
 // - at every frame, every car (relative cars resolved) on the road: s within [0, length] on
 //   open tracks and |d| <= track width / 2 (the car's key, e.g. `opponents[1]`);
+// - at every frame, every car's footprint (yawed in the track frame) clear of the barrier faces
+//   of the segment it stands on (width / 2 + kerb + run-off from the centreline);
 // - at every frame, no two cars (the ego included) whose plan-view footprints
 //   (options.car_length x options.car_width, grown by min_gap_m / 2 on every side) overlap:
 //   the later car's key (the ego is first, then opponents in order) and the time;
