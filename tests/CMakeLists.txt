@@ -24,6 +24,7 @@ add_executable(sparksim_tests
   render/render_label_consistency_test.cc
   render/renderer_test.cc
   render/scene_export_test.cc
+  render/shutter_test.cc
   render/world_test.cc
   dataset/dataset_format_test.cc
   dataset/dataset_test.cc
@@ -90,6 +91,19 @@ grep -q '\"in_view\": true' \"$0/labels.json\""
           ${CLI_OUT}/render ${SPARKSIM_EXE} render
           --scene ${SPARKSIM_SOURCE_DIR}/scenes/yas_marina_straight.yaml ${RENDER_COMMON}
           --ego s=50 --car s=70,d=1,yaw_deg=20 --resolution-scale 0.25 --out ${CLI_OUT}/render)
+# Through the rolling-shutter camera with the ego and a car moving: label times in labels.json.
+add_test(NAME cli_render_rolling_shutter
+  COMMAND sh -c "\"$@\" && grep -q '\"label_time_s\"' \"$0/labels.json\" && test -s \"$0/rgb.png\""
+          ${CLI_OUT}/render_rolling ${SPARKSIM_EXE} render
+          --scene ${SPARKSIM_SOURCE_DIR}/scenes/yas_marina_straight.yaml
+          --camera ${SPARKSIM_SOURCE_DIR}/assets/cameras/eav24_front_left_rolling.yaml
+          --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb
+          --ego s=100,speed_mps=70,yaw_rate_deg_s=60 --car s=113,d=2,speed_mps=45,lateral_mps=-6
+          --resolution-scale 0.25 --out ${CLI_OUT}/render_rolling)
+add_test(NAME cli_render_bad_rate_key
+  COMMAND ${EXPECT} 2 "--car speed.*expected one of s, d, yaw_deg, livery, speed_mps" ${SPARKSIM_EXE}
+          render --scene ${SPARKSIM_SOURCE_DIR}/scenes/yas_marina_straight.yaml ${RENDER_COMMON}
+          --car s=40,speed=3 --out ${CLI_OUT}/bad_rate)
 add_test(NAME cli_render_unknown_scene_key
   COMMAND ${EXPECT} 2 "bad_scene_unknown_key.yaml:5: key 'track.banking_deg'" ${SPARKSIM_EXE}
           render --scene ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/bad_scene_unknown_key.yaml

@@ -83,6 +83,50 @@ void BM_RenderFrame(benchmark::State& state) {
       benchmark::Counter(rays, benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// The benchmark frame in motion through a rolling shutter: the ego at 70 m/s turning at
+// 0.5 rad/s, the three cars at 50 m/s drifting left, 30 ms readout and 5 ms exposure. The same
+// spatial samples as the still frame (spp 1, edge_spp 16), each at its own time.
+struct MovingFixture {
+  CameraConfig cam = [] {
+    CameraConfig c = LoadCameraYaml(Path("assets/cameras/eav24_front_left.yaml"));
+    c.shutter.readout_s = 0.030;
+    c.shutter.exposure_s = 0.005;
+    return c;
+  }();
+  Camera camera{cam.intrinsics};
+  RayTable rays{camera};
+  Stage stage{LoadScene(Path("scenes/yas_marina_straight.yaml")),
+              LoadCarAsset(Path("assets/eav24/eav24.glb"))};
+  PlacedFrame placed;
+
+  explicit MovingFixture(int num_cars) {
+    FramePlan plan;
+    plan.ego = {100.0, 0.0, 0.0};
+    plan.ego_rate = {70.0, 0.0, 0.5};
+    plan.window = {cam.shutter.WindowStart(), cam.shutter.WindowEnd()};
+    const double ranges[4] = {15.0, 45.0, 110.0, 70.0};
+    for (int i = 0; i < num_cars; ++i) {
+      PlannedCar car;
+      car.pose = {100.0 + 0.62 + ranges[i % 4], 1.5 - 2.0 * (i % 3), 0.1 * (i % 4)};
+      car.rate = {50.0, 1.0, 0.0};
+      plan.cars.push_back(car);
+    }
+    placed = PlaceFrame(stage, plan, cam);
+  }
+};
+
+void BM_RenderFrameRollingShutter(benchmark::State& state) {
+  static MovingFixture f(3);
+  RenderOptions options;
+  RenderResult r;
+  for (auto _ : state) {
+    RenderInto(f.stage.world(), f.rays, f.placed.world_from_cam_motion, f.cam.shutter,
+               f.stage.shading(), f.stage.lighting(), options, r);
+    benchmark::DoNotOptimize(r.rgb.data.data());
+  }
+  state.counters["edge_pixels"] = static_cast<double>(r.stats.edge_pixels);
+}
+
 // The same primary rays (every pixel's centre) traced bare, with no shading: Embree's raw
 // traversal rate on this frame, for the renderer's overhead ratio.
 template <bool kPacket>
@@ -281,6 +325,38 @@ void BM_Labels(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(labelled.load()), benchmark::Counter::kIsRate);
 }
 
+// The same through the rolling shutter of MovingFixture, the cars moving: each keypoint's row
+// time solved, the silhouette sheared. The camera's poses vary per frame as above (the ego's
+// trajectory moved rigidly).
+void BM_LabelsRollingShutter(benchmark::State& state) {
+  static MovingFixture f(4);
+  static const Labeler labeler(f.stage.car());
+  constexpr int kFrames = 256;
+  std::vector<PoseTrajectory> cams;
+  const Eigen::Isometry3d ego_at_100 = f.stage.WorldFromCarOnTrack(100.0, 0.0, 0.0);
+  for (int i = 0; i < kFrames; ++i) {
+    CounterRng rng(7, i, "bench.labels");
+    const double back = rng.Uniform(0.0, 100.0);
+    const Eigen::Isometry3d moved =
+        f.stage.WorldFromCarOnTrack(100.0 - back, rng.Uniform(-4.0, 4.0), rng.Uniform(-0.3, 0.3)) *
+        ego_at_100.inverse();
+    std::vector<Eigen::Isometry3d> poses;
+    for (const Eigen::Isometry3d& p : f.placed.world_from_cam_motion.poses()) poses.push_back(moved * p);
+    cams.emplace_back(f.placed.world_from_cam_motion.times(), poses);
+  }
+  std::atomic<std::uint64_t> labelled{0};
+  for (auto _ : state) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, kFrames), [&](const auto& range) {
+      for (int i = range.begin(); i != range.end(); ++i) {
+        const FrameLabels labels = labeler.Label(f.stage.world(), f.camera, cams[i], f.cam.shutter);
+        labelled += labels.cars.size();
+      }
+    });
+  }
+  state.counters["car_labels_per_s"] =
+      benchmark::Counter(static_cast<double>(labelled.load()), benchmark::Counter::kIsRate);
+}
+
 // End-to-end dataset generation from scenarios/random_default.yaml into a scratch directory:
 // sampling, placing, labelling, rendering (unless labels-only), encoding, writing every file
 // atomically and the final manifest and split files. Frames per second over the whole run,
@@ -377,6 +453,11 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
             ->Unit(benchmark::kMillisecond)
             ->MinTime(3.0)
             ->UseRealTime();
+        benchmark::RegisterBenchmark("render/frame_3_cars_rolling_shutter_blur",
+                                     BM_RenderFrameRollingShutter)
+            ->Unit(benchmark::kMillisecond)
+            ->MinTime(3.0)
+            ->UseRealTime();
         benchmark::RegisterBenchmark("render/raw_primary_rtcIntersect1", BM_RawPrimaryRays<false>)
             ->Unit(benchmark::kMillisecond)
             ->MinTime(2.0)
@@ -431,6 +512,10 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
             ->UseRealTime();
       });
   add("labels", "Labels-only car labels per second", [] {
+    benchmark::RegisterBenchmark("labels/car_labels_rolling_shutter", BM_LabelsRollingShutter)
+        ->Unit(benchmark::kMillisecond)
+        ->MinTime(3.0)
+        ->UseRealTime();
     benchmark::RegisterBenchmark("labels/car_labels", BM_Labels)
         ->Unit(benchmark::kMillisecond)
         ->MinTime(3.0)

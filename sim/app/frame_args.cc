@@ -30,8 +30,10 @@ std::map<std::string, std::string> ParseKeyValues(const std::string& text,
     const auto eq = item.find('=');
     CheckInput(eq != std::string::npos, "", 0, option, "expected key=value in '" + item + "'");
     const std::string key = item.substr(0, eq);
+    std::string names;
+    for (const std::string& a : allowed) names += (names.empty() ? "" : ", ") + a;
     CheckInput(std::find(allowed.begin(), allowed.end(), key) != allowed.end(), "", 0,
-               option + " " + key, "unknown key (expected one of s, d, yaw_deg, livery)");
+               option + " " + key, "unknown key (expected one of " + names + ")");
     out[key] = item.substr(eq + 1);
   }
   return out;
@@ -55,15 +57,22 @@ class CommandLineFrame : public FrameSource {
  public:
   CommandLineFrame(const FrameArgs& args)
       : scenes_{LoadScene(args.scene)}, camera_(LoadCameraYaml(args.camera)) {
-    const auto ego = ParseKeyValues(args.ego, "--ego", {"s", "d", "yaw_deg"});
+    const auto ego =
+        ParseKeyValues(args.ego, "--ego", {"s", "d", "yaw_deg", "speed_mps", "yaw_rate_deg_s"});
     plan_.ego = {NumberOf(ego, "s", 0.0, "--ego"), NumberOf(ego, "d", 0.0, "--ego"),
                  NumberOf(ego, "yaw_deg", 0.0, "--ego") * kDegToRad};
+    plan_.ego_rate = {NumberOf(ego, "speed_mps", 0.0, "--ego"), 0.0,
+                      NumberOf(ego, "yaw_rate_deg_s", 0.0, "--ego") * kDegToRad};
     for (const std::string& text : args.cars) {
-      const auto kv = ParseKeyValues(text, "--car", {"s", "d", "yaw_deg", "livery"});
+      const auto kv = ParseKeyValues(
+          text, "--car",
+          {"s", "d", "yaw_deg", "livery", "speed_mps", "lateral_mps", "yaw_rate_deg_s"});
       CheckInput(kv.count("s") == 1, "", 0, "--car s", "required");
       PlannedCar car;
       car.pose = {NumberOf(kv, "s", 0.0, "--car"), NumberOf(kv, "d", 0.0, "--car"),
                   NumberOf(kv, "yaw_deg", 0.0, "--car") * kDegToRad};
+      car.rate = {NumberOf(kv, "speed_mps", 0.0, "--car"), NumberOf(kv, "lateral_mps", 0.0, "--car"),
+                  NumberOf(kv, "yaw_rate_deg_s", 0.0, "--car") * kDegToRad};
       if (kv.count("livery")) {
         try {
           car.livery = ParseColor(kv.at("livery"));
@@ -130,10 +139,13 @@ void AddFrameOptions(CLI::App& cmd, FrameArgs& args, bool multiple_frames) {
   cmd.add_option("--camera", args.camera, "Camera YAML (with --scene)")->capture_default_str();
   cmd.add_option("--asset", args.asset, "Car asset (glTF or assimp + keypoints.yaml)")
       ->capture_default_str();
-  cmd.add_option("--ego", args.ego, "Ego car in track coordinates: s=M,d=M[,yaw_deg=D]")
+  cmd.add_option("--ego", args.ego,
+                 "Ego car in track coordinates: s=M,d=M[,yaw_deg=D][,speed_mps=V]"
+                 "[,yaw_rate_deg_s=W] (the rates matter under a camera shutter)")
       ->capture_default_str();
   cmd.add_option("--car", args.cars,
-                 "An opponent: s=M,d=M[,yaw_deg=D][,livery=COLOUR] (repeat for more cars)");
+                 "An opponent: s=M,d=M[,yaw_deg=D][,livery=COLOUR][,speed_mps=V][,lateral_mps=V]"
+                 "[,yaw_rate_deg_s=W] (repeat for more cars)");
 }
 
 FrameSelection::FrameSelection(const FrameArgs& args) : seed_(args.seed) {

@@ -78,5 +78,34 @@ TEST(PoseTrajectoryTest, RefusesBadSamples) {
   EXPECT_THROW(PoseTrajectory({0.0, NAN}, {Pose(0, 0, 0), Pose(1, 0, 0)}), std::invalid_argument);
 }
 
+// At's cached slerp constants give the bits of Eigen's Quaternion::slerp, on both arcs and for
+// equal rotations, and a trajectory moved by operator* recomputes them.
+TEST(PoseTrajectoryTest, AtIsEigensSlerpToTheBit) {
+  const Eigen::Isometry3d a = Pose(0.0, 0.0, 0.3);
+  Eigen::Isometry3d b = Pose(1.0, 2.0, 0.3);
+  b.linear() = (Eigen::AngleAxisd(2.9, Eigen::Vector3d(0.3, -0.5, 0.8).normalized()) *
+                Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()))
+                   .toRotationMatrix();
+  const Eigen::Isometry3d c = b;  // equal rotations: the linear branch
+  const PoseTrajectory trajectory({0.0, 0.01, 0.02}, {a, b, c});
+  const Eigen::Isometry3d mount = Pose(0.5, -0.2, 1.1);
+  const PoseTrajectory moved = trajectory * mount;
+  for (const double t : {0.0013, 0.005, 0.0097, 0.0151}) {
+    const std::size_t i = t < 0.01 ? 0 : 1;
+    const double f = (t - 0.01 * i) / 0.01;
+    const Eigen::Isometry3d& p = i == 0 ? a : b;
+    const Eigen::Isometry3d& q = i == 0 ? b : c;
+    for (const auto& [traj, right] :
+         {std::pair{&trajectory, Eigen::Isometry3d::Identity()}, std::pair{&moved, mount}}) {
+      const Eigen::Isometry3d pr = p * right, qr = q * right;
+      const Eigen::Matrix3d expected = Eigen::Quaterniond(pr.linear())
+                                           .slerp(f, Eigen::Quaterniond(qr.linear()))
+                                           .normalized()
+                                           .toRotationMatrix();
+      EXPECT_EQ(traj->At(t).linear(), expected) << t;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace sparksim

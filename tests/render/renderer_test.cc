@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "sparksim/io/camera_io.h"
+#include "test_lighting.h"
 #include "test_meshes.h"
 
 namespace sparksim {
@@ -33,31 +34,9 @@ Eigen::Isometry3d WorldFromCam(double height = 0.66) {
   return pose;
 }
 
-ShadingTables UniformShading(std::size_t static_triangles, std::size_t car_triangles) {
-  ShadingTables shading;
-  ShadingMaterial white;
-  white.albedo = Eigen::Vector3f::Ones();
-  shading.static_materials = {white};
-  shading.static_triangle_material.assign(static_triangles, 0);
-  shading.car_materials = {{white}};
-  shading.car_triangle_material.assign(car_triangles, 0);
-  return shading;
-}
-
-// Uniform brightness on every surface, black background: pixel values measure coverage.
-Lighting CoverageLighting() {
-  Lighting l;
-  l.sun_radiance.setZero();
-  l.sky_zenith = l.sky_horizon = l.ground_below_horizon = Eigen::Vector3f::Constant(0.5f);
-  l.ambient = 1.0f;
-  l.haze_per_m = 0.0f;
-  l.draw_sky = false;
-  return l;
-}
-
-double SrgbDecode(double c) {
-  return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
-}
+using testing::CoverageLighting;
+using testing::SrgbDecode;
+using testing::UniformShading;
 
 TEST(RendererTest, TinySphereCentroidMatchesProjectionUnderStrongBarrel) {
   const Camera camera(StrongBarrel());

@@ -9,7 +9,28 @@ namespace sparksim {
 
 PoseTrajectory::PoseTrajectory() : PoseTrajectory(Eigen::Isometry3d::Identity()) {}
 
-PoseTrajectory::PoseTrajectory(const Eigen::Isometry3d& pose) : times_{0.0}, poses_{pose} {}
+PoseTrajectory::PoseTrajectory(const Eigen::Isometry3d& pose) : times_{0.0}, poses_{pose} {
+  Prepare();
+}
+
+void PoseTrajectory::Prepare() {
+  rotations_.clear();
+  intervals_.clear();
+  if (poses_.size() < 2) return;
+  for (const Eigen::Isometry3d& pose : poses_) rotations_.emplace_back(pose.linear());
+  const double one = 1.0 - Eigen::NumTraits<double>::epsilon();
+  for (std::size_t i = 0; i + 1 < rotations_.size(); ++i) {
+    Interval& s = intervals_.emplace_back();
+    const double d = rotations_[i].dot(rotations_[i + 1]);
+    const double abs_d = std::abs(d);
+    s.negate = d < 0.0;
+    s.linear = abs_d >= one;
+    if (!s.linear) {
+      s.theta = std::acos(abs_d);
+      s.sin_theta = std::sin(s.theta);
+    }
+  }
+}
 
 PoseTrajectory::PoseTrajectory(std::vector<double> times, std::vector<Eigen::Isometry3d> poses)
     : times_(std::move(times)), poses_(std::move(poses)) {
@@ -24,6 +45,7 @@ PoseTrajectory::PoseTrajectory(std::vector<double> times, std::vector<Eigen::Iso
       throw std::invalid_argument("PoseTrajectory: poses must be finite");
     }
   }
+  Prepare();
 }
 
 Eigen::Isometry3d PoseTrajectory::At(double t) const {
@@ -34,11 +56,20 @@ Eigen::Isometry3d PoseTrajectory::At(double t) const {
   const double f = (t - times_[i]) / (times_[i + 1] - times_[i]);
   const Eigen::Isometry3d& a = poses_[i];
   const Eigen::Isometry3d& b = poses_[i + 1];
+  // Eigen's slerp, its constants from Prepare.
+  const Interval& s = intervals_[i];
+  double scale0, scale1;
+  if (s.linear) {
+    scale0 = 1.0 - f;
+    scale1 = f;
+  } else {
+    scale0 = std::sin((1.0 - f) * s.theta) / s.sin_theta;
+    scale1 = std::sin(f * s.theta) / s.sin_theta;
+  }
+  if (s.negate) scale1 = -scale1;
+  const Eigen::Quaterniond q(scale0 * rotations_[i].coeffs() + scale1 * rotations_[i + 1].coeffs());
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.linear() = Eigen::Quaterniond(a.linear())
-                      .slerp(f, Eigen::Quaterniond(b.linear()))
-                      .normalized()
-                      .toRotationMatrix();
+  pose.linear() = q.normalized().toRotationMatrix();
   pose.translation() = a.translation() + f * (b.translation() - a.translation());
   return pose;
 }
@@ -58,6 +89,7 @@ bool PoseTrajectory::uniform() const {
 PoseTrajectory PoseTrajectory::operator*(const Eigen::Isometry3d& b_from_a) const {
   PoseTrajectory out = *this;
   for (Eigen::Isometry3d& pose : out.poses_) pose = pose * b_from_a;
+  out.Prepare();
   return out;
 }
 

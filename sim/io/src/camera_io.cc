@@ -70,6 +70,21 @@ CameraConfig ParseCamera(const YamlMap& map) {
   } else {
     config.vehicle_from_cam.linear() = VehicleFromCamRotation(0.0, 0.0, 0.0);
   }
+  if (const std::optional<YamlMap> shutter = map.OptionalMap("shutter")) {
+    Shutter& s = config.shutter;
+    s.exposure_s = 1e-3 * shutter->Get<double>("exposure_ms", 0.0);
+    shutter->Check(s.exposure_s >= 0.0 && s.exposure_s <= 1.0, "exposure_ms",
+                   "must be within [0, 1000] ms");
+    s.readout_s = 1e-3 * shutter->Get<double>("readout_ms", 0.0);
+    shutter->Check(s.readout_s >= 0.0 && s.readout_s <= 1.0, "readout_ms",
+                   "must be within [0, 1000] ms");
+    const std::string timestamp = shutter->Get<std::string>("timestamp", "middle");
+    try {
+      s.timestamp = ParseShutterTimestamp(timestamp);
+    } catch (const std::invalid_argument& e) {
+      shutter->Fail("timestamp", e.what());
+    }
+  }
   try {
     in.Check();
   } catch (const std::invalid_argument& e) {
@@ -107,9 +122,15 @@ nlohmann::ordered_json CameraConfigJson(const CameraConfig& camera) {
     for (int c = 0; c < 4; ++c) row.push_back(camera.vehicle_from_cam.matrix()(r, c));
     mount.push_back(row);
   }
-  return {{"name", camera.name}, {"width", in.width}, {"height", in.height},
-          {"fx", in.fx},         {"fy", in.fy},       {"cx", in.cx},
-          {"cy", in.cy},         {"dist", in.dist},   {"vehicle_from_cam", mount}};
+  Json out = {{"name", camera.name}, {"width", in.width}, {"height", in.height},
+              {"fx", in.fx},         {"fy", in.fy},       {"cx", in.cx},
+              {"cy", in.cy},         {"dist", in.dist},   {"vehicle_from_cam", mount}};
+  if (!camera.shutter.still()) {
+    out["shutter"] = {{"exposure_s", camera.shutter.exposure_s},
+                      {"readout_s", camera.shutter.readout_s},
+                      {"timestamp", ShutterTimestampName(camera.shutter.timestamp)}};
+  }
+  return out;
 }
 
 }  // namespace sparksim

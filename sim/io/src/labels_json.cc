@@ -259,7 +259,14 @@ bool FastOccluder(std::string_view s, KeypointLabel& k) {
 bool FastCar(JsonReader& r, CarLabel& car) {
   if (!(r.Begin('{') && r.Field("id") && r.Integer(car.id) && r.Field("cam_from_car") &&
         FastMatrix(r, car.cam_from_car) && r.Field("world_from_car") &&
-        FastMatrix(r, car.world_from_car) && r.Field("dims") && r.Begin('{') && r.Field("l") &&
+        FastMatrix(r, car.world_from_car))) {
+    return false;
+  }
+  if (r.NextFieldIs("label_time_s") &&
+      !(r.Field("label_time_s") && r.Double(car.label_time_s.emplace()))) {
+    return false;
+  }
+  if (!(r.Field("dims") && r.Begin('{') && r.Field("l") &&
         r.Double(car.length) && r.Field("w") && r.Double(car.width) && r.Field("h") &&
         r.Double(car.height) && r.End('}') && r.Field("keypoints") && r.Begin('['))) {
     return false;
@@ -421,6 +428,7 @@ FrameLabels FrameLabelsFromNlohmann(const std::string& text) {
       car.id = At(o, "id").get<int>();
       car.cam_from_car = MatrixFrom(o, "cam_from_car");
       car.world_from_car = MatrixFrom(o, "world_from_car");
+      if (o.contains("label_time_s")) car.label_time_s = o.at("label_time_s").get<double>();
       const Json& dims = At(o, "dims");
       car.length = At(dims, "l").get<double>();
       car.width = At(dims, "w").get<double>();
@@ -473,6 +481,10 @@ void WriteCar(JsonWriter& w, const CarLabel& car) {
   WriteMatrix(w, car.cam_from_car);
   w.Key("world_from_car");
   WriteMatrix(w, car.world_from_car);
+  if (car.label_time_s) {
+    w.Key("label_time_s");
+    w.Double(*car.label_time_s);
+  }
   w.Key("dims");
   w.BeginObject();
   w.Key("l");

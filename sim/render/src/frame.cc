@@ -32,25 +32,41 @@ int FramePipeline::AddCamera(const CameraIntrinsics& intrinsics, bool images) {
 }
 
 PlacedFrame FramePipeline::Place(Stage& stage, const FramePlan& plan) const {
-  return PlaceFrame(stage, plan, rig_);
+  const Shutter& shutter = rig_.shutter;
+  if (shutter.still()) return PlaceFrame(stage, plan, rig_);
+  // The cars' and the camera's poses over every row's exposure.
+  FramePlan over_shutter = plan;
+  over_shutter.window.start_s = std::min(plan.window.start_s, shutter.WindowStart());
+  over_shutter.window.end_s = std::max(plan.window.end_s, shutter.WindowEnd());
+  return PlaceFrame(stage, over_shutter, rig_);
 }
 
 void FramePipeline::Shoot(const Stage& stage, const FramePlan& plan, const PlacedFrame& placed,
                           std::uint64_t seed, int camera_index, Frame& frame) const {
   const FrameCamera& camera = *cameras_.at(camera_index);
   const World& world = stage.world();
+  const Shutter& shutter = rig_.shutter;
   // 2. Labels first: the boxes of distant cars are supersampled whole.
-  frame.labels = labeler_.Label(world, camera.camera(), placed.world_from_cam);
+  frame.labels = shutter.still()
+                     ? labeler_.Label(world, camera.camera(), placed.world_from_cam)
+                     : labeler_.Label(world, camera.camera(), placed.world_from_cam_motion, shutter);
   if (camera.rays()) {
-    // 3-5.
+    // 3-5. A still camera at the timestamp's pose; a moving one along its poses.
     RenderOptions render = options_.render;
     render.seed = FrameRenderSeed(seed, plan.frame);
     render.exposure = static_cast<float>(options_.exposure ? *options_.exposure : plan.exposure);
     render.supersample_boxes = SupersampleBoxes(frame.labels);
-    RenderInto(world, *camera.rays(), placed.world_from_cam, stage.shading(), placed.lighting,
-               render, frame.image);
-    labeler_.AddImageMeasurements(world, *camera.rays(), placed.world_from_cam, frame.image.ids,
-                                  frame.labels);
+    if (shutter.still()) {
+      RenderInto(world, *camera.rays(), placed.world_from_cam, stage.shading(), placed.lighting,
+                 render, frame.image);
+      labeler_.AddImageMeasurements(world, *camera.rays(), placed.world_from_cam,
+                                    frame.image.ids, frame.labels);
+    } else {
+      RenderInto(world, *camera.rays(), placed.world_from_cam_motion, shutter, stage.shading(),
+                 placed.lighting, render, frame.image);
+      labeler_.AddImageMeasurements(world, *camera.rays(), placed.world_from_cam_motion, shutter,
+                                    frame.image.ids, frame.labels);
+    }
   } else {
     frame.image = RenderResult{};
   }

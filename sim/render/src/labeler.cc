@@ -167,9 +167,15 @@ std::size_t GatherContourEdges(const std::array<std::vector<int>, 2>& edge_faces
 }  // namespace
 
 std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const Camera& camera,
-                                                  const Eigen::Isometry3d& cam_from_car) const {
+                                                  const Eigen::Isometry3d& cam_from_car,
+                                                  bool contour_only,
+                                                  std::vector<Eigen::Vector3d>* points_cam) const {
   const double near = options_.near_plane_m;
   std::vector<Eigen::Vector2d> image_points;
+  if (points_cam) points_cam->clear();
+  const auto keep = [points_cam](const Eigen::Vector3d& p) {
+    if (points_cam) points_cam->push_back(p);
+  };
   const bool distorted =
       std::any_of(camera.intrinsics().dist.begin(), camera.intrinsics().dist.end(),
                   [](double d) { return d != 0.0; });
@@ -177,14 +183,16 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
     const double step = options_.edge_step_per_depth * std::min(a.z(), b.z());
     const int pieces = static_cast<int>(std::ceil((b - a).norm() / step));
     for (int s = 1; s < pieces; ++s) {
-      image_points.push_back(ProjectForSilhouette(camera, a + (b - a) * (double(s) / pieces)));
+      const Eigen::Vector3d p = a + (b - a) * (double(s) / pieces);
+      image_points.push_back(ProjectForSilhouette(camera, p));
+      keep(p);
     }
   };
 
   // The contour, when the hull's bounding sphere is in front of the near plane: the edges
   // whose faces turn opposite ways (or one edge-on) to the camera centre. Only their vertices
   // are transformed and projected.
-  if (options_.contour_silhouette && !shape.edge_faces[0].empty() &&
+  if (contour_only && options_.contour_silhouette && !shape.edge_faces[0].empty() &&
       (cam_from_car * shape.centre).z() - shape.radius >= near) {
     const Eigen::Vector3d eye = cam_from_car.inverse().translation();
     // Scratch reused per thread (referenced once: each thread_local access costs a lookup).
@@ -216,6 +224,7 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
         const Projection proj = camera.Project(cam.back());
         in_model = in_model && proj.in_model;
         image_points.push_back(proj.uv);
+        keep(cam.back());
       }
       return vertex_slot[v];
     };
@@ -233,6 +242,7 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
       return image_points;
     }
     image_points.clear();  // beyond the lens model: every vertex and edge, below
+    if (points_cam) points_cam->clear();
   }
 
   std::vector<Eigen::Vector3d> cam(shape.points.size());
@@ -244,7 +254,10 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
   if (max_z < near) return image_points;  // entirely behind the camera
   image_points.reserve(cam.size() * 2);
   for (const Eigen::Vector3d& p : cam) {
-    if (p.z() >= near) image_points.push_back(ProjectForSilhouette(camera, p));
+    if (p.z() >= near) {
+      image_points.push_back(ProjectForSilhouette(camera, p));
+      keep(p);
+    }
   }
   for (const auto& e : shape.edges) {
     Eigen::Vector3d a = cam[e[0]];
@@ -253,6 +266,7 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
     if (a.z() < near || b.z() < near) {  // clip at the near plane
       const Eigen::Vector3d cut = a + (b - a) * ((near - a.z()) / (b.z() - a.z()));
       image_points.push_back(ProjectForSilhouette(camera, cut));
+      keep(cut);
       (a.z() < near ? a : b) = cut;
     }
     if (distorted) sample_edge(a, b);
@@ -306,48 +320,196 @@ FrameLabels Labeler::Label(const World& world, const Camera& camera,
   return labels;
 }
 
+namespace {
+
+// The visible box and the occlusion from a car's counted pixels.
+void SetImageMeasurements(std::size_t visible, std::size_t amodal, const Eigen::AlignedBox2d& box,
+                          CarLabel& car) {
+  if (visible > 0) {
+    car.box2d_visible = std::array<double, 4>{box.min().x() - 0.5, box.min().y() - 0.5,
+                                              box.max().x() + 0.5, box.max().y() + 0.5};
+  }
+  if (amodal > 0) {
+    car.occlusion = std::clamp(1.0 - double(visible) / double(amodal), 0.0, 1.0);
+    car.occlusion_from_pixels = true;
+    car.kitti_occluded = KittiOccludedLevel(car.occlusion);
+  }
+}
+
+}  // namespace
+
+std::optional<double> Labeler::RowTime(const World& world, const Camera& camera,
+                                      const PoseTrajectory& world_from_cam,
+                                      const Shutter& shutter, int index,
+                                      const Eigen::Vector3d& p_car,
+                                      std::optional<double> start) const {
+  const std::optional<Seen> seen = SeenAtRowTime(world, camera, world_from_cam, shutter, index,
+                                                 p_car, start);
+  if (!seen) return std::nullopt;
+  return seen->t;
+}
+
+std::optional<Labeler::Seen> Labeler::SeenAtRowTime(const World& world, const Camera& camera,
+                                                    const PoseTrajectory& world_from_cam,
+                                                    const Shutter& shutter, int index,
+                                                    const Eigen::Vector3d& p_car,
+                                                    std::optional<double> start,
+                                                    const Seen* known) const {
+  const int height = camera.intrinsics().height;
+  constexpr int kMaxIterations = 50;
+  constexpr double kSettled = 1e-10;  // s: far below a pixel's worth of motion
+  // g(t) = MidExposureAt(v(t)) - t, zero at the row time; secant steps (a fixed-point step
+  // where the secant is flat), each evaluation one projection at one time.
+  Seen seen;
+  const auto g = [&](double t) -> std::optional<double> {
+    if (known && known->t == t) {  // the poses at the start are known
+      seen = *known;
+    } else {
+      seen.t = t;
+      seen.world_from_cam = world_from_cam.At(t);
+      seen.world_from_car = world.WorldFromCar(index, t);
+    }
+    const Eigen::Vector3d p_cam = seen.world_from_cam.inverse() * (seen.world_from_car * p_car);
+    const Projection proj = camera.Project(p_cam);
+    if (!proj.in_front || !proj.in_model) return std::nullopt;
+    return shutter.MidExposureAt(proj.uv.y(), height) - t;
+  };
+  double t = start ? *start : shutter.MidExposureAt(0.5 * height - 0.5, height);
+  std::optional<double> gt = g(t);
+  if (!gt) return std::nullopt;
+  if (std::abs(*gt) < kSettled) return seen;  // a good first guess
+  double t_prev = t, g_prev = *gt;
+  t += *gt;  // a fixed-point step first
+  for (int i = 0; i < kMaxIterations; ++i) {
+    gt = g(t);
+    if (!gt) return std::nullopt;
+    if (std::abs(*gt) < kSettled) return seen;  // t within 1e-10 s: far below 1e-5 px
+    const double slope = (*gt - g_prev) / (t - t_prev);
+    const double step = slope < -0.05 && std::isfinite(slope) ? -*gt / slope : *gt;
+    t_prev = t;
+    g_prev = *gt;
+    t += step;
+  }
+  return std::nullopt;
+}
+
+FrameLabels Labeler::Label(const World& world, const Camera& camera,
+                           const PoseTrajectory& world_from_cam, const Shutter& shutter) const {
+  if (shutter.still()) return Label(world, camera, world_from_cam.At(0.0), 0.0);
+  const int height = camera.intrinsics().height;
+  FrameLabels labels;
+  labels.camera = camera.intrinsics();
+  labels.world_from_cam = world_from_cam.At(0.0);
+  // Where a point has no row time (behind the camera, beyond the lens model), the middle
+  // row's: it is not in the image at any time near it.
+  const double middle = shutter.MidExposureAt(0.5 * height - 0.5, height);
+  for (int i = 0; i < world.num_cars(); ++i) {
+    CarLabel& label = labels.cars.emplace_back();
+    label.id = i + 1;
+    label.length = car_.dims.length;
+    label.width = car_.dims.width;
+    label.height = car_.dims.height;
+    const std::optional<Seen> centre = SeenAtRowTime(
+        world, camera, world_from_cam, shutter, i, Eigen::Vector3d(0, 0, 0.5 * label.height));
+    const double t_car = centre ? centre->t : middle;
+    label.label_time_s = t_car;
+    const Eigen::Isometry3d world_from_cam_then =
+        centre ? centre->world_from_cam : world_from_cam.At(t_car);
+    label.world_from_car = centre ? centre->world_from_car : world.WorldFromCar(i, t_car);
+    label.cam_from_car = world_from_cam_then.inverse() * label.world_from_car;
+    // The car's image motion over 1 ms from the label time: the silhouette's shear, and each
+    // keypoint's first guess of its row time.
+    Shear shear;
+    shear.dt = 1e-3;
+    shear.offset = shutter.MidExposureOffset(height);
+    shear.slope = shutter.MidExposureSlope(height);
+    shear.label_time = t_car;
+    shear.cam_from_car_later = world_from_cam.At(t_car + shear.dt).inverse() *
+                               world.WorldFromCar(i, t_car + shear.dt);
+    const Seen at_car{t_car, world_from_cam_then, label.world_from_car};
+    int hidden_by_others = 0;
+    for (int k = 0; k < kNumKeypoints; ++k) {
+      // v = v0 + a (t - t_car) on the row of time t = offset + slope v (SilhouettePoints).
+      const Projection now = camera.Project(label.cam_from_car * car_.keypoints[k]);
+      const Projection later = camera.Project(shear.cam_from_car_later * car_.keypoints[k]);
+      double start = t_car;
+      if (now.in_front && now.in_model && later.in_front && later.in_model) {
+        const double a = (later.uv.y() - now.uv.y()) / shear.dt;
+        const double denominator = 1.0 - a * shear.slope;
+        if (denominator > 0.05) {
+          start = shear.offset +
+                  shear.slope * (now.uv.y() + a * (shear.offset - t_car)) / denominator;
+        }
+      }
+      std::optional<Seen> seen = SeenAtRowTime(world, camera, world_from_cam, shutter, i,
+                                               car_.keypoints[k], start, &at_car);
+      if (!seen) seen = at_car;
+      hidden_by_others += LabelKeypoint(
+          world, camera, seen->world_from_cam.translation(),
+          seen->world_from_cam.inverse() * seen->world_from_car, seen->world_from_car, seen->t, k,
+          label);
+    }
+    LabelRangeAndHeading(world_from_cam_then, label);
+    label.world_from_car = world.WorldFromCar(i, 0.0);  // where it was at the timestamp
+    if (!LabelSilhouette(camera, label, &shear)) continue;  // entirely behind the camera
+    label.occlusion = label.num_in_image > 0 ? double(hidden_by_others) / label.num_in_image : 0.0;
+    label.occlusion_from_pixels = false;
+    label.kitti_occluded = KittiOccludedLevel(label.occlusion);
+  }
+  return labels;
+}
+
 int Labeler::LabelKeypoints(const World& world, const Camera& camera,
                             const Eigen::Isometry3d& world_from_cam, double time,
                             CarLabel& label) const {
-  const int index = label.id - 1;
-  const Eigen::Vector3d eye = world_from_cam.translation();
-  const Eigen::Vector3f eye_f = eye.cast<float>();
-  const float ray_time = static_cast<float>(time);
   int hidden_by_others = 0;
   for (int k = 0; k < kNumKeypoints; ++k) {
-    KeypointLabel& kp = label.keypoints[k];
-    const Eigen::Vector3d p_cam = label.cam_from_car * car_.keypoints[k];
-    const Projection proj = camera.Project(p_cam);
-    kp.uv = proj.uv;
-    kp.depth_m = p_cam.z();
-    if (!proj.in_front || !proj.in_model || !camera.InImage(proj.uv)) continue;
-    ++label.num_in_image;
-    const Eigen::Vector3d p_world = label.world_from_car * car_.keypoints[k];
-    const Eigen::Vector3d to_kp = p_world - eye;
-    const double dist = to_kp.norm();
-    const double reach = dist - SurfaceTolerance(dist);
-    const std::optional<RayHit> hit =
-        reach > 0.0 ? world.Intersect(eye_f, (to_kp / dist).cast<float>(), 0.0f,
-                                      static_cast<float>(reach), ray_time)
-                    : std::nullopt;
-    if (!hit) {
-      kp.vis = kVisible;
-      ++label.num_visible;
-      continue;
-    }
-    kp.vis = kOccluded;
-    if (hit->car == index) {
-      kp.occluder = Occluder::kSelf;
-    } else if (hit->car >= 0) {
-      kp.occluder = Occluder::kCar;
-      kp.occluder_id = hit->car + 1;
-      ++hidden_by_others;
-    } else {
-      kp.occluder = Occluder::kTrack;
-      ++hidden_by_others;
-    }
+    hidden_by_others +=
+        LabelKeypoint(world, camera, world_from_cam.translation(), label.cam_from_car,
+                      label.world_from_car, time, k, label);
   }
   return hidden_by_others;
+}
+
+int Labeler::LabelKeypoint(const World& world, const Camera& camera, const Eigen::Vector3d& eye,
+                           const Eigen::Isometry3d& cam_from_car,
+                           const Eigen::Isometry3d& world_from_car, double time, int k,
+                           CarLabel& label) const {
+  const int index = label.id - 1;
+  const Eigen::Vector3f eye_f = eye.cast<float>();
+  const float ray_time = static_cast<float>(time);
+  KeypointLabel& kp = label.keypoints[k];
+  const Eigen::Vector3d p_cam = cam_from_car * car_.keypoints[k];
+  const Projection proj = camera.Project(p_cam);
+  kp.uv = proj.uv;
+  kp.depth_m = p_cam.z();
+  if (!proj.in_front || !proj.in_model || !camera.InImage(proj.uv)) return 0;
+  ++label.num_in_image;
+  const Eigen::Vector3d p_world = world_from_car * car_.keypoints[k];
+  const Eigen::Vector3d to_kp = p_world - eye;
+  const double dist = to_kp.norm();
+  const double reach = dist - SurfaceTolerance(dist);
+  const std::optional<RayHit> hit =
+      reach > 0.0 ? world.Intersect(eye_f, (to_kp / dist).cast<float>(), 0.0f,
+                                    static_cast<float>(reach), ray_time)
+                  : std::nullopt;
+  if (!hit) {
+    kp.vis = kVisible;
+    ++label.num_visible;
+    return 0;
+  }
+  kp.vis = kOccluded;
+  if (hit->car == index) {
+    kp.occluder = Occluder::kSelf;
+    return 0;
+  }
+  if (hit->car >= 0) {
+    kp.occluder = Occluder::kCar;
+    kp.occluder_id = hit->car + 1;
+  } else {
+    kp.occluder = Occluder::kTrack;
+  }
+  return 1;
 }
 
 void Labeler::LabelRangeAndHeading(const Eigen::Isometry3d& world_from_cam, CarLabel& label) {
@@ -369,10 +531,36 @@ void Labeler::LabelRangeAndHeading(const Eigen::Isometry3d& world_from_cam, CarL
   label.azimuth = std::atan2(to_centre.dot(left), to_centre.dot(forward));
 }
 
-bool Labeler::LabelSilhouette(const Camera& camera, CarLabel& label) const {
+std::vector<Eigen::Vector2d> Labeler::SilhouettePoints(const HullShape& shape,
+                                                       const Camera& camera,
+                                                       const CarLabel& label,
+                                                       const Shear* shear) const {
+  if (!shear) return ProjectHull(shape, camera, label.cam_from_car);
+  // The silhouette's points at the label time, and the same points dt later; each point then
+  // moves along its image velocity to the time of the row it lands on:
+  //   v = v0 + a (t - t0),  t = offset + slope v  =>  v = (v0 + a (offset - t0)) / (1 - a slope).
+  thread_local std::vector<Eigen::Vector3d> points_cam;
+  std::vector<Eigen::Vector2d> now = ProjectHull(shape, camera, label.cam_from_car, true, &points_cam);
+  const Eigen::Isometry3d later_from_now = shear->cam_from_car_later * label.cam_from_car.inverse();
+  for (std::size_t i = 0; i < now.size(); ++i) {
+    const Eigen::Vector3d p_later = later_from_now * points_cam[i];
+    if (!(p_later.z() >= options_.near_plane_m)) continue;
+    const Eigen::Vector2d later = ProjectForSilhouette(camera, p_later);
+    const Eigen::Vector2d velocity = (later - now[i]) / shear->dt;  // px/s
+    const double denominator = 1.0 - velocity.y() * shear->slope;
+    if (!(denominator > 0.05) || !velocity.allFinite()) continue;  // near height / readout
+    const double v =
+        (now[i].y() + velocity.y() * (shear->offset - shear->label_time)) / denominator;
+    const double t = shear->offset + shear->slope * v;
+    now[i] += velocity * (t - shear->label_time);
+  }
+  return now;
+}
+
+bool Labeler::LabelSilhouette(const Camera& camera, CarLabel& label, const Shear* shear) const {
   // Silhouette candidates in the camera frame, clipped at the near plane.
   const std::vector<Eigen::Vector2d> image_points =
-      ProjectHull(car_hull_, camera, label.cam_from_car);
+      SilhouettePoints(car_hull_, camera, label, shear);
   if (image_points.empty()) {  // entirely behind the camera
     label.truncation = 1.0;
     return false;
@@ -389,7 +577,7 @@ bool Labeler::LabelSilhouette(const Camera& camera, CarLabel& label) const {
   } else if (box.intersection(image).isEmpty()) {
     label.truncation = 1.0;
   } else {
-    LabelAcrossBorder(camera, image_points, image, label);
+    LabelAcrossBorder(camera, image_points, image, label, shear);
   }
   return true;
 }
@@ -421,7 +609,8 @@ float ClipToImage(const std::vector<Eigen::Vector2d>& points, const std::vector<
 
 void Labeler::LabelAcrossBorder(const Camera& camera,
                                 const std::vector<Eigen::Vector2d>& image_points,
-                                const Eigen::AlignedBox2d& image, CarLabel& label) const {
+                                const Eigen::AlignedBox2d& image, CarLabel& label,
+                                const Shear* shear) const {
   // Truncation: the share of the car's convex silhouette outside the image. Box: the union of
   // the parts' convex silhouettes clipped to the image.
   const CameraIntrinsics& in = camera.intrinsics();
@@ -446,7 +635,10 @@ void Labeler::LabelAcrossBorder(const Camera& camera,
   parts.clear();
   for (const HullShape& part : part_hulls_) {
     std::optional<Eigen::AlignedBox2d> bound;
-    if (options_.skip_covered_parts) bound = BoundHullImage(part, camera, label.cam_from_car);
+    // (A sheared silhouette leaves the bound of one pose: every part is projected.)
+    if (options_.skip_covered_parts && !shear) {
+      bound = BoundHullImage(part, camera, label.cam_from_car);
+    }
     if (bound) {
       *bound = bound->intersection(image);
       if (bound->isEmpty()) continue;
@@ -459,7 +651,7 @@ void Labeler::LabelAcrossBorder(const Camera& camera,
   for (const PartBound& candidate : parts) {
     if (candidate.bound && clipped.contains(*candidate.bound)) continue;
     const std::vector<Eigen::Vector2d> part_points =
-        ProjectHull(*candidate.part, camera, label.cam_from_car);
+        SilhouettePoints(*candidate.part, camera, label, shear);
     Eigen::AlignedBox2d part_box;
     for (const Eigen::Vector2d& p : part_points) part_box.extend(p);
     if (part_box.isEmpty() || part_box.intersection(image).isEmpty()) continue;  // outside
@@ -478,43 +670,71 @@ void Labeler::LabelAcrossBorder(const Camera& camera,
   }
 }
 
+namespace {
+
+// The camera of one image row: rotation, centre and the time its rays carry.
+struct RowCamera {
+  Eigen::Matrix3f rotation;
+  Eigen::Vector3f eye;
+  float time = 0.0f;
+};
+
+// A car's visible pixels (its box from them) and amodal pixels (traced against it alone) over
+// its amodal box, each row from the camera `row_camera(y)` gives.
+template <typename RowCameraOf>
+void MeasureCar(const World& world, const RayTable& rays, const Image<std::uint16_t>& ids,
+                const RowCameraOf& row_camera, CarLabel& car) {
+  const int x0 = std::max(0, static_cast<int>(std::floor(car.box2d[0])));
+  const int y0 = std::max(0, static_cast<int>(std::floor(car.box2d[1])));
+  const int x1 = std::min(ids.width - 1, static_cast<int>(std::ceil(car.box2d[2])));
+  const int y1 = std::min(ids.height - 1, static_cast<int>(std::ceil(car.box2d[3])));
+  std::size_t visible = 0, amodal = 0;
+  Eigen::AlignedBox2d box;
+  for (int y = y0; y <= y1; ++y) {
+    const RowCamera camera = row_camera(y);
+    for (int x = x0; x <= x1; ++x) {
+      if (ids.at(x, y) == car.id) {
+        ++visible;
+        box.extend(Eigen::Vector2d(x, y));
+      }
+      const std::optional<Eigen::Vector3f> ray = rays.Ray(x, y);
+      if (ray && world.HitsCarAlone(car.id - 1, camera.eye, camera.rotation * *ray, 0.0f,
+                                    std::numeric_limits<float>::infinity(), camera.time)) {
+        ++amodal;
+      }
+    }
+  }
+  SetImageMeasurements(visible, amodal, box, car);
+}
+
+}  // namespace
+
+void Labeler::AddImageMeasurements(const World& world, const RayTable& rays,
+                                   const PoseTrajectory& world_from_cam, const Shutter& shutter,
+                                   const Image<std::uint16_t>& ids, FrameLabels& labels) const {
+  if (shutter.still()) {
+    AddImageMeasurements(world, rays, world_from_cam.At(0.0), ids, labels, 0.0);
+    return;
+  }
+  const auto row_camera = [&](int y) {
+    const double t = shutter.MidExposureAt(y, ids.height);
+    const Eigen::Isometry3d pose = world_from_cam.At(t);
+    return RowCamera{pose.linear().cast<float>(), pose.translation().cast<float>(),
+                     static_cast<float>(t)};
+  };
+  for (CarLabel& car : labels.cars) {
+    if (car.in_view) MeasureCar(world, rays, ids, row_camera, car);
+  }
+}
+
 void Labeler::AddImageMeasurements(const World& world, const RayTable& rays,
                                    const Eigen::Isometry3d& world_from_cam,
                                    const Image<std::uint16_t>& ids, FrameLabels& labels,
                                    double time) const {
-  const float ray_time = static_cast<float>(time);
-  const Eigen::Matrix3f rotation = world_from_cam.linear().cast<float>();
-  const Eigen::Vector3f eye = world_from_cam.translation().cast<float>();
+  const RowCamera camera{world_from_cam.linear().cast<float>(),
+                         world_from_cam.translation().cast<float>(), static_cast<float>(time)};
   for (CarLabel& car : labels.cars) {
-    if (!car.in_view) continue;
-    const int x0 = std::max(0, static_cast<int>(std::floor(car.box2d[0])));
-    const int y0 = std::max(0, static_cast<int>(std::floor(car.box2d[1])));
-    const int x1 = std::min(ids.width - 1, static_cast<int>(std::ceil(car.box2d[2])));
-    const int y1 = std::min(ids.height - 1, static_cast<int>(std::ceil(car.box2d[3])));
-    std::size_t visible = 0, amodal = 0;
-    Eigen::AlignedBox2d box;
-    for (int y = y0; y <= y1; ++y) {
-      for (int x = x0; x <= x1; ++x) {
-        if (ids.at(x, y) == car.id) {
-          ++visible;
-          box.extend(Eigen::Vector2d(x, y));
-        }
-        const std::optional<Eigen::Vector3f> ray = rays.Ray(x, y);
-        if (ray && world.HitsCarAlone(car.id - 1, eye, rotation * *ray, 0.0f,
-                                      std::numeric_limits<float>::infinity(), ray_time)) {
-          ++amodal;
-        }
-      }
-    }
-    if (visible > 0) {
-      car.box2d_visible = std::array<double, 4>{box.min().x() - 0.5, box.min().y() - 0.5,
-                                                box.max().x() + 0.5, box.max().y() + 0.5};
-    }
-    if (amodal > 0) {
-      car.occlusion = std::clamp(1.0 - double(visible) / double(amodal), 0.0, 1.0);
-      car.occlusion_from_pixels = true;
-      car.kitti_occluded = KittiOccludedLevel(car.occlusion);
-    }
+    if (car.in_view) MeasureCar(world, rays, ids, [&](int) { return camera; }, car);
   }
 }
 

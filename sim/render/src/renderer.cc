@@ -203,12 +203,60 @@ __attribute__((target_clones("avx2", "default"))) void ShadeLanes(const ShadingC
   }
 }
 
+// A camera that moves while its rows are exposed: each sample's time from its image row and
+// its place in the exposure, and the camera's pose then, interpolated (translation and
+// rotation matrix linearly) between knots of its trajectory spaced evenly over the window.
+class MovingCamera {
+ public:
+  static constexpr int kKnots = 65;  // 8 per PoseTrajectory sample interval of the window
+
+  MovingCamera(const PoseTrajectory& world_from_cam, const Shutter& shutter, int height)
+      : first_(static_cast<float>(shutter.FirstReadout())),
+        per_v_(static_cast<float>(shutter.readout_s / height)),
+        exposure_(static_cast<float>(shutter.exposure_s)),
+        start_(shutter.WindowStart()) {
+    const double span = shutter.WindowEnd() - shutter.WindowStart();
+    step_ = span / (kKnots - 1);
+    inv_step_ = step_ > 0.0 ? static_cast<float>(1.0 / step_) : 0.0f;
+    for (int k = 0; k < kKnots; ++k) {
+      const Eigen::Isometry3d pose = world_from_cam.At(start_ + k * step_);
+      rotation_[k] = pose.linear().cast<float>();
+      origin_[k] = pose.translation().cast<float>();
+    }
+  }
+
+  // The time of a sample at image row coordinate v, a fraction `xi` through its row's
+  // exposure (0: its start, 1: its readout).
+  float Time(float v, float xi) const { return first_ + per_v_ * (v + 0.5f) - exposure_ * (1.0f - xi); }
+
+  // The camera's rotation and centre at time t.
+  void Pose(float t, Eigen::Matrix3f& rotation, Eigen::Vector3f& origin) const {
+    const float x = std::clamp(static_cast<float>(t - start_) * inv_step_, 0.0f,
+                               static_cast<float>(kKnots - 1));
+    const int k = std::min(static_cast<int>(x), kKnots - 2);
+    const float f = x - static_cast<float>(k);
+    rotation = rotation_[k] + f * (rotation_[k + 1] - rotation_[k]);
+    origin = origin_[k] + f * (origin_[k + 1] - origin_[k]);
+  }
+
+  bool blurs() const { return exposure_ > 0.0f; }
+
+ private:
+  float first_, per_v_, exposure_;
+  double start_, step_ = 0.0;
+  float inv_step_ = 0.0f;
+  std::array<Eigen::Matrix3f, kKnots> rotation_;
+  std::array<Eigen::Vector3f, kKnots> origin_;
+};
+
 // Traces packets of camera rays and shades them. Stateless apart from the shared counters.
 class Tracer {
  public:
   Tracer(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
-         const ShadingTables& shading, const Lighting& lighting, const RenderOptions& options)
+         const ShadingTables& shading, const Lighting& lighting, const RenderOptions& options,
+         const MovingCamera* moving = nullptr)
       : world_(world),
+        moving_(moving),
         rays_(rays),
         rotation_(world_from_cam.linear().cast<float>()),
         origin_(world_from_cam.translation().cast<float>()),
@@ -237,34 +285,22 @@ class Tracer {
 
   // Traces up to 16 image positions. Lane by lane in structure-of-arrays loops without
   // branches where it can (the compiler vectorises them); the material lookups stay scalar.
+  // With a moving camera each lane is traced at its own time (MovingCamera::Time of its v and
+  // xi[i]; xi null: mid-exposure) from the camera where it is then.
   __attribute__((target_clones("avx2", "default"))) void Trace(const float* u, const float* v,
-                                                               int n, Sample* out,
-                                                               RayCount& count) const {
+                                                               int n, Sample* out, RayCount& count,
+                                                               const float* xi = nullptr) const {
     alignas(64) float cam_x[16] = {}, cam_y[16] = {};
     bool has_ray[16] = {};  // false beyond n
     rays_.Rays(u, v, n, cam_x, cam_y, has_ray);
     RayPacket16 packet;
-    const Eigen::Matrix3f& r = rotation_;
-    const float r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2);
-    const float r10 = r(1, 0), r11 = r(1, 1), r12 = r(1, 2);
-    const float r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2);
-    const float ox = origin_.x(), oy = origin_.y(), oz = origin_.z();
-    int active = 0;
-    for (int i = 0; i < 16; ++i) {
-      const bool ok = has_ray[i];
-      const float x = cam_x[i], y = cam_y[i];
-      packet.valid[i] = ok ? -1 : 0;
-      packet.ox[i] = ox;
-      packet.oy[i] = oy;
-      packet.oz[i] = oz;
-      packet.dx[i] = ok ? r00 * x + r01 * y + r02 : 0.0f;  // rotation * (x, y, 1)
-      packet.dy[i] = ok ? r10 * x + r11 * y + r12 : 0.0f;
-      packet.dz[i] = ok ? r20 * x + r21 * y + r22 : 1.0f;
-      packet.tnear[i] = 0.0f;
-      packet.tfar[i] = kInf;
-      packet.time[i] = options_.time_s;
-      active += ok;
+    if (moving_) {
+      SetMovingRays(v, n, cam_x, cam_y, has_ray, xi, packet);
+    } else {
+      SetRays(cam_x, cam_y, has_ray, packet);
     }
+    int active = 0;
+    for (int i = 0; i < 16; ++i) active += has_ray[i];
     if (active == 0) {
       for (int i = 0; i < 16; ++i) out[i] = Sample{};
       return;
@@ -301,15 +337,15 @@ class Tracer {
       const bool cast = shadows && hit && nx * lx + ny * ly + nz * lz > 0.0f;
       const float lift = 2e-3f + 2e-5f * dist;
       shadow.valid[i] = cast ? -1 : 0;
-      shadow.ox[i] = cast ? ox + t * dx + nx * lift : 0.0f;
-      shadow.oy[i] = cast ? oy + t * dy + ny * lift : 0.0f;
-      shadow.oz[i] = cast ? oz + t * dz + nz * lift : 0.0f;
+      shadow.ox[i] = cast ? packet.ox[i] + t * dx + nx * lift : 0.0f;
+      shadow.oy[i] = cast ? packet.oy[i] + t * dy + ny * lift : 0.0f;
+      shadow.oz[i] = cast ? packet.oz[i] + t * dz + nz * lift : 0.0f;
       shadow.dx[i] = lx;
       shadow.dy[i] = ly;
       shadow.dz[i] = lz;
       shadow.tnear[i] = 0.0f;
       shadow.tfar[i] = kInf;
-      shadow.time[i] = options_.time_s;
+      shadow.time[i] = packet.time[i];
       num_shadow += cast;
     }
     bool occluded[16] = {};
@@ -342,7 +378,57 @@ class Tracer {
     }
   }
 
+ public:
+  const MovingCamera* moving() const { return moving_; }
+
  private:
+  // The packet's rays from the camera at rest: one origin, one rotation, options_.time_s.
+  void SetRays(const float* cam_x, const float* cam_y, const bool* has_ray,
+               RayPacket16& packet) const {
+    const Eigen::Matrix3f& r = rotation_;
+    const float r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2);
+    const float r10 = r(1, 0), r11 = r(1, 1), r12 = r(1, 2);
+    const float r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2);
+    const float ox = origin_.x(), oy = origin_.y(), oz = origin_.z();
+    for (int i = 0; i < 16; ++i) {
+      const bool ok = has_ray[i];
+      const float x = cam_x[i], y = cam_y[i];
+      packet.valid[i] = ok ? -1 : 0;
+      packet.ox[i] = ox;
+      packet.oy[i] = oy;
+      packet.oz[i] = oz;
+      packet.dx[i] = ok ? r00 * x + r01 * y + r02 : 0.0f;  // rotation * (x, y, 1)
+      packet.dy[i] = ok ? r10 * x + r11 * y + r12 : 0.0f;
+      packet.dz[i] = ok ? r20 * x + r21 * y + r22 : 1.0f;
+      packet.tnear[i] = 0.0f;
+      packet.tfar[i] = kInf;
+      packet.time[i] = options_.time_s;
+    }
+  }
+
+  // The same from a moving camera: each lane at its own time and the camera's pose then.
+  void SetMovingRays(const float* v, int n, const float* cam_x, const float* cam_y,
+                     const bool* has_ray, const float* xi, RayPacket16& packet) const {
+    for (int i = 0; i < 16; ++i) {
+      const bool ok = has_ray[i];
+      const float t = i < n ? moving_->Time(v[i], xi ? xi[i] : 0.5f) : 0.0f;
+      Eigen::Matrix3f r;
+      Eigen::Vector3f o;
+      moving_->Pose(t, r, o);
+      const float x = cam_x[i], y = cam_y[i];
+      packet.valid[i] = ok ? -1 : 0;
+      packet.ox[i] = o.x();
+      packet.oy[i] = o.y();
+      packet.oz[i] = o.z();
+      packet.dx[i] = ok ? r(0, 0) * x + r(0, 1) * y + r(0, 2) : 0.0f;
+      packet.dy[i] = ok ? r(1, 0) * x + r(1, 1) * y + r(1, 2) : 0.0f;
+      packet.dz[i] = ok ? r(2, 0) * x + r(2, 1) * y + r(2, 2) : 1.0f;
+      packet.tnear[i] = 0.0f;
+      packet.tfar[i] = kInf;
+      packet.time[i] = t;
+    }
+  }
+
   // Each lane's material: its index into its table (material_of), and its albedo and
   // specular parameters in `lanes` (zero albedo where nothing is hit).
   void LookUpMaterials(const HitPacket16& hits, PacketLanes& lanes,
@@ -379,6 +465,7 @@ class Tracer {
   }
 
   const World& world_;
+  const MovingCamera* moving_;  // null: at rest, at options_.time_s
   const RayTable& rays_;
   Eigen::Matrix3f rotation_;
   Eigen::Vector3f origin_;
@@ -391,17 +478,33 @@ class Tracer {
   ShadingConstants constants_;
 };
 
+// The fractions through the exposure of a pixel's n samples under motion blur: stratified,
+// one per n-th of the exposure, the strata shuffled over the samples (so that time does not
+// follow the samples' stratified positions), jittered within each.
+void StratifiedSampleTimes(int n, std::uint64_t seed, std::uint64_t pixel, float* xi) {
+  CounterRng rng(seed, pixel, "render.time");
+  int strata[kMaxSpp];
+  for (int k = 0; k < n; ++k) strata[k] = k;
+  for (int k = n - 1; k > 0; --k) {
+    const int j = std::min(k, static_cast<int>(rng.Uniform() * (k + 1)));
+    std::swap(strata[k], strata[j]);
+  }
+  for (int k = 0; k < n; ++k) xi[k] = static_cast<float>((strata[k] + rng.Uniform()) / n);
+}
+
 // Averages `n` samples of one pixel, traced 16 at a time.
 Eigen::Vector3f SuperSample(const Tracer& tracer, int x, int y, int n, std::uint64_t seed,
                             std::uint64_t pixel, RayCount& count) {
-  float u[kMaxSpp], v[kMaxSpp];
+  float u[kMaxSpp], v[kMaxSpp], xi[kMaxSpp];
   StratifiedSamplePositions(x, y, n, seed, pixel, u, v);
+  const bool blur = tracer.moving() && tracer.moving()->blurs();
+  if (blur) StratifiedSampleTimes(n, seed, pixel, xi);
   Eigen::Vector3f sum = Eigen::Vector3f::Zero();
   int valid = 0;
   Sample samples[16];
   for (int start = 0; start < n; start += 16) {
     const int lanes = std::min(16, n - start);
-    tracer.Trace(&u[start], &v[start], lanes, samples, count);
+    tracer.Trace(&u[start], &v[start], lanes, samples, count, blur ? &xi[start] : nullptr);
     for (int i = 0; i < lanes; ++i) {
       if (!samples[i].valid) continue;
       sum += samples[i].color;
@@ -468,8 +571,12 @@ struct EdgeInfo {
 
 // Pass 1: the centre of every pixel, 4x4 pixels per packet, 16x16-pixel tiles, into `centre`
 // and `edge_info` (w x h, every entry overwritten).
-void TraceCentres(const Tracer& tracer, int w, int h, std::vector<Sample>& centre,
-                  std::vector<EdgeInfo>& edge_info, RayCounters& counters) {
+// Under motion blur each centre is traced at a random instant of its exposure (seeded per
+// pixel), so that a moving object's streak shows in the edge test.
+void TraceCentres(const Tracer& tracer, int w, int h, std::uint64_t seed,
+                  std::vector<Sample>& centre, std::vector<EdgeInfo>& edge_info,
+                  RayCounters& counters) {
+  const bool blur = tracer.moving() && tracer.moving()->blurs();
   const int tiles_x = (w + kTile - 1) / kTile;
   const int tiles_y = (h + kTile - 1) / kTile;
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y), [&](const auto& range) {
@@ -479,7 +586,7 @@ void TraceCentres(const Tracer& tracer, int w, int h, std::vector<Sample>& centr
       const int y0 = (tile / tiles_x) * kTile;
       for (int by = y0; by < std::min(y0 + kTile, h); by += 4) {
         for (int bx = x0; bx < std::min(x0 + kTile, w); bx += 4) {
-          float u[16], v[16];
+          float u[16], v[16], xi[16];
           int px[16], py[16];
           int n = 0;
           for (int j = 0; j < 4; ++j) {
@@ -489,11 +596,17 @@ void TraceCentres(const Tracer& tracer, int w, int h, std::vector<Sample>& centr
               py[n] = by + j;
               u[n] = static_cast<float>(bx + i);
               v[n] = static_cast<float>(by + j);
+              if (blur) {
+                xi[n] = static_cast<float>(
+                    CounterRng(seed, static_cast<std::uint64_t>(by + j) * w + bx + i,
+                               "render.time.centre")
+                        .Uniform());
+              }
               ++n;
             }
           }
           Sample samples[16];
-          tracer.Trace(u, v, n, samples, count);
+          tracer.Trace(u, v, n, samples, count, blur ? xi : nullptr);
           for (int k = 0; k < n; ++k) {
             const std::size_t p = static_cast<std::size_t>(py[k]) * w + px[k];
             const Sample& c = samples[k];
@@ -659,9 +772,11 @@ std::uint64_t RenderBytesPerPixel() {
          2 * sizeof(std::uint16_t);
 }
 
-void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
-                const ShadingTables& shading, const Lighting& lighting,
-                const RenderOptions& options, RenderResult& result) {
+namespace {
+
+void RenderWith(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
+                const MovingCamera* moving, const ShadingTables& shading,
+                const Lighting& lighting, const RenderOptions& options, RenderResult& result) {
   options.Check();
   lighting.Check();
   if (shading.car_materials.empty() && world.num_cars() > 0) {
@@ -670,7 +785,7 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
   const int w = rays.width();
   const int h = rays.height();
   RayCounters counters;
-  const Tracer tracer(world, rays, world_from_cam, shading, lighting, options);
+  const Tracer tracer(world, rays, world_from_cam, shading, lighting, options, moving);
   // The buffers are kept between frames (every entry is overwritten), so a frame loop does
   // not pay for fresh pages each time. Named references: the worker threads must all use the
   // calling thread's buffers.
@@ -680,7 +795,7 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
   std::vector<EdgeInfo>& edge_info = edge_scratch;
   centre.resize(static_cast<std::size_t>(w) * h);
   edge_info.resize(static_cast<std::size_t>(w) * h);
-  TraceCentres(tracer, w, h, centre, edge_info, counters);
+  TraceCentres(tracer, w, h, options.seed, centre, edge_info, counters);
 
   if (result.rgb.width != w || result.rgb.height != h || result.rgb.channels != 3) {
     result.rgb = Image<std::uint8_t>(w, h, 3);
@@ -691,6 +806,26 @@ void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3
   ShadePixels(tracer, centre, EdgeTest(edge_info, w, h, options), options, result, counters);
   result.stats.primary_rays = counters.primary_rays.load();
   result.stats.shadow_rays = counters.shadow_rays.load();
+}
+
+}  // namespace
+
+void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
+                const ShadingTables& shading, const Lighting& lighting,
+                const RenderOptions& options, RenderResult& result) {
+  RenderWith(world, rays, world_from_cam, nullptr, shading, lighting, options, result);
+}
+
+void RenderInto(const World& world, const RayTable& rays, const PoseTrajectory& world_from_cam,
+                const Shutter& shutter, const ShadingTables& shading, const Lighting& lighting,
+                const RenderOptions& options, RenderResult& result) {
+  shutter.Check();
+  if (shutter.still()) {
+    RenderWith(world, rays, world_from_cam.At(0.0), nullptr, shading, lighting, options, result);
+    return;
+  }
+  const MovingCamera moving(world_from_cam, shutter, rays.height());
+  RenderWith(world, rays, world_from_cam.At(0.0), &moving, shading, lighting, options, result);
 }
 
 void StratifiedSamplePositions(int x, int y, int n, std::uint64_t seed, std::uint64_t pixel,

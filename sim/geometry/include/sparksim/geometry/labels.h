@@ -39,8 +39,18 @@ struct KeypointLabel {
 
 struct CarLabel {
   int id = 0;  // 1..N in label order; the car's value in the instance-id image
+  // The car as the camera saw it: at label_time_s, the camera then too (a still: the
+  // timestamp).
   Eigen::Isometry3d cam_from_car = Eigen::Isometry3d::Identity();
+  // The car at the frame's timestamp ("where was it"): with world_from_cam, world_from_cam *
+  // cam_from_car == world_from_car only for a still camera.
   Eigen::Isometry3d world_from_car = Eigen::Isometry3d::Identity();
+  // A camera whose shutter is not still (rolling shutter, exposure): the time the car's label
+  // refers to, s from the timestamp: the mid-exposure of the row that images its box centre.
+  // cam_from_car, distance, heading, azimuth and the boxes are as seen then; each keypoint is
+  // where the row whose time puts it on that row images it, its visibility decided at that
+  // time. Unset for a still camera.
+  std::optional<double> label_time_s;
   double length = 0.0, width = 0.0, height = 0.0;  // box dimensions, m
   std::array<KeypointLabel, kNumKeypoints> keypoints;
   int num_visible = 0;   // keypoints with vis == kVisible

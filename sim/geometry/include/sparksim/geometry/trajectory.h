@@ -41,8 +41,20 @@ class PoseTrajectory {
   PoseTrajectory operator*(const Eigen::Isometry3d& b_from_a) const;
 
  private:
+  // Each sample's rotation as a quaternion and each interval's slerp constants, computed once
+  // (At is called per keypoint and per row under a rolling shutter): At gives the same bits as
+  // Eigen's Quaternion::slerp of the two samples.
+  struct Interval {
+    double theta = 0.0, sin_theta = 1.0;
+    bool linear = true;   // the rotations (nearly) equal: Eigen's lerp branch
+    bool negate = false;  // the shorter arc: the second quaternion's sign flipped
+  };
+  void Prepare();
+
   std::vector<double> times_;
   std::vector<Eigen::Isometry3d> poses_;
+  std::vector<Eigen::Quaterniond> rotations_;
+  std::vector<Interval> intervals_;
 };
 
 }  // namespace sparksim

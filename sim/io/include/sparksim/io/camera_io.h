@@ -14,6 +14,13 @@
 //     yaw_deg:     deg    optical axis left of straight ahead           default 0
 //     pitch_deg:   deg    optical axis below the horizon               default 0
 //     roll_deg:    deg    about the optical axis, clockwise seen from behind   default 0
+//   shutter:              when each row gathers light (sparksim/geometry/shutter.h)
+//     exposure_ms: ms     each row's integration time, 0 to 1000           default 0
+//     readout_ms:  ms     first row's readout to the last's, top to bottom, 0 to 1000;
+//                         0: a global shutter                             default 0
+//     timestamp:   -      what the frame's time names: middle | readout_start |
+//                         exposure_start                                  default middle
+//   Both times 0 (the default) is an ideal still: every output as without the key.
 // With all angles zero the camera looks straight ahead: camera z = vehicle x,
 // camera x = -vehicle y, camera y = -vehicle z.
 #pragma once
@@ -25,6 +32,7 @@
 
 #include "sparksim/core/yaml_reader.h"
 #include "sparksim/geometry/camera.h"
+#include "sparksim/geometry/shutter.h"
 
 namespace sparksim {
 
@@ -32,6 +40,7 @@ struct CameraConfig {
   std::string name = "camera";
   CameraIntrinsics intrinsics;
   Eigen::Isometry3d vehicle_from_cam = Eigen::Isometry3d::Identity();
+  Shutter shutter;  // still by default
 };
 
 // Rotation of a camera looking straight ahead (see above), then yawed, pitched and rolled.
@@ -50,7 +59,7 @@ CameraConfig LoadCameraYaml(const std::string& path);
 CameraConfig ParseCameraRig(const YamlMap& parent, const std::string& key);
 
 // The camera as JSON (for configuration records): name, width, height, fx, fy, cx, cy, dist,
-// vehicle_from_cam (4x4, rows).
+// vehicle_from_cam (4x4, rows), and shutter {exposure_s, readout_s, timestamp} unless still.
 nlohmann::ordered_json CameraConfigJson(const CameraConfig& camera);
 
 }  // namespace sparksim

@@ -31,6 +31,8 @@
 #include "sparksim/geometry/camera.h"
 #include "sparksim/geometry/convex_hull.h"
 #include "sparksim/geometry/labels.h"
+#include "sparksim/geometry/shutter.h"
+#include "sparksim/geometry/trajectory.h"
 #include "sparksim/render/world.h"
 
 namespace sparksim {
@@ -64,27 +66,83 @@ class Labeler {
   FrameLabels Label(const World& world, const Camera& camera,
                     const Eigen::Isometry3d& world_from_cam, double time = 0.0) const;
 
+  // Labels through a camera moving along `world_from_cam` (its poses over the frame's window)
+  // with `shutter`: each keypoint where the sensor images it, i.e. at the image row v whose
+  // time MidExposureAt(v) puts the keypoint (car and camera at that time) on row v, solved per
+  // keypoint; its visibility is traced at that time. Each car's label time is that of its box
+  // centre (CarLabel::label_time_s); cam_from_car, range and heading are at that time, and
+  // the silhouette's points are each moved to their own row's time (to first order in the
+  // car's image motion around the label time: the box is exact to far below a pixel for any
+  // motion a camera frame sees). world_from_car stays the pose at the timestamp and
+  // FrameLabels::world_from_cam the camera's then. A still shutter gives Label(world, camera,
+  // world_from_cam.At(0)) exactly.
+  FrameLabels Label(const World& world, const Camera& camera,
+                    const PoseTrajectory& world_from_cam, const Shutter& shutter) const;
+  // The row time of the car-frame point `p_car` of car `index` (0-based): the t with
+  // t = MidExposureAt(v(t)), v(t) the image row of the point (car and camera at t). Fixed-point
+  // iteration, which contracts by readout / height x the point's image speed (px/s): 0.04 for
+  // 30 ms over 1080 rows at 1,400 px/s; nullopt where the point leaves the lens model or the
+  // iteration does not settle (an image speed near height / readout). It starts from `start`
+  // (default: the middle row's time).
+  std::optional<double> RowTime(const World& world, const Camera& camera,
+                                const PoseTrajectory& world_from_cam, const Shutter& shutter,
+                                int index, const Eigen::Vector3d& p_car,
+                                std::optional<double> start = std::nullopt) const;
+
   // With a rendered instance-id image: visible boxes, and occlusion from pixels (visible id
   // pixels / amodal pixels, the latter traced against each car alone at `time`).
   void AddImageMeasurements(const World& world, const RayTable& rays,
                             const Eigen::Isometry3d& world_from_cam,
                             const Image<std::uint16_t>& ids, FrameLabels& labels,
                             double time = 0.0) const;
+  // The same for an image taken through `shutter` along `world_from_cam`: each row's amodal
+  // rays at the row's mid-exposure time, from the camera where it is then.
+  void AddImageMeasurements(const World& world, const RayTable& rays,
+                            const PoseTrajectory& world_from_cam, const Shutter& shutter,
+                            const Image<std::uint16_t>& ids, FrameLabels& labels) const;
 
   // The visibility tolerance at `distance_m`.
   double SurfaceTolerance(double distance_m) const;
 
  private:
+  // The camera and car `index` at a point's row time; `known`: their poses at one time (the
+  // start's), to save interpolating them again.
+  struct Seen {
+    double t = 0.0;
+    Eigen::Isometry3d world_from_cam, world_from_car;
+  };
+  std::optional<Seen> SeenAtRowTime(const World& world, const Camera& camera,
+                                    const PoseTrajectory& world_from_cam, const Shutter& shutter,
+                                    int index, const Eigen::Vector3d& p_car,
+                                    std::optional<double> start = std::nullopt,
+                                    const Seen* known = nullptr) const;
+
   // The steps of labelling one car whose id and poses are set: keypoints with visibility
   // (returns how many other cars or the track hide); distance, heading and azimuth; the
   // silhouette's box and truncation (false when it is entirely behind the camera), across the
   // image border from the parts' clipped silhouettes.
   int LabelKeypoints(const World& world, const Camera& camera,
                      const Eigen::Isometry3d& world_from_cam, double time, CarLabel& label) const;
+  // Keypoint k of the car seen from the camera centre `eye` (world frame), with the car at
+  // `cam_from_car` and `world_from_car`, all at `time`: uv, depth and visibility. Returns 1
+  // when another car or the track hides it.
+  int LabelKeypoint(const World& world, const Camera& camera, const Eigen::Vector3d& eye,
+                    const Eigen::Isometry3d& cam_from_car, const Eigen::Isometry3d& world_from_car,
+                    double time, int k, CarLabel& label) const;
   static void LabelRangeAndHeading(const Eigen::Isometry3d& world_from_cam, CarLabel& label);
-  bool LabelSilhouette(const Camera& camera, CarLabel& label) const;
+  // The car's image motion around its label time under a rolling shutter: the silhouette's
+  // points are moved to their own rows' times (each of ProjectHull's points seen dt later
+  // gives its image velocity). The contour is the one seen from the camera at the label time.
+  struct Shear {
+    Eigen::Isometry3d cam_from_car_later;  // at label time + dt
+    double dt = 0.0;                       // s
+    double offset = 0.0, slope = 0.0;      // MidExposureAt(v) = offset + slope * v
+    double label_time = 0.0;
+  };
+  bool LabelSilhouette(const Camera& camera, CarLabel& label, const Shear* shear = nullptr) const;
   void LabelAcrossBorder(const Camera& camera, const std::vector<Eigen::Vector2d>& image_points,
-                         const Eigen::AlignedBox2d& image, CarLabel& label) const;
+                         const Eigen::AlignedBox2d& image, CarLabel& label,
+                         const Shear* shear) const;
 
   // A convex hull's vertices and edges in the car frame.
   struct HullShape {
@@ -112,8 +170,15 @@ class Labeler {
   // turned away): the silhouette's boundary is the image of the contour, the distortion maps
   // the pinhole silhouette one to one, so the boundary bounds the box and the convex hull of
   // the silhouette alike.
+  // `contour` false: every vertex and edge. `points_cam`: the camera-frame point of each image
+  // point, when given.
   std::vector<Eigen::Vector2d> ProjectHull(const HullShape& shape, const Camera& camera,
-                                           const Eigen::Isometry3d& cam_from_car) const;
+                                           const Eigen::Isometry3d& cam_from_car,
+                                           bool contour = true,
+                                           std::vector<Eigen::Vector3d>* points_cam = nullptr) const;
+  // ProjectHull of the car as labelled, sheared when `shear` is given.
+  std::vector<Eigen::Vector2d> SilhouettePoints(const HullShape& shape, const Camera& camera,
+                                                const CarLabel& label, const Shear* shear) const;
 
   CarAsset car_;  // keypoints, dims
   LabelOptions options_;

@@ -22,6 +22,8 @@
 
 #include "sparksim/core/image.h"
 #include "sparksim/geometry/camera.h"
+#include "sparksim/geometry/shutter.h"
+#include "sparksim/geometry/trajectory.h"
 #include "sparksim/render/world.h"
 
 namespace sparksim {
@@ -119,6 +121,16 @@ RenderResult Render(const World& world, const RayTable& rays,
 // The same into `result`, reusing its images when they have the right size (frame loops).
 void RenderInto(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
                 const ShadingTables& shading, const Lighting& lighting,
+                const RenderOptions& options, RenderResult& result);
+// Through a camera moving along `world_from_cam` with `shutter` (sparksim/geometry/shutter.h):
+// rolling shutter, each sample traced at its own row's time from the camera where it is then;
+// motion blur, each sample at an instant of its row's exposure (a centre at a random one,
+// seeded per pixel; a supersampled pixel's samples stratified over the exposure in shuffled
+// order), so the image integrates the moving scene over every row's exposure. The camera's
+// pose is interpolated between 65 knots of the trajectory over the window. options.time_s is
+// not used. A still shutter gives RenderInto(world, rays, world_from_cam.At(0), ...) exactly.
+void RenderInto(const World& world, const RayTable& rays, const PoseTrajectory& world_from_cam,
+                const Shutter& shutter, const ShadingTables& shading, const Lighting& lighting,
                 const RenderOptions& options, RenderResult& result);
 
 }  // namespace sparksim
