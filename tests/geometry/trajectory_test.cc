@@ -78,9 +78,9 @@ TEST(PoseTrajectoryTest, RefusesBadSamples) {
   EXPECT_THROW(PoseTrajectory({0.0, NAN}, {Pose(0, 0, 0), Pose(1, 0, 0)}), std::invalid_argument);
 }
 
-// At's cached slerp constants give the bits of Eigen's Quaternion::slerp, on both arcs and for
+// At's cached slerp constants give Eigen's Quaternion::slerp to rounding, on both arcs and for
 // equal rotations, and a trajectory moved by operator* recomputes them.
-TEST(PoseTrajectoryTest, AtIsEigensSlerpToTheBit) {
+TEST(PoseTrajectoryTest, AtIsEigensSlerp) {
   const Eigen::Isometry3d a = Pose(0.0, 0.0, 0.3);
   Eigen::Isometry3d b = Pose(1.0, 2.0, 0.3);
   b.linear() = (Eigen::AngleAxisd(2.9, Eigen::Vector3d(0.3, -0.5, 0.8).normalized()) *
@@ -102,7 +102,8 @@ TEST(PoseTrajectoryTest, AtIsEigensSlerpToTheBit) {
                                            .slerp(f, Eigen::Quaterniond(qr.linear()))
                                            .normalized()
                                            .toRotationMatrix();
-      EXPECT_EQ(traj->At(t).linear(), expected) << t;
+      EXPECT_TRUE(traj->At(t).linear().isApprox(expected, 1e-14)) << t;
+      if (i == 0) EXPECT_GT((traj->At(t).linear() - pr.linear()).norm(), 1e-3);  // it turns
     }
   }
 }

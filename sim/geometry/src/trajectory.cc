@@ -28,6 +28,7 @@ void PoseTrajectory::Prepare() {
     if (!s.linear) {
       s.theta = std::acos(abs_d);
       s.sin_theta = std::sin(s.theta);
+      s.cos_theta = abs_d;
     }
   }
 }
@@ -63,8 +64,10 @@ Eigen::Isometry3d PoseTrajectory::At(double t) const {
     scale0 = 1.0 - f;
     scale1 = f;
   } else {
-    scale0 = std::sin((1.0 - f) * s.theta) / s.sin_theta;
-    scale1 = std::sin(f * s.theta) / s.sin_theta;
+    // sin((1 - f) theta) = sin(theta) cos(f theta) - cos(theta) sin(f theta): one sincos.
+    const double sin_f = std::sin(f * s.theta), cos_f = std::cos(f * s.theta);
+    scale0 = (s.sin_theta * cos_f - s.cos_theta * sin_f) / s.sin_theta;
+    scale1 = sin_f / s.sin_theta;
   }
   if (s.negate) scale1 = -scale1;
   const Eigen::Quaterniond q(scale0 * rotations_[i].coeffs() + scale1 * rotations_[i + 1].coeffs());

@@ -357,7 +357,7 @@ std::optional<Labeler::Seen> Labeler::SeenAtRowTime(const World& world, const Ca
                                                     const Seen* known) const {
   const int height = camera.intrinsics().height;
   constexpr int kMaxIterations = 50;
-  constexpr double kSettled = 1e-10;  // s: far below a pixel's worth of motion
+  constexpr double kSettled = 1e-8;  // s: 3e-5 px at 3,000 px/s, an image speed few cars reach
   // g(t) = MidExposureAt(v(t)) - t, zero at the row time; secant steps (a fixed-point step
   // where the secant is flat), each evaluation one projection at one time.
   Seen seen;
@@ -368,8 +368,9 @@ std::optional<Labeler::Seen> Labeler::SeenAtRowTime(const World& world, const Ca
       seen.t = t;
       seen.world_from_cam = world_from_cam.At(t);
       seen.world_from_car = world.WorldFromCar(index, t);
+      seen.cam_from_car = seen.world_from_cam.inverse() * seen.world_from_car;
     }
-    const Eigen::Vector3d p_cam = seen.world_from_cam.inverse() * (seen.world_from_car * p_car);
+    const Eigen::Vector3d p_cam = seen.cam_from_car * p_car;
     const Projection proj = camera.Project(p_cam);
     if (!proj.in_front || !proj.in_model) return std::nullopt;
     return shutter.MidExposureAt(proj.uv.y(), height) - t;
@@ -383,7 +384,7 @@ std::optional<Labeler::Seen> Labeler::SeenAtRowTime(const World& world, const Ca
   for (int i = 0; i < kMaxIterations; ++i) {
     gt = g(t);
     if (!gt) return std::nullopt;
-    if (std::abs(*gt) < kSettled) return seen;  // t within 1e-10 s: far below 1e-5 px
+    if (std::abs(*gt) < kSettled) return seen;  // settled
     const double slope = (*gt - g_prev) / (t - t_prev);
     const double step = slope < -0.05 && std::isfinite(slope) ? -*gt / slope : *gt;
     t_prev = t;
@@ -426,7 +427,7 @@ FrameLabels Labeler::Label(const World& world, const Camera& camera,
     shear.label_time = t_car;
     shear.cam_from_car_later = world_from_cam.At(t_car + shear.dt).inverse() *
                                world.WorldFromCar(i, t_car + shear.dt);
-    const Seen at_car{t_car, world_from_cam_then, label.world_from_car};
+    const Seen at_car{t_car, world_from_cam_then, label.world_from_car, label.cam_from_car};
     int hidden_by_others = 0;
     for (int k = 0; k < kNumKeypoints; ++k) {
       // v = v0 + a (t - t_car) on the row of time t = offset + slope v (SilhouettePoints).
@@ -444,10 +445,9 @@ FrameLabels Labeler::Label(const World& world, const Camera& camera,
       std::optional<Seen> seen = SeenAtRowTime(world, camera, world_from_cam, shutter, i,
                                                car_.keypoints[k], start, &at_car);
       if (!seen) seen = at_car;
-      hidden_by_others += LabelKeypoint(
-          world, camera, seen->world_from_cam.translation(),
-          seen->world_from_cam.inverse() * seen->world_from_car, seen->world_from_car, seen->t, k,
-          label);
+      hidden_by_others +=
+          LabelKeypoint(world, camera, seen->world_from_cam.translation(), seen->cam_from_car,
+                        seen->world_from_car, seen->t, k, label);
     }
     LabelRangeAndHeading(world_from_cam_then, label);
     label.world_from_car = world.WorldFromCar(i, 0.0);  // where it was at the timestamp

@@ -42,10 +42,10 @@ class PoseTrajectory {
 
  private:
   // Each sample's rotation as a quaternion and each interval's slerp constants, computed once
-  // (At is called per keypoint and per row under a rolling shutter): At gives the same bits as
-  // Eigen's Quaternion::slerp of the two samples.
+  // (At is called per keypoint and per row under a rolling shutter): At is Eigen's
+  // Quaternion::slerp of the two samples, to rounding, with one sine and one cosine per call.
   struct Interval {
-    double theta = 0.0, sin_theta = 1.0;
+    double theta = 0.0, sin_theta = 1.0, cos_theta = 1.0;
     bool linear = true;   // the rotations (nearly) equal: Eigen's lerp branch
     bool negate = false;  // the shorter arc: the second quaternion's sign flipped
   };

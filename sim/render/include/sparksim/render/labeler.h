@@ -110,6 +110,7 @@ class Labeler {
   struct Seen {
     double t = 0.0;
     Eigen::Isometry3d world_from_cam, world_from_car;
+    Eigen::Isometry3d cam_from_car;  // set by SeenAtRowTime
   };
   std::optional<Seen> SeenAtRowTime(const World& world, const Camera& camera,
                                     const PoseTrajectory& world_from_cam, const Shutter& shutter,
