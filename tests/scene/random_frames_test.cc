@@ -301,6 +301,42 @@ TEST(RandomFrames, FixedValuesAndNoCars) {
   EXPECT_TRUE(empty->Plan(5, 1).cars.empty());
 }
 
+// motion: the rates are drawn within their ranges (opponents' speed relative to the ego's),
+// and the placements are those of the configuration without the key (new draw purposes).
+TEST(RandomFrames, MotionDrawsRatesAndLeavesThePlacements) {
+  const std::unique_ptr<RandomFrames> still = LoadRandomFramesFromString(kHeader, kInline);
+  const std::unique_ptr<RandomFrames> moving = LoadRandomFramesFromString(
+      kHeader +
+          "motion:\n  ego_speed_mps: {min: 20, max: 80}\n  ego_yaw_rate_deg_s: {min: -30, max: 30}\n"
+          "  relative_speed_mps: {min: -15, max: 10}\n  lateral_speed_mps: 2\n",
+      kInline);
+  EXPECT_EQ(still->ConfigJson().find("motion"), std::string::npos);
+  EXPECT_NE(moving->ConfigJson().find("\"motion\""), std::string::npos);
+  int cars = 0;
+  for (int k = 0; k < 50; ++k) {
+    const FramePlan a = still->Plan(k, 4), b = moving->Plan(k, 4);
+    EXPECT_TRUE(a.ego_rate.at_rest());
+    EXPECT_EQ(a.ego.s, b.ego.s);
+    ASSERT_EQ(a.cars.size(), b.cars.size());
+    EXPECT_GE(b.ego_rate.s, 20.0);
+    EXPECT_LT(b.ego_rate.s, 80.0);
+    EXPECT_LE(std::abs(b.ego_rate.yaw), 30.0 * std::numbers::pi / 180.0);
+    for (std::size_t i = 0; i < a.cars.size(); ++i) {
+      EXPECT_EQ(a.cars[i].pose.s, b.cars[i].pose.s);
+      EXPECT_TRUE(a.cars[i].rate.at_rest());
+      const double relative = b.cars[i].rate.s - b.ego_rate.s;
+      EXPECT_GE(relative, -15.0 - 1e-12);
+      EXPECT_LT(relative, 10.0 + 1e-12);
+      EXPECT_EQ(b.cars[i].rate.d, 2.0);
+      ++cars;
+    }
+  }
+  EXPECT_GT(cars, 50);
+  ExpectInputError(
+      [&] { LoadRandomFramesFromString(kHeader + "motion: {ego_speed_mps: -1}\n", kInline); },
+      kInline, 4, "motion.ego_speed_mps");
+}
+
 TEST(RandomFrames, BadFixturesNameFileLineAndKey) {
   const std::string unknown = kFixtures + "bad_random_unknown_key.yaml";
   ExpectInputError([&] { LoadRandomFrames(unknown); }, unknown, 7, "sun.azimut_deg");

@@ -1041,6 +1041,24 @@ std::optional<RangeField> ParseDistributions(const YamlMap& root, const CameraIn
     root.Check(std::abs(sum - 1.0) <= kSplitTolerance, "split",
                "train + val + test must sum to 1, got " + Num(sum));
   }
+  if (const std::optional<YamlMap> motion = root.OptionalMap("motion")) {
+    RandomFramesConfig::Motion m;
+    const auto range = [&](const char* key, double scale, double lo, double hi,
+                           const char* bound) {
+      const RangeField f = ParseRange(*motion, key, {0.0, 0.0}, scale);
+      f.Check(f.value.min >= lo * scale * (1 + 1e-12) - 1e-12, "min", bound);
+      f.Check(f.value.max <= hi * scale * (1 + 1e-12) + 1e-12, "max", bound);
+      return f.value;
+    };
+    m.ego_speed_mps = range("ego_speed_mps", 1.0, 0.0, 150.0, "must be within [0, 150] m/s");
+    m.ego_yaw_rate =
+        range("ego_yaw_rate_deg_s", kDegToRad, -180.0, 180.0, "must be within [-180, 180] deg/s");
+    m.relative_speed_mps =
+        range("relative_speed_mps", 1.0, -100.0, 100.0, "must be within [-100, 100] m/s");
+    m.lateral_speed_mps =
+        range("lateral_speed_mps", 1.0, -20.0, 20.0, "must be within [-20, 20] m/s");
+    c.motion = m;
+  }
   c.min_gap_m = root.Get<double>("min_gap_m", c.min_gap_m);
   root.Check(c.min_gap_m >= 0.0, "min_gap_m", "must be >= 0");
   c.max_attempts = root.Get<int>("max_attempts", c.max_attempts);
@@ -1221,6 +1239,18 @@ RandomFrame RandomFrames::Sample(std::int64_t frame, std::uint64_t seed) const {
   plan.split = u_split < c.split_train                 ? "train"
                : u_split < c.split_train + c.split_val ? "val"
                                                        : "test";
+  if (c.motion) {
+    const RandomFramesConfig::Motion& m = *c.motion;
+    CounterRng motion_rng(seed, k, "motion");
+    plan.ego_rate.s = motion_rng.Uniform(m.ego_speed_mps.min, m.ego_speed_mps.max);
+    plan.ego_rate.yaw = motion_rng.Uniform(m.ego_yaw_rate.min, m.ego_yaw_rate.max);
+    for (std::size_t i = 0; i < plan.cars.size(); ++i) {
+      CounterRng car_rng(seed, k, HashCombine(PurposeId("motion"), static_cast<std::uint64_t>(i)));
+      plan.cars[i].rate.s =
+          plan.ego_rate.s + car_rng.Uniform(m.relative_speed_mps.min, m.relative_speed_mps.max);
+      plan.cars[i].rate.d = car_rng.Uniform(m.lateral_speed_mps.min, m.lateral_speed_mps.max);
+    }
+  }
   return out;
 }
 
@@ -1257,6 +1287,12 @@ std::string RandomFrames::ConfigJson() const {
   out["min_gap_m"] = c.min_gap_m;
   out["max_attempts"] = c.max_attempts;
   out["image_margin_px"] = c.image_margin_px;
+  if (c.motion) {  // only when given: the records of configurations without it are unchanged
+    out["motion"] = {{"ego_speed_mps", RangeJson(c.motion->ego_speed_mps)},
+                     {"ego_yaw_rate", RangeJson(c.motion->ego_yaw_rate)},
+                     {"relative_speed_mps", RangeJson(c.motion->relative_speed_mps)},
+                     {"lateral_speed_mps", RangeJson(c.motion->lateral_speed_mps)}};
+  }
   return out.dump();
 }
 

@@ -64,6 +64,14 @@
 //   image_margin_px: px               the box centre must project inside the image grown by
 //                                     this margin on every side (negative: shrunk; more than
 //                                     minus half the smaller image side) default 0
+//   motion:          mapping          the cars' rates over the frame's window, which a camera
+//                                     shutter (camera_io.h) turns into rolling-shutter shear
+//                                     and motion blur; left out: every car at rest. Each key
+//                                     left out is 0:
+//     ego_speed_mps:      {min, max} m/s    the ego's ds/dt, 0 to 150
+//     ego_yaw_rate_deg_s: {min, max} deg/s  its yaw rate relative to the track, |.| <= 180
+//     relative_speed_mps: {min, max} m/s    an opponent's ds/dt minus the ego's, |.| <= 100
+//     lateral_speed_mps:  {min, max} m/s    an opponent's dd/dt, |.| <= 20
 //
 // Sampling of frame k with seed S. Every draw comes from CounterRng(S, k, purpose) (random.h),
 // so a plan is a pure function of (configuration, S, k):
@@ -74,7 +82,11 @@
 //   "ego"        s, then d, once per ego attempt a = 0, 1, ...;
 //   lateral i, a (purpose HashCombine(HashCombine(PurposeId("lateral"), i), a)): the d of each
 //                of car i's placement attempts under ego attempt a;
-//   "sun"        elevation, then azimuth;  "exposure";  "split".
+//   "sun"        elevation, then azimuth;  "exposure";  "split";
+//   "motion"     with `motion`: the ego's speed, then its yaw rate; motion i (purpose
+//                HashCombine(PurposeId("motion"), i), i the opponent's index in the plan): its
+//                relative speed, then its lateral speed. New purposes leave every other draw,
+//                so a configuration without `motion` gives the same plans as before the key.
 // Placing car i (in order, under one ego draw), attempt by attempt (up to max_attempts): draw
 // d; walk forward along the track from the ego's s at that d (at most 2 r + car_length, never a
 // full lap, never past the end of an open track) and find, in order, every s where the
@@ -179,6 +191,15 @@ struct RandomFramesConfig {
   double min_gap_m = 0.5;
   int max_attempts = 50;
   double image_margin_px = 0.0;
+  // The cars' motion over the frame's window (it shows only through a camera shutter):
+  // unset, every car is at rest.
+  struct Motion {
+    UniformRange ego_speed_mps{0.0, 0.0};       // the ego's ds/dt
+    UniformRange ego_yaw_rate{0.0, 0.0};        // rad/s, the ego's dyaw/dt
+    UniformRange relative_speed_mps{0.0, 0.0};  // an opponent's ds/dt minus the ego's
+    UniformRange lateral_speed_mps{0.0, 0.0};   // an opponent's dd/dt
+  };
+  std::optional<Motion> motion;
 };
 
 // The targets drawn for one opponent and what became of them.
