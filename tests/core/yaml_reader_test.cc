@@ -102,5 +102,30 @@ TEST(YamlReaderTest, AFileBeyondTheSizeBoundIsRefusedBeforeParsing) {
   std::filesystem::remove(path);
 }
 
+// Fuzzing found both (fuzz/corpus/scene/regression-*): a key that is a list or a mapping made
+// yaml-cpp throw its own conversion error out of every lookup, and a directory given as a file
+// a stream error; each is an InputError naming the file and line.
+TEST(YamlReaderTest, AKeyThatIsNotANameAndADirectoryAreInputErrors) {
+  for (const char* text : {"a: 1\n? [x, y]\n: 2\n", "a: 1\nb:\n  ? {c: 1}\n  : 2\n", "a: 1\n: 2\n"}) {
+    try {
+      YamlFile file = YamlFile::FromString(text, "k.yaml");
+      file.Root().Get<int>("a", 0);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), "k.yaml");
+      EXPECT_GE(e.line(), 2) << text;
+      EXPECT_NE(std::string(e.what()).find("a key must be a plain name"), std::string::npos);
+    }
+  }
+  const std::string dir = std::filesystem::temp_directory_path().string();
+  try {
+    YamlFile::Load(dir);
+    ADD_FAILURE() << "a directory was loaded";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), dir);
+    EXPECT_NE(std::string(e.what()).find("is a directory"), std::string::npos);
+  }
+}
+
 }  // namespace
 }  // namespace sparksim

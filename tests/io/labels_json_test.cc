@@ -580,6 +580,18 @@ TEST(LabelsJsonTest, ErrorsNameTheKey) {
   EXPECT_NE(message(j.dump()).find("occluder 'car:99999999999'"), std::string::npos);
   j["cars"][0]["occluders"][3] = "wall";
   EXPECT_NE(message(j.dump()).find("occluder 'wall'"), std::string::npos);
+  // Integers must be integers in range (fuzzing: a seed of 2.2e26 was converted with undefined
+  // behaviour); the general reader is the one that sees such files.
+  j = Json::parse(FrameLabelsToJson(labels));
+  j["seed"] = 2.2e26;
+  EXPECT_NE(message(j.dump()).find("'seed' must be an integer"), std::string::npos);
+  j["seed"] = -1;
+  EXPECT_NE(message(j.dump()).find("'seed' must be an integer"), std::string::npos);
+  j = Json::parse(FrameLabelsToJson(labels));
+  j["cars"][0]["id"] = 1e10;
+  EXPECT_NE(message(j.dump()).find("'id' must be an integer"), std::string::npos);
+  j["cars"][0]["id"] = 4294967296;
+  EXPECT_NE(message(j.dump()).find("'id' must be an integer"), std::string::npos);
 }
 
 TEST(LabelsJsonTest, EscapesStringsLikeNlohmann) {

@@ -64,7 +64,8 @@ YamlFile::YamlFile(std::shared_ptr<internal::YamlContext> context) : context_(st
 
 namespace {
 
-// Duplicate keys in any mapping of the document: yaml-cpp keeps both and a lookup takes one,
+// Keys that are not plain names (a list or a mapping as a key, `? [a, b]: 1`, or none), and
+// duplicate keys in any mapping of the document: yaml-cpp keeps both and a lookup takes one,
 // so a repeated key would silently override the other.
 void CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
                           const std::string& path) {
@@ -77,8 +78,12 @@ void CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
   if (!node.IsMap()) return;
   std::unordered_map<std::string, int> seen;  // key -> line
   for (const auto& kv : node) {
-    const std::string key = kv.first.Scalar();
     const int line = kv.first.Mark().line + 1;
+    if (!kv.first.IsScalar()) {
+      throw InputError(file, line, path,
+                       "a key must be a plain name, not a list, a mapping or nothing");
+    }
+    const std::string key = kv.first.Scalar();
     const auto [it, inserted] = seen.emplace(key, line);
     if (!inserted) {
       throw InputError(
@@ -104,6 +109,9 @@ YamlFile YamlFile::Load(const std::string& path) {
                      "a YAML file of " + std::to_string(size >> 20) + " MB: at most " +
                          std::to_string(kMaxYamlBytes >> 20) + " MB");
   }
+  if (std::filesystem::is_directory(path, ec)) {
+    throw InputError(path, 0, "", "is a directory, not a YAML file");
+  }
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);
@@ -111,6 +119,8 @@ YamlFile YamlFile::Load(const std::string& path) {
     throw InputError(path, 0, "", "cannot open file");
   } catch (const YAML::Exception& e) {
     throw InputError(path, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
+  } catch (const std::ios_base::failure& e) {  // a device or another unreadable file
+    throw InputError(path, 0, "", std::string("cannot read file: ") + e.what());
   }
   CheckNoDuplicateKeys(root, path, "");
   context->Add(root, "");

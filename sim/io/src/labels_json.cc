@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 #include <numbers>
 #include <stdexcept>
 #include <string_view>
@@ -359,6 +360,23 @@ const Json& At(const Json& j, const char* key) {
   return j.at(key);
 }
 
+// An integer value of type T: a JSON integer within T's range (a float, say 2e26, is refused
+// rather than converted).
+template <typename T>
+T IntegerOf(const Json& v, const char* key) {
+  const bool fits =
+      v.is_number_unsigned()
+          ? v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<T>::max())
+          : v.is_number_integer() && std::is_signed_v<T> &&
+                v.get<std::int64_t>() >= static_cast<std::int64_t>(std::numeric_limits<T>::min()) &&
+                v.get<std::int64_t>() <= static_cast<std::int64_t>(std::numeric_limits<T>::max());
+  if (!fits) {
+    throw std::invalid_argument(std::string("labels.json: '") + key +
+                                "' must be an integer in range, got " + v.dump());
+  }
+  return v.get<T>();
+}
+
 Eigen::Isometry3d MatrixFrom(const Json& j, const char* key) {
   const Json& m = At(j, key);
   if (!m.is_array() || m.size() != 16) {
@@ -405,14 +423,14 @@ FrameLabels FrameLabelsFromNlohmann(const std::string& text) {
   }
   FrameLabels labels;
   try {
-    labels.frame = At(j, "frame").get<std::int64_t>();
+    labels.frame = IntegerOf<std::int64_t>(At(j, "frame"), "frame");
     labels.time_s = At(j, "time_s").get<double>();
-    labels.seed = At(j, "seed").get<std::uint64_t>();
+    labels.seed = IntegerOf<std::uint64_t>(At(j, "seed"), "seed");
     labels.scene = j.value("scene", "");
     labels.split = j.value("split", "");
     const Json& cam = At(j, "camera");
-    labels.camera.width = At(cam, "width").get<int>();
-    labels.camera.height = At(cam, "height").get<int>();
+    labels.camera.width = IntegerOf<int>(At(cam, "width"), "width");
+    labels.camera.height = IntegerOf<int>(At(cam, "height"), "height");
     const Json& k = At(cam, "K");
     if (!k.is_array() || k.size() != 9)
       throw std::invalid_argument("labels.json: K needs 9 numbers");
@@ -425,7 +443,7 @@ FrameLabels FrameLabelsFromNlohmann(const std::string& text) {
     if (j.contains("vehicle_from_cam")) labels.vehicle_from_cam = MatrixFrom(j, "vehicle_from_cam");
     for (const Json& o : At(j, "cars")) {
       CarLabel car;
-      car.id = At(o, "id").get<int>();
+      car.id = IntegerOf<int>(At(o, "id"), "id");
       car.cam_from_car = MatrixFrom(o, "cam_from_car");
       car.world_from_car = MatrixFrom(o, "world_from_car");
       if (o.contains("label_time_s")) car.label_time_s = o.at("label_time_s").get<double>();
@@ -442,21 +460,21 @@ FrameLabels FrameLabelsFromNlohmann(const std::string& text) {
       for (int i = 0; i < kNumKeypoints; ++i) {
         KeypointLabel& kp = car.keypoints[i];
         kp.uv = {kps[i].at(0).get<double>(), kps[i].at(1).get<double>()};
-        kp.vis = kps[i].at(2).get<int>();
+        kp.vis = IntegerOf<int>(kps[i].at(2), "keypoints");
         if (kp.vis < 0 || kp.vis > 2)
           throw std::invalid_argument("labels.json: vis must be 0, 1 or 2");
         kp.depth_m = depth.at(i).get<double>();
         ParseOccluder(occluders.at(i).get<std::string>(), kp);
       }
-      car.num_visible = At(o, "num_visible").get<int>();
-      car.num_in_image = At(o, "num_in_image").get<int>();
+      car.num_visible = IntegerOf<int>(At(o, "num_visible"), "num_visible");
+      car.num_in_image = IntegerOf<int>(At(o, "num_in_image"), "num_in_image");
       car.in_view = At(o, "in_view").get<bool>();
       car.box2d = BoxFrom(At(o, "box2d"));
       if (!At(o, "box2d_visible").is_null()) car.box2d_visible = BoxFrom(o.at("box2d_visible"));
       car.truncation = At(o, "truncation").get<double>();
       car.occlusion = At(o, "occlusion").get<double>();
       car.occlusion_from_pixels = At(o, "occlusion_from_pixels").get<bool>();
-      car.kitti_occluded = At(o, "kitti_occluded").get<int>();
+      car.kitti_occluded = IntegerOf<int>(At(o, "kitti_occluded"), "kitti_occluded");
       car.distance_m = At(o, "distance_m").get<double>();
       car.heading = RadFromDeg(At(o, "heading_deg").get<double>());
       car.azimuth = RadFromDeg(At(o, "azimuth_deg").get<double>());
