@@ -117,6 +117,18 @@ TEST(YamlReaderTest, AKeyThatIsNotANameAndADirectoryAreInputErrors) {
       EXPECT_NE(std::string(e.what()).find("a key must be a plain name"), std::string::npos);
     }
   }
+  // An alias inside the node it names is a cycle (fuzzing: a stack overflow); so is nesting
+  // beyond 64 levels.
+  for (const std::string& text :
+       {std::string("a: 1\nb: &x\n  c: 2\n  d: *x\n"), std::string(70, '[') + std::string(70, ']')}) {
+    try {
+      YamlFile::FromString(text, "deep.yaml");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("nested more than 64 levels"), std::string::npos)
+          << e.what();
+    }
+  }
   const std::string dir = std::filesystem::temp_directory_path().string();
   try {
     YamlFile::Load(dir);

@@ -67,11 +67,20 @@ namespace {
 // Keys that are not plain names (a list or a mapping as a key, `? [a, b]: 1`, or none), and
 // duplicate keys in any mapping of the document: yaml-cpp keeps both and a lookup takes one,
 // so a repeated key would silently override the other.
+// Nesting is bounded: an alias inside the node it names (`a: &x {b: *x}`) makes the document
+// a cycle, which no walk over it would leave.
+constexpr int kMaxYamlDepth = 64;
+
 void CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
-                          const std::string& path) {
+                          const std::string& path, int depth = 0) {
+  if (depth > kMaxYamlDepth) {
+    throw InputError(file, LineOf(node), path,
+                     "nested more than " + std::to_string(kMaxYamlDepth) +
+                         " levels deep (or an alias used inside the node it names)");
+  }
   if (node.IsSequence()) {
     for (std::size_t i = 0; i < node.size(); ++i) {
-      CheckNoDuplicateKeys(node[i], file, path + "[" + std::to_string(i) + "]");
+      CheckNoDuplicateKeys(node[i], file, path + "[" + std::to_string(i) + "]", depth + 1);
     }
     return;
   }
@@ -90,7 +99,7 @@ void CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
           file, line, JoinPath(path, key),
           "appears twice in one mapping (first at line " + std::to_string(it->second) + ")");
     }
-    CheckNoDuplicateKeys(kv.second, file, JoinPath(path, key));
+    CheckNoDuplicateKeys(kv.second, file, JoinPath(path, key), depth + 1);
   }
 }
 
