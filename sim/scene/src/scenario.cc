@@ -337,8 +337,10 @@ class ScenarioParser {
     // Scene and camera.
     sc->scene_path_ = root.Require<std::string>("scene");
     const std::string scene_path = ResolveRelativeTo(file_.path(), sc->scene_path_);
-    root.Check(std::filesystem::is_regular_file(scene_path), "scene",
-               "scene file '" + scene_path + "' not found");
+    std::error_code error;  // a path the system refuses (too long, say) is not found either
+    root.Check(std::filesystem::is_regular_file(scene_path, error), "scene",
+               "scene file '" + scene_path + "' not found" +
+                   (error ? " (" + error.message() + ")" : std::string()));
     sc->scenes_.push_back(LoadScene(scene_path));
     try {
       sc->camera_ = ParseCameraRig(root, "camera");

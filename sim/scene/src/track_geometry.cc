@@ -120,10 +120,10 @@ class MeshBuilder {
     AddTriangle(a, c, d, material);
   }
   // A planar quad given in cyclic order either way; its normal is made to point along
-  // `facing`.
-  void AddQuadFacing(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
-                     const Eigen::Vector3d& p2, const Eigen::Vector3d& p3,
-                     const Eigen::Vector3d& facing, int material) {
+  // `facing`. The corners are taken by value: callers pass Vertex(i), which AddVertex's growth
+  // of the vertex list would leave dangling (found by fuzzing: a rail's end cap).
+  void AddQuadFacing(const Eigen::Vector3d p0, const Eigen::Vector3d p1, const Eigen::Vector3d p2,
+                     const Eigen::Vector3d p3, const Eigen::Vector3d& facing, int material) {
     const Eigen::Vector3d n = (p2 - p0).cross(p3 - p1);
     const int a = AddVertex(p0), b = AddVertex(p1), c = AddVertex(p2), d = AddVertex(p3);
     if (n.dot(facing) >= 0.0) {
