@@ -168,7 +168,6 @@ std::size_t GatherContourEdges(const std::array<std::vector<int>, 2>& edge_faces
 
 std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const Camera& camera,
                                                   const Eigen::Isometry3d& cam_from_car,
-                                                  bool contour_only,
                                                   std::vector<Eigen::Vector3d>* points_cam) const {
   const double near = options_.near_plane_m;
   std::vector<Eigen::Vector2d> image_points;
@@ -192,7 +191,7 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
   // The contour, when the hull's bounding sphere is in front of the near plane: the edges
   // whose faces turn opposite ways (or one edge-on) to the camera centre. Only their vertices
   // are transformed and projected.
-  if (contour_only && options_.contour_silhouette && !shape.edge_faces[0].empty() &&
+  if (options_.contour_silhouette && !shape.edge_faces[0].empty() &&
       (cam_from_car * shape.centre).z() - shape.radius >= near) {
     const Eigen::Vector3d eye = cam_from_car.inverse().translation();
     // Scratch reused per thread (referenced once: each thread_local access costs a lookup).
@@ -338,17 +337,6 @@ void SetImageMeasurements(std::size_t visible, std::size_t amodal, const Eigen::
 
 }  // namespace
 
-std::optional<double> Labeler::RowTime(const World& world, const Camera& camera,
-                                      const PoseTrajectory& world_from_cam,
-                                      const Shutter& shutter, int index,
-                                      const Eigen::Vector3d& p_car,
-                                      std::optional<double> start) const {
-  const std::optional<Seen> seen = SeenAtRowTime(world, camera, world_from_cam, shutter, index,
-                                                 p_car, start);
-  if (!seen) return std::nullopt;
-  return seen->t;
-}
-
 std::optional<Labeler::Seen> Labeler::SeenAtRowTime(const World& world, const Camera& camera,
                                                     const PoseTrajectory& world_from_cam,
                                                     const Shutter& shutter, int index,
@@ -430,17 +418,12 @@ FrameLabels Labeler::Label(const World& world, const Camera& camera,
     const Seen at_car{t_car, world_from_cam_then, label.world_from_car, label.cam_from_car};
     int hidden_by_others = 0;
     for (int k = 0; k < kNumKeypoints; ++k) {
-      // v = v0 + a (t - t_car) on the row of time t = offset + slope v (SilhouettePoints).
       const Projection now = camera.Project(label.cam_from_car * car_.keypoints[k]);
       const Projection later = camera.Project(shear.cam_from_car_later * car_.keypoints[k]);
       double start = t_car;
       if (now.in_front && now.in_model && later.in_front && later.in_model) {
-        const double a = (later.uv.y() - now.uv.y()) / shear.dt;
-        const double denominator = 1.0 - a * shear.slope;
-        if (denominator > 0.05) {
-          start = shear.offset +
-                  shear.slope * (now.uv.y() + a * (shear.offset - t_car)) / denominator;
-        }
+        start = shear.RowTimeOf(now.uv.y(), (later.uv.y() - now.uv.y()) / shear.dt)
+                    .value_or(t_car);
       }
       std::optional<Seen> seen = SeenAtRowTime(world, camera, world_from_cam, shutter, i,
                                                car_.keypoints[k], start, &at_car);
@@ -537,22 +520,18 @@ std::vector<Eigen::Vector2d> Labeler::SilhouettePoints(const HullShape& shape,
                                                        const Shear* shear) const {
   if (!shear) return ProjectHull(shape, camera, label.cam_from_car);
   // The silhouette's points at the label time, and the same points dt later; each point then
-  // moves along its image velocity to the time of the row it lands on:
-  //   v = v0 + a (t - t0),  t = offset + slope v  =>  v = (v0 + a (offset - t0)) / (1 - a slope).
+  // moves along its image velocity to the time of the row it lands on (Shear::RowTimeOf).
   thread_local std::vector<Eigen::Vector3d> points_cam;
-  std::vector<Eigen::Vector2d> now = ProjectHull(shape, camera, label.cam_from_car, true, &points_cam);
+  std::vector<Eigen::Vector2d> now = ProjectHull(shape, camera, label.cam_from_car, &points_cam);
   const Eigen::Isometry3d later_from_now = shear->cam_from_car_later * label.cam_from_car.inverse();
   for (std::size_t i = 0; i < now.size(); ++i) {
     const Eigen::Vector3d p_later = later_from_now * points_cam[i];
     if (!(p_later.z() >= options_.near_plane_m)) continue;
     const Eigen::Vector2d later = ProjectForSilhouette(camera, p_later);
     const Eigen::Vector2d velocity = (later - now[i]) / shear->dt;  // px/s
-    const double denominator = 1.0 - velocity.y() * shear->slope;
-    if (!(denominator > 0.05) || !velocity.allFinite()) continue;  // near height / readout
-    const double v =
-        (now[i].y() + velocity.y() * (shear->offset - shear->label_time)) / denominator;
-    const double t = shear->offset + shear->slope * v;
-    now[i] += velocity * (t - shear->label_time);
+    if (!velocity.allFinite()) continue;
+    const std::optional<double> t = shear->RowTimeOf(now[i].y(), velocity.y());
+    if (t) now[i] += velocity * (*t - shear->label_time);
   }
   return now;
 }

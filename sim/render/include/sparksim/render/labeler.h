@@ -24,6 +24,7 @@
 // overreach where it spans empty space, e.g. beside the camera).
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "sparksim/asset/asset.h"
@@ -78,16 +79,6 @@ class Labeler {
   // world_from_cam.At(0)) exactly.
   FrameLabels Label(const World& world, const Camera& camera,
                     const PoseTrajectory& world_from_cam, const Shutter& shutter) const;
-  // The row time of the car-frame point `p_car` of car `index` (0-based): the t with
-  // t = MidExposureAt(v(t)), v(t) the image row of the point (car and camera at t). Fixed-point
-  // iteration, which contracts by readout / height x the point's image speed (px/s): 0.04 for
-  // 30 ms over 1080 rows at 1,400 px/s; nullopt where the point leaves the lens model or the
-  // iteration does not settle (an image speed near height / readout). It starts from `start`
-  // (default: the middle row's time).
-  std::optional<double> RowTime(const World& world, const Camera& camera,
-                                const PoseTrajectory& world_from_cam, const Shutter& shutter,
-                                int index, const Eigen::Vector3d& p_car,
-                                std::optional<double> start = std::nullopt) const;
 
   // With a rendered instance-id image: visible boxes, and occlusion from pixels (visible id
   // pixels / amodal pixels, the latter traced against each car alone at `time`).
@@ -105,8 +96,12 @@ class Labeler {
   double SurfaceTolerance(double distance_m) const;
 
  private:
-  // The camera and car `index` at a point's row time; `known`: their poses at one time (the
-  // start's), to save interpolating them again.
+  // The camera and car `index` (0-based) at the row time of the car-frame point `p_car`: the t
+  // with t = MidExposureAt(v(t)), v(t) the image row of the point (car and camera at t).
+  // Secant steps on t - MidExposureAt(v(t)) from `start` (default: the middle row's time),
+  // to 1e-8 s; nullopt where the point leaves the lens model or the steps do not settle (an
+  // image speed near height / readout). `known`: the poses at one time (the start's), to save
+  // interpolating them again.
   struct Seen {
     double t = 0.0;
     Eigen::Isometry3d world_from_cam, world_from_car;
@@ -139,6 +134,16 @@ class Labeler {
     double dt = 0.0;                       // s
     double offset = 0.0, slope = 0.0;      // MidExposureAt(v) = offset + slope * v
     double label_time = 0.0;
+    // The row time of a point at row v0 at the label time moving down the image at
+    // `v_speed` px/s: v = v0 + v_speed (t - label_time) on the row of time
+    // t = offset + slope v, so v = (v0 + v_speed (offset - label_time)) / (1 - v_speed slope);
+    // nullopt where the speed comes near height / readout (the denominator below 0.05).
+    std::optional<double> RowTimeOf(double v0, double v_speed) const {
+      const double denominator = 1.0 - v_speed * slope;
+      if (!(denominator > 0.05)) return std::nullopt;
+      const double v = (v0 + v_speed * (offset - label_time)) / denominator;
+      return offset + slope * v;
+    }
   };
   bool LabelSilhouette(const Camera& camera, CarLabel& label, const Shear* shear = nullptr) const;
   void LabelAcrossBorder(const Camera& camera, const std::vector<Eigen::Vector2d>& image_points,
@@ -171,11 +176,9 @@ class Labeler {
   // turned away): the silhouette's boundary is the image of the contour, the distortion maps
   // the pinhole silhouette one to one, so the boundary bounds the box and the convex hull of
   // the silhouette alike.
-  // `contour` false: every vertex and edge. `points_cam`: the camera-frame point of each image
-  // point, when given.
+  // `points_cam`: the camera-frame point of each image point, when given.
   std::vector<Eigen::Vector2d> ProjectHull(const HullShape& shape, const Camera& camera,
                                            const Eigen::Isometry3d& cam_from_car,
-                                           bool contour = true,
                                            std::vector<Eigen::Vector3d>* points_cam = nullptr) const;
   // ProjectHull of the car as labelled, sheared when `shear` is given.
   std::vector<Eigen::Vector2d> SilhouettePoints(const HullShape& shape, const Camera& camera,
