@@ -3,6 +3,7 @@
 #
 #   core      errors, atomic files, parallel loops, strict YAML, the JSON writer, images
 #   geometry  camera model, keypoints, labels, poses over time, random draws, convex hulls
+#   sensor    the camera's sensor and ISP after tracing: noise, mosaic, demosaic, tone curve
 #   io        labels.json, camera YAML, image files, YOLO/KITTI/COCO text, overlays, frame dirs
 #   asset     the car asset: glTF (tinygltf) and assimp loading, glTF writing
 #   scene     tracks and their geometry, frame plans, scenarios, random frames
@@ -11,6 +12,7 @@
 #   harness   the detector on frames, scenario runs, sweeps, the ablation (links the detector)
 #   app       the `sparksim` command line
 add_subdirectory(core)
+add_subdirectory(sensor)
 add_subdirectory(io)
 add_subdirectory(asset)
 add_subdirectory(scene)

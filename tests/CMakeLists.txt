@@ -21,11 +21,13 @@ add_executable(sparksim_tests
   scene/track_test.cc
   render/frame_test.cc
   render/labeler_test.cc
+  render/photosite_test.cc
   render/render_label_consistency_test.cc
   render/renderer_test.cc
   render/scene_export_test.cc
   render/shutter_test.cc
   render/world_test.cc
+  sensor/sensor_test.cc
   dataset/dataset_format_test.cc
   dataset/dataset_test.cc
   harness/detector_pipeline_test.cc
@@ -35,7 +37,8 @@ add_executable(sparksim_tests
 )
 target_include_directories(sparksim_tests PRIVATE support)
 target_link_libraries(sparksim_tests PRIVATE sparksim_harness sparksim_eav24_generator
-                                             GTest::gtest_main GTest::gmock assimp::assimp)
+                                             GTest::gtest_main GTest::gmock assimp::assimp
+                                             opencv_imgproc TBB::tbb)
 target_compile_definitions(sparksim_tests PRIVATE
   SPARKSIM_SOURCE_DIR="${SPARKSIM_SOURCE_DIR}"
   SPARKSIM_BINARY="$<TARGET_FILE:sparksim>")
@@ -100,6 +103,27 @@ add_test(NAME cli_render_rolling_shutter
           --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb
           --ego s=100,speed_mps=70,yaw_rate_deg_s=60 --car s=113,d=2,speed_mps=45,lateral_mps=-6
           --resolution-scale 0.25 --out ${CLI_OUT}/render_rolling)
+# Through the imx728_like sensor: the image is developed from the photosites (a 2x mosaic)
+# and the labels carry the camera's motion for row-time-aware PnP, which `detect` then uses.
+add_test(NAME cli_render_imx728_sensor
+  COMMAND sh -c "\"$@\" && grep -q '\"camera_motion\"' \"$0/labels.json\" && test -s \"$0/rgb.png\" && \
+\"$1\" detect --frames \"$0\" --out \"$0.detect\" --pnp-row-time rotation --force \
+--asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb && \
+grep -q '\"row_time\": \"rotation\"' \"$0.detect/summary.json\""
+          ${CLI_OUT}/render_imx728 ${SPARKSIM_EXE} render
+          --scene ${SPARKSIM_SOURCE_DIR}/scenes/yas_marina_straight.yaml
+          --camera ${SPARKSIM_SOURCE_DIR}/assets/cameras/eav24_front_left_imx728.yaml
+          --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb
+          --ego s=100,speed_mps=70,yaw_rate_deg_s=20 --car s=120,d=2,speed_mps=60
+          --resolution-scale 0.25 --out ${CLI_OUT}/render_imx728)
+add_test(NAME cli_render_bad_sensor_key
+  COMMAND ${EXPECT} 2 "bad_camera_sensor_key.yaml:7: key 'sensor.read_noise'" ${SPARKSIM_EXE}
+          render --scene ${SPARKSIM_SOURCE_DIR}/scenes/yas_marina_straight.yaml
+          --camera ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/bad_camera_sensor_key.yaml
+          --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb --out ${CLI_OUT}/bad_sensor)
+add_test(NAME cli_detect_bad_row_time
+  COMMAND ${EXPECT} 2 "--pnp-row-time" ${SPARKSIM_EXE} detect --frames ${CLI_OUT}/render_imx728
+          --pnp-row-time sideways --out ${CLI_OUT}/bad_row_time)
 add_test(NAME cli_render_bad_rate_key
   COMMAND ${EXPECT} 2 "--car speed.*expected one of s, d, yaw_deg, livery, speed_mps" ${SPARKSIM_EXE}
           render --scene ${SPARKSIM_SOURCE_DIR}/scenes/yas_marina_straight.yaml ${RENDER_COMMON}

@@ -10,6 +10,10 @@ writes
   heatmap_range_heading.png  range x heading map of the median translation error (the first
                        variant with keypoint noise)
   detection_rate.png   detection rate against range per noise level
+  rolling_shutter.png  (motion sweeps) median translation and yaw error against range, one
+                       column per ego yaw rate, a colour per readout and a line style per PnP
+                       (off: as published, rotation / full: row-time-aware), at the largest ego
+                       speed and the opponent closing fastest
 Cells with no detection are left out of the error plots.
 """
 import argparse
@@ -33,13 +37,17 @@ def load(path):
     def num(v):
         return float(v) if v != "" else math.nan
     cols = {k: [r[k] for r in rows] for k in rows[0]}
-    data = {k: np.array([num(v) for v in vals]) for k, vals in cols.items() if k != "pnp"}
-    data["pnp"] = np.array(cols["pnp"])
+    text = {"pnp", "pnp_row_time"}
+    data = {k: np.array([num(v) for v in vals]) for k, vals in cols.items() if k not in text}
+    for k in text & set(cols):
+        data[k] = np.array(cols[k])
     return data
 
 
 def variant_keys(d):
     keys = ["noise_px", "t_vis", "pnp", "focal_error", "distortion_error"]
+    if "pnp_row_time" in d:
+        keys.append("pnp_row_time")
     labels = []
     for i in range(len(d["range_m"])):
         labels.append(tuple(d[k][i] for k in keys))
@@ -132,7 +140,44 @@ def main():
     fig.tight_layout()
     fig.savefig(os.path.join(a.out, "detection_rate.png"), dpi=110)
     plt.close(fig)
+    if "pnp_row_time" in d:
+        plot_rolling_shutter(d, ranges, os.path.join(a.out, "rolling_shutter.png"))
     print(f"plots in {a.out}")
+
+
+def plot_rolling_shutter(d, ranges, path):
+    speed = np.max(d["ego_speed_mps"])
+    closing = np.min(d["relative_speed_mps"])
+    yaw_rates = np.unique(d["ego_yaw_rate_deg_s"])
+    readouts = [r for r in np.unique(d["readout_ms"]) if r > 0] or list(np.unique(d["readout_ms"]))
+    modes = [m for m in ("off", "rotation", "full") if m in set(d["pnp_row_time"])]
+    styles = {"off": "-", "rotation": "--", "full": ":"}
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    base = (d["ego_speed_mps"] == speed) & (d["relative_speed_mps"] == closing)
+    fig, axes = plt.subplots(2, len(yaw_rates), figsize=(4.2 * len(yaw_rates), 7), squeeze=False)
+    for c, w in enumerate(yaw_rates):
+        for k, readout in enumerate(readouts):
+            for mode in modes:
+                m = base & (d["ego_yaw_rate_deg_s"] == w) & (d["readout_ms"] == readout) & (
+                    d["pnp_row_time"] == mode)
+                for row, col in [(0, "translation_median_m"), (1, "yaw_median_deg")]:
+                    ys = [np.nanmedian(d[col][m & (d["range_m"] == r)]) if np.any(
+                        m & (d["range_m"] == r) & ~np.isnan(d[col])) else np.nan for r in ranges]
+                    axes[row][c].plot(ranges, ys, styles[mode], color=colours[k % len(colours)],
+                                      label=f"{readout:g} ms, {mode}")
+        axes[0][c].set_title(f"yaw rate {np.radians(w):.2f} rad/s")
+        axes[0][c].set_ylabel("median translation error (m)")
+        axes[1][c].set_ylabel("median yaw error (deg)")
+        for row in range(2):
+            axes[row][c].set_xlabel("range (m)")
+            axes[row][c].grid(True, alpha=0.3)
+    axes[0][-1].legend(fontsize=7)
+    fig.suptitle(f"rolling shutter: ego {speed:g} m/s, opponent {closing:+g} m/s relative; "
+                 "solid: PnP as published, dashed: row-time (rotation), dotted: (full)",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

@@ -100,6 +100,25 @@ std::optional<PnpMethod> ParsePnpMethod(std::string_view name) {
   return std::nullopt;
 }
 
+std::optional<PnpOptions::RowTime> ParseRowTime(std::string_view name) {
+  if (name == "off") return PnpOptions::RowTime::kOff;
+  if (name == "rotation") return PnpOptions::RowTime::kRotation;
+  if (name == "full") return PnpOptions::RowTime::kFull;
+  return std::nullopt;
+}
+
+std::string_view RowTimeName(PnpOptions::RowTime row_time) {
+  switch (row_time) {
+    case PnpOptions::RowTime::kOff:
+      return "off";
+    case PnpOptions::RowTime::kRotation:
+      return "rotation";
+    case PnpOptions::RowTime::kFull:
+      return "full";
+  }
+  return "off";
+}
+
 std::string_view PnpMethodName(PnpMethod method) {
   for (const auto& [m, n] : kMethodNames) {
     if (m == method) return n;
@@ -160,8 +179,93 @@ PnpEstimator::PnpEstimator(const CameraIntrinsics& camera,
   mask_ = options_.SubsetMask();
 }
 
-PoseEstimate PnpEstimator::Estimate(const KeypointDetection& detection) const {
+namespace {
+
+// Keypoint i of a rolling-shutter frame: its car-frame point, where it was seen (normalised
+// undistorted coordinates) and the camera then, relative to the camera at the timestamp.
+struct TimedPoint {
+  Eigen::Vector3d object;
+  Eigen::Vector2d image;
+  Eigen::Isometry3d cam_at_from_cam;
+};
+
+// Refines cam_from_car (the pose at the timestamp) so that every point, projected from the
+// camera at its own time, lands where it was seen: Gauss-Newton on the 2n normalised residuals
+// over a left rotation increment and the translation, with Levenberg damping and numerical
+// (central) derivatives. Returns false when the pose does not stay in front of the camera.
+bool RefineTimed(const std::vector<TimedPoint>& points, Eigen::Isometry3d& cam_from_car) {
+  const int n = static_cast<int>(points.size());
+  const auto residuals = [&](const Eigen::Isometry3d& pose, Eigen::VectorXd& r) {
+    r.resize(2 * n);
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector3d q = points[i].cam_at_from_cam * (pose * points[i].object);
+      if (!(q.z() > 1e-6)) return false;
+      r.segment<2>(2 * i) = q.head<2>() / q.z() - points[i].image;
+    }
+    return true;
+  };
+  const auto moved = [](const Eigen::Isometry3d& pose, const Eigen::Matrix<double, 6, 1>& d) {
+    Eigen::Isometry3d out = pose;
+    const double angle = d.head<3>().norm();
+    if (angle > 0.0) {
+      out.linear() = Eigen::AngleAxisd(angle, d.head<3>() / angle).toRotationMatrix() * pose.linear();
+    }
+    out.translation() += d.tail<3>();
+    return out;
+  };
+  Eigen::VectorXd r;
+  if (!residuals(cam_from_car, r)) return false;
+  double cost = r.squaredNorm(), lambda = 1e-3;
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    Eigen::MatrixXd jacobian(2 * n, 6);
+    for (int k = 0; k < 6; ++k) {
+      const double h = k < 3 ? 1e-7 : 1e-7 * std::max(1.0, cam_from_car.translation().norm());
+      Eigen::Matrix<double, 6, 1> d = Eigen::Matrix<double, 6, 1>::Zero();
+      d[k] = h;
+      Eigen::VectorXd plus, minus;
+      if (!residuals(moved(cam_from_car, d), plus) || !residuals(moved(cam_from_car, -d), minus)) {
+        return false;
+      }
+      jacobian.col(k) = (plus - minus) / (2.0 * h);
+    }
+    const Eigen::Matrix<double, 6, 6> normal = jacobian.transpose() * jacobian;
+    const Eigen::Matrix<double, 6, 1> gradient = jacobian.transpose() * r;
+    bool improved = false;
+    for (int attempt = 0; attempt < 10 && !improved; ++attempt) {
+      Eigen::Matrix<double, 6, 6> damped = normal;
+      damped.diagonal() *= 1.0 + lambda;
+      const Eigen::Matrix<double, 6, 1> step = -damped.ldlt().solve(gradient);
+      if (!step.allFinite()) return false;
+      const Eigen::Isometry3d candidate = moved(cam_from_car, step);
+      Eigen::VectorXd rc;
+      if (residuals(candidate, rc) && rc.squaredNorm() < cost) {
+        const double gain = cost - rc.squaredNorm();
+        cam_from_car = candidate;
+        r = rc;
+        cost = rc.squaredNorm();
+        lambda = std::max(lambda * 0.1, 1e-9);
+        improved = true;
+        if (gain < 1e-18 + 1e-12 * cost) return true;
+      } else {
+        lambda *= 10.0;
+      }
+    }
+    if (!improved) return true;  // at a minimum to rounding
+  }
+  return true;
+}
+
+}  // namespace
+
+PoseEstimate PnpEstimator::Estimate(const KeypointDetection& detection,
+                                    const CameraMotion& motion) const {
   PoseEstimate result;
+  // Rows seen at different times, or the frame at another time than its timestamp.
+  const bool timed = options_.row_time != PnpOptions::RowTime::kOff &&
+                     (motion.row_time_offset_s != 0.0 || motion.row_time_per_row_s != 0.0);
+  CameraMotion relative = motion;  // the camera's motion relative to the opponent, as modelled
+  if (options_.row_time == PnpOptions::RowTime::kRotation) relative.velocity.setZero();
+  std::vector<TimedPoint> timed_points;
   // 1. Visibility filter, subset, and exact undistortion.
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;  // normalised undistorted coordinates
@@ -178,9 +282,18 @@ PoseEstimate PnpEstimator::Estimate(const KeypointDetection& detection) const {
     const UndistortResult u = camera_.Undistort(k.uv.x(), k.uv.y());
     if (!u.valid) continue;
     index[image.size()] = i;
-    image.emplace_back(u.xy.x(), u.xy.y());
     const Eigen::Vector3d& p = car_.keypoints[i];
     object.emplace_back(p.x(), p.y(), p.z());
+    if (!timed) {
+      image.emplace_back(u.xy.x(), u.xy.y());
+      continue;
+    }
+    // Seen at its row's time: its ray turned back into the camera at the timestamp for the
+    // solvers' start (the camera's displacement is left to the refinement).
+    const Eigen::Isometry3d cam_at_from_cam = relative.CamAtFromCam(relative.RowTime(k.uv.y()));
+    timed_points.push_back({p, u.xy, cam_at_from_cam});
+    const Eigen::Vector3d ray = cam_at_from_cam.linear().transpose() * u.xy.homogeneous();
+    image.emplace_back(ray.x() / ray.z(), ray.y() / ray.z());
   }
   if (static_cast<int>(image.size()) < options_.min_points) {
     result.status = PoseStatus::kTooFewPoints;
@@ -271,13 +384,31 @@ PoseEstimate PnpEstimator::Estimate(const KeypointDetection& detection) const {
   Detection3D& d = result.detection;
   d.cam_from_car = PoseFromRvecTvec(rvec, tvec);
   d.num_points = static_cast<int>(image.size());
+  if (timed) {
+    // RANSAC's inliers only.
+    std::vector<TimedPoint> used;
+    for (int n = 0; n < d.num_points; ++n) {
+      for (const TimedPoint& p : timed_points) {
+        if (p.object == car_.keypoints[index[n]]) used.push_back(p);
+      }
+    }
+    timed_points.swap(used);
+    if (!RefineTimed(timed_points, d.cam_from_car)) {
+      result.status = PoseStatus::kSolverFailed;
+      return result;
+    }
+  }
   double sum_sq = 0.0, min_depth = std::numeric_limits<double>::infinity();
   for (int n = 0; n < d.num_points; ++n) {
     const int i = index[n];
     d.used[i] = true;
     const Eigen::Vector3d p_cam = d.cam_from_car * car_.keypoints[i];
     min_depth = std::min(min_depth, p_cam.z());
-    sum_sq += (camera_.Project(p_cam).uv - detection.keypoints[i].uv).squaredNorm();
+    // Reprojected from the camera where it was when the keypoint's row saw it.
+    const Eigen::Vector3d seen =
+        timed ? relative.CamAtFromCam(relative.RowTime(detection.keypoints[i].uv.y())) * p_cam
+              : p_cam;
+    sum_sq += (camera_.Project(seen).uv - detection.keypoints[i].uv).squaredNorm();
   }
   if (!(min_depth > options_.min_depth_m)) {
     result.status = PoseStatus::kBehindCamera;
@@ -304,10 +435,11 @@ PoseEstimate PnpEstimator::Estimate(const KeypointDetection& detection) const {
   return result;
 }
 
-FrameDetections PnpEstimator::EstimateAll(const std::vector<KeypointDetection>& detections) const {
+FrameDetections PnpEstimator::EstimateAll(const std::vector<KeypointDetection>& detections,
+                                          const CameraMotion& motion) const {
   FrameDetections out;
   for (const KeypointDetection& k : detections) {
-    PoseEstimate e = Estimate(k);
+    PoseEstimate e = Estimate(k, motion);
     out.discarded.nonfinite_keypoints += e.nonfinite_keypoints;
     switch (e.status) {
       case PoseStatus::kOk:

@@ -19,6 +19,7 @@
 #include "sparksim/harness/sweep.h"
 #include "sparksim/io/camera_io.h"
 #include "sparksim/render/labeler.h"
+#include "sparksim/render/frame.h"
 #include "sparksim/render/stage.h"
 #include "sparksim/scene/random_frames.h"
 
@@ -114,6 +115,63 @@ struct MovingFixture {
     placed = PlaceFrame(stage, plan, cam);
   }
 };
+
+// The imx728_like sensor on the moving benchmark frame: its photosites (3840x2160, each at its
+// row's time and an instant of its exposure) rendered, and the frame developed.
+struct SensorFixture {
+  SensorModel sensor;
+  FrameCamera camera;
+  explicit SensorFixture(const CameraIntrinsics& intrinsics)
+      : sensor(SensorPreset("imx728_like"), intrinsics),
+        camera(intrinsics, true, SensorPreset("imx728_like")) {}
+};
+
+// The still benchmark frame traced at the same photosites (a still camera, no sensor chain):
+// the same spatial samples as BM_RenderFrameImx728.
+void BM_RenderFramePhotosites(benchmark::State& state) {
+  RenderFixture& f = Fixture3();
+  static SensorFixture s(f.cam.intrinsics);
+  RenderOptions options;
+  options.photosites = s.camera.photosites();
+  RenderResult r;
+  for (auto _ : state) {
+    RenderInto(f.stage.world(), f.rays, f.world_from_cam, f.stage.shading(), f.stage.lighting(),
+               options, r);
+    benchmark::DoNotOptimize(r.mosaic.data.data());
+  }
+}
+
+void BM_RenderFrameImx728(benchmark::State& state) {
+  static MovingFixture f(3);
+  static SensorFixture s(f.cam.intrinsics);
+  RenderOptions options;
+  options.photosites = s.camera.photosites();
+  RenderResult r;
+  for (auto _ : state) {
+    RenderInto(f.stage.world(), f.rays, f.placed.world_from_cam_motion, f.cam.shutter,
+               f.stage.shading(), f.stage.lighting(), options, r);
+    s.sensor.Develop(r.mosaic, 7, r.rgb);
+    benchmark::DoNotOptimize(r.rgb.data.data());
+  }
+}
+
+// The sensor chain alone (SensorModel::Develop) on that frame's photosites.
+void BM_SensorChain(benchmark::State& state) {
+  static MovingFixture f(3);
+  static SensorFixture s(f.cam.intrinsics);
+  RenderOptions options;
+  options.photosites = s.camera.photosites();
+  RenderResult r;
+  RenderInto(f.stage.world(), f.rays, f.placed.world_from_cam_motion, f.cam.shutter,
+             f.stage.shading(), f.stage.lighting(), options, r);
+  SensorStats stats;
+  std::uint64_t seed = 0;
+  for (auto _ : state) {
+    stats = s.sensor.Develop(r.mosaic, ++seed, r.rgb);
+    benchmark::DoNotOptimize(r.rgb.data.data());
+  }
+  state.counters["ae_gain"] = stats.gain;
+}
 
 void BM_RenderFrameRollingShutter(benchmark::State& state) {
   static MovingFixture f(3);
@@ -455,6 +513,19 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
             ->UseRealTime();
         benchmark::RegisterBenchmark("render/frame_3_cars_rolling_shutter_blur",
                                      BM_RenderFrameRollingShutter)
+            ->Unit(benchmark::kMillisecond)
+            ->MinTime(3.0)
+            ->UseRealTime();
+        benchmark::RegisterBenchmark("render/frame_3_cars_photosites", BM_RenderFramePhotosites)
+            ->Unit(benchmark::kMillisecond)
+            ->MinTime(3.0)
+            ->UseRealTime();
+        benchmark::RegisterBenchmark("render/frame_3_cars_imx728_rolling_shutter_blur",
+                                     BM_RenderFrameImx728)
+            ->Unit(benchmark::kMillisecond)
+            ->MinTime(3.0)
+            ->UseRealTime();
+        benchmark::RegisterBenchmark("render/sensor_chain_imx728", BM_SensorChain)
             ->Unit(benchmark::kMillisecond)
             ->MinTime(3.0)
             ->UseRealTime();

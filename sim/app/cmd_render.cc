@@ -57,7 +57,7 @@ void RunRender(const RenderArgs& a) {
   FrameSelection selection(a.frame);
   CameraConfig rig = selection.source().camera();
   rig.intrinsics = ScaleIntrinsics(rig.intrinsics, a.resolution_scale);
-  CheckImageMemory({rig.intrinsics}, 1, "--resolution-scale");
+  CheckImageMemory({rig.intrinsics}, 1, "--resolution-scale", rig.sensor);
   const FramePipeline pipeline(selection.car(), rig, options);  // every stage holds this car
   const bool many = selection.frames().size() > 1;
   const std::int64_t num_frames =

@@ -33,6 +33,12 @@ void AddDetectorOptions(CLI::App& cmd, DetectorArgs& a) {
   cmd.add_option("--min-points", a.min_points, "Fewest keypoints for a pose")
       ->capture_default_str();
   cmd.add_flag("--refine-lm", a.refine_lm, "Levenberg-Marquardt refinement of the pose");
+  cmd.add_option("--pnp-row-time", a.row_time,
+                 "Row-time-aware PnP under a rolling shutter (labels.json camera_motion): off "
+                 "(SPARK as published), rotation (the camera's turn over the rows' times), full "
+                 "(its translation too: an opponent at rest)")
+      ->check(CLI::IsMember({"off", "rotation", "full"}))
+      ->capture_default_str();
   cmd.add_option("--ransac-px", a.ransac_px, "RANSAC inlier threshold, px")->capture_default_str();
   cmd.add_option("--ransac-iterations", a.ransac_iterations, "RANSAC iterations")
       ->capture_default_str();
@@ -65,6 +71,7 @@ DetectorPipelineOptions DetectorOptionsFromArgs(const DetectorArgs& a) {
   o.pnp.subset = ParseKeypointSubset(a.subset, "--subset");
   o.pnp.min_points = a.min_points;
   o.pnp.refine_lm = a.refine_lm;
+  o.pnp.row_time = *ParseRowTime(a.row_time);
   o.pnp.ransac_reprojection_px = a.ransac_px;
   o.pnp.ransac_iterations = a.ransac_iterations;
   o.pnp.ransac_confidence = a.ransac_confidence;

@@ -24,6 +24,7 @@ struct DetectorArgs {
   std::string subset;
   int min_points = 4;
   bool refine_lm = false;
+  std::string row_time = "off";
   double ransac_px = 8.0;
   int ransac_iterations = 100;
   double ransac_confidence = 0.99;

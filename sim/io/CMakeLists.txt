@@ -11,5 +11,5 @@ add_library(sparksim_io
   src/yolo_format.cc
 )
 target_include_directories(sparksim_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(sparksim_io PUBLIC sparksim_core sparksim_geometry sparksim_kitti
+target_link_libraries(sparksim_io PUBLIC sparksim_core sparksim_geometry sparksim_sensor sparksim_kitti
                                   PRIVATE opencv_imgproc OpenImageIO::OpenImageIO)

@@ -10,6 +10,6 @@ add_library(sparksim_render
   src/world.cc
 )
 target_include_directories(sparksim_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(sparksim_render PUBLIC sparksim_scene sparksim_asset sparksim_io
+target_link_libraries(sparksim_render PUBLIC sparksim_scene sparksim_asset sparksim_io sparksim_sensor
                                              sparksim_geometry sparksim_core
                                       PRIVATE embree TBB::tbb)

@@ -281,6 +281,78 @@ TEST(Pnp, PosesBelowTheRoadOrBehindTheCameraAreRejected) {
             PoseStatus::kBehindCamera);
 }
 
+// Under a 30 ms rolling shutter on an ego at 70 m/s turning at 0.5 rad/s past an opponent at
+// rest, each keypoint is where the row whose time images it puts it (solved by fixed-point
+// iteration to 1e-12 px). SPARK as published (every keypoint at the timestamp) is off by up to
+// 0.18 m; row-time-aware PnP with the camera's full motion recovers the pose at the timestamp
+// exactly, and with its rotation alone keeps only the translation's error.
+TEST(Pnp, RowTimeAwarePnpRecoversThePoseUnderARollingShutter) {
+  const Scene s{CameraIntrinsics{}};
+  const Camera camera(s.intrinsics);
+  CameraMotion motion;
+  const double readout = 0.030;
+  motion.row_time_per_row_s = readout / s.intrinsics.height;
+  motion.row_time_offset_s = -0.5 * readout + 0.5 * motion.row_time_per_row_s;  // middle
+  // The ego's yaw rate about the camera's -y axis (up), its speed along the optical axis.
+  motion.angular_velocity = Eigen::Vector3d(0.0, -0.5, 0.0);
+  motion.velocity = Eigen::Vector3d(0.0, 0.0, 70.0);
+  PnpOptions global_options, aware_options, rotation_options;
+  aware_options.row_time = PnpOptions::RowTime::kFull;
+  rotation_options.row_time = PnpOptions::RowTime::kRotation;
+  const PnpEstimator global(s.intrinsics, s.vehicle_from_cam, s.car, global_options);
+  const PnpEstimator aware(s.intrinsics, s.vehicle_from_cam, s.car, aware_options);
+  const PnpEstimator rotation(s.intrinsics, s.vehicle_from_cam, s.car, rotation_options);
+  double worst_global = 0.0, worst_aware = 0.0, worst_yaw = 0.0;
+  for (double range : {8.0, 20.0, 40.0, 80.0}) {
+    for (int heading_deg : {0, 30, 90, 150, 200}) {
+      const Eigen::Isometry3d truth = s.CamFromCar(range, 0.15 * range, heading_deg * kDeg);
+      KeypointDetection det;
+      det.score = 1.0;
+      for (int i = 0; i < kNumKeypoints; ++i) {
+        const Eigen::Vector3d p = truth * s.car.keypoints[i];
+        Eigen::Vector2d uv = camera.Project(p).uv;
+        for (int iteration = 0; iteration < 60; ++iteration) {
+          uv = camera.Project(motion.CamAtFromCam(motion.RowTime(uv.y())) * p).uv;
+        }
+        det.keypoints[i] = {uv, 1.0};
+      }
+      const PoseEstimate g = global.Estimate(det, motion);  // not row-time aware: ignores it
+      const PoseEstimate a = aware.Estimate(det, motion);
+      ASSERT_EQ(g.status, PoseStatus::kOk);
+      ASSERT_EQ(a.status, PoseStatus::kOk) << range << " m, " << heading_deg << " deg";
+      worst_global = std::max(
+          worst_global, (g.detection.cam_from_car.translation() - truth.translation()).norm());
+      worst_aware = std::max(
+          worst_aware, (a.detection.cam_from_car.translation() - truth.translation()).norm());
+      const Eigen::Vector3d forward = (s.vehicle_from_cam * truth).linear().col(0);
+      worst_yaw = std::max(worst_yaw,
+                           AngleDifference(a.detection.yaw_ego, std::atan2(forward.y(), forward.x())));
+      EXPECT_LT(a.detection.reprojection_rmse_px, 1e-6);
+      // Still motion: row-time-aware is SPARK as published.
+      const PoseEstimate still = aware.Estimate(det, CameraMotion{});
+      EXPECT_EQ(still.detection.cam_from_car.matrix(), g.detection.cam_from_car.matrix());
+      // The rotation alone: exact for the same frame without the camera's translation.
+      CameraMotion turning = motion;
+      turning.velocity.setZero();
+      KeypointDetection turned = det;
+      for (int i = 0; i < kNumKeypoints; ++i) {
+        const Eigen::Vector3d p = truth * s.car.keypoints[i];
+        Eigen::Vector2d uv = camera.Project(p).uv;
+        for (int iteration = 0; iteration < 60; ++iteration) {
+          uv = camera.Project(turning.CamAtFromCam(turning.RowTime(uv.y())) * p).uv;
+        }
+        turned.keypoints[i].uv = uv;
+      }
+      const PoseEstimate r = rotation.Estimate(turned, motion);
+      ASSERT_EQ(r.status, PoseStatus::kOk);
+      EXPECT_LT((r.detection.cam_from_car.translation() - truth.translation()).norm(), 1e-6);
+    }
+  }
+  EXPECT_GT(worst_global, 0.1);  // what the rolling shutter costs SPARK as published (0.18 m)
+  EXPECT_LT(worst_aware, 1e-6);
+  EXPECT_LT(worst_yaw, 1e-7);
+}
+
 TEST(Pnp, OptionsAreChecked) {
   const auto bad = [](auto edit) {
     PnpOptions o;

@@ -63,6 +63,41 @@ TEST(Sweep, ZeroNoiseIsExactInEveryCell) {
   EXPECT_GT(detected, 400);
 }
 
+// The rolling-shutter study's mechanics on exact keypoints: with the opponent moving with the
+// ego and no turn, SPARK as published is exact at any readout; a turn of 0.5 rad/s under a 30 ms
+// readout moves its poses sideways in proportion to range, and the row-time-aware PnP (the
+// camera's rotation) takes that back to a few millimetres; no readout, no error.
+TEST(Sweep, RollingShutterErrorsAndTheRowTimeAwarePnp) {
+  const SweepConfig c = LoadSweep(WriteSweep(
+      "motion", "range_m: [20, 80]\nheading_deg: [0]\nlateral_m: [2.0]\nrepeats: 1\n"
+                "ego_speed_mps: [70]\nego_yaw_rate_deg_s: [0, 28.6479]\nreadout_ms: [0, 30]\n"
+                "pnp_row_time: [off, rotation]\n"));
+  const SweepResult r = RunSweep(c, Options());
+  ASSERT_TRUE(r.motion);
+  ASSERT_EQ(r.cells.size(), 2u * 2u * 2u * 2u);
+  std::map<std::tuple<double, double, double, int>, double> errors;
+  for (const SweepCell& cell : r.cells) {
+    ASSERT_EQ(cell.detected, 1);
+    errors[{cell.range_m, cell.ego_yaw_rate_deg_s, cell.readout_ms,
+            static_cast<int>(cell.pnp_row_time)}] = cell.translation_median;
+  }
+  const auto error = [&](double range, double yaw_rate, double readout, int mode) {
+    return errors.at({range, yaw_rate, readout, mode});
+  };
+  const int off = 0, rotation = 1;
+  for (double range : {20.0, 80.0}) {
+    EXPECT_LT(error(range, 0.0, 30.0, off), 1e-6);     // no relative motion
+    EXPECT_LT(error(range, 28.6479, 0.0, off), 1e-6);  // a global shutter
+    // What is left: the turning ego's velocity swings 7.5 mrad off the opponent's over 15 ms.
+    EXPECT_LT(error(range, 28.6479, 30.0, rotation), 0.01);
+  }
+  EXPECT_GT(error(80.0, 28.6479, 30.0, off), 0.2);
+  EXPECT_GT(error(80.0, 28.6479, 30.0, off), 2.5 * error(20.0, 28.6479, 30.0, off));
+  const std::string csv = SweepCsv(r);
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), SweepCsvHeader(true));
+  EXPECT_NE(csv.find(",70,28.6479,0,30,rotation\n"), std::string::npos);
+}
+
 TEST(Sweep, DepthErrorGrowsWithTheSquareOfRange) {
   const SweepConfig c = LoadSweep(
       WriteSweep("noise",

@@ -83,6 +83,41 @@ TEST(FramePipelineTest, AStillFrameIsLabelThenRenderThenMeasure) {
   EXPECT_GE(in_view, 2);
 }
 
+// The sensor is the image's alone: an ideal one is the film's frame byte for byte; through
+// imx728_like the labels, depth and ids are the same and the image is the chain's (the
+// developed photosites, seeded per frame: the same frame twice is the same bytes).
+TEST(FramePipelineTest, TheSensorChangesTheImageOnly) {
+  Fixture& f = Shared();
+  FrameOptions options;
+  options.render.edge_spp = 4;
+  const FramePlan plan = MovingPlan();
+  Frame film, ideal, imx, again;
+  FramePipeline(f.car, f.rig, options).Make(f.stage, plan, 7, film);
+  CameraConfig rig = f.rig;
+  rig.sensor = SensorPreset("ideal");
+  FramePipeline(f.car, rig, options).Make(f.stage, plan, 7, ideal);
+  rig.sensor = SensorPreset("imx728_like");
+  const FramePipeline pipeline(f.car, rig, options);
+  pipeline.Make(f.stage, plan, 7, imx);
+  pipeline.Make(f.stage, plan, 7, again);
+  EXPECT_EQ(film.image.rgb.data, ideal.image.rgb.data);
+  EXPECT_EQ(FrameLabelsToJson(film.labels), FrameLabelsToJson(imx.labels));
+  EXPECT_EQ(film.image.ids.data, imx.image.ids.data);
+  EXPECT_EQ(film.image.depth.data, imx.image.depth.data);
+  ASSERT_EQ(imx.image.rgb.width, film.image.rgb.width);
+  ASSERT_EQ(imx.image.rgb.height, film.image.rgb.height);
+  EXPECT_EQ(imx.image.mosaic.width, 2 * film.image.rgb.width);
+  EXPECT_NE(imx.image.rgb.data, film.image.rgb.data);
+  EXPECT_EQ(imx.image.rgb.data, again.image.rgb.data);
+  // The same scene: the developed image is close to the film's on average (the exposure
+  // differs by auto-exposure's gain, within a few codes), not another picture.
+  double difference = 0.0;
+  for (std::size_t i = 0; i < film.image.rgb.data.size(); ++i) {
+    difference += std::abs(film.image.rgb.data[i] - imx.image.rgb.data[i]);
+  }
+  EXPECT_LT(difference / film.image.rgb.data.size(), 12.0);
+}
+
 TEST(FramePipelineTest, RatesChangeNothingInAStill) {
   Fixture& f = Shared();
   FrameOptions options;

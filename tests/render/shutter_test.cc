@@ -208,6 +208,24 @@ TEST(RollingShutterLabelTest, LabelTimeIsWrittenAndReadBack) {
   // world_from_car is the pose at the timestamp; cam_from_car the car as seen at its time.
   const Eigen::Isometry3d at_timestamp = f.stage.world().WorldFromCar(0, 0.0);
   EXPECT_TRUE(frame.labels.cars[0].world_from_car.isApprox(at_timestamp, 1e-12));
+  // The camera's motion: the rows' times (20 ms over 1080 rows, the middle row's mid-exposure
+  // at the timestamp) and the ego's odometry in the camera frame (60 m/s along the optical
+  // axis, 0.3 rad/s about the camera's -y, up), read back by both readers.
+  const CameraMotion& m = frame.labels.camera_motion;
+  EXPECT_NEAR(m.row_time_per_row_s, 0.020 / rig.intrinsics.height, 1e-15);
+  EXPECT_NEAR(m.RowTime(0.5 * rig.intrinsics.height - 0.5), 0.0, 1e-12);
+  EXPECT_NEAR(m.velocity.z(), 60.0, 0.05);
+  EXPECT_NEAR(m.angular_velocity.y(), -0.3, 1e-3);
+  EXPECT_NE(text.find("\"camera_motion\""), std::string::npos);
+  EXPECT_EQ(back.camera_motion.velocity, m.velocity);
+  EXPECT_EQ(back.camera_motion.angular_velocity, m.angular_velocity);
+  EXPECT_EQ(back.camera_motion.row_time_offset_s, m.row_time_offset_s);
+  // A still frame has none.
+  Frame still;
+  FramePipeline(f.car, LoadCameraYaml(Source("assets/cameras/eav24_front_left.yaml")), options)
+      .Make(f.stage, plan, 0, still);
+  EXPECT_TRUE(still.labels.camera_motion.still());
+  EXPECT_EQ(FrameLabelsToJson(still.labels).find("camera_motion"), std::string::npos);
 }
 
 // kMotionSamples times spread evenly over the shutter's window, as PlaceFrame samples them.

@@ -352,7 +352,8 @@ DatasetRun::DatasetRun(const FrameSource& source, const std::string& source_file
     for (const auto& output : outputs_) {
       for (const CameraIntrinsics& c : output->Cameras(rig.intrinsics)) cameras.push_back(c);
     }
-    CheckImageMemory(cameras, tbb::this_task_arena::max_concurrency(), "resolution_scale");
+    CheckImageMemory(cameras, tbb::this_task_arena::max_concurrency(), "resolution_scale",
+                     rig.sensor);
   }
   // Set-up in parallel: the labeler's hulls and every scene's track and BVHs (a shard of a
   // few frames may not use them all; a run of thousands does).

@@ -114,7 +114,7 @@ FrameDetections DetectorPipeline::Detect(const FrameLabels& labels, const cv::Ma
   }
   const PnpEstimator& estimator = Estimator(labels);  // built once per camera, not timed
   const auto pnp_start = std::chrono::steady_clock::now();
-  FrameDetections out = estimator.EstimateAll(keypoints);
+  FrameDetections out = estimator.EstimateAll(keypoints, labels.camera_motion);
   pnp_ms_ = MsSince(pnp_start);
   keypoints_ = std::move(keypoints);
   out.frame = labels.frame;
@@ -270,6 +270,9 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
               {"subset", options.pnp.subset},
               {"min_points", options.pnp.min_points},
               {"refine_lm", options.pnp.refine_lm}};
+  if (options.pnp.row_time != PnpOptions::RowTime::kOff) {
+    s["pnp"]["row_time"] = RowTimeName(options.pnp.row_time);
+  }
   s["keypoint_detections"] = result.keypoint_detections;
   s["detections"] = result.detections;
   s["discarded"] = nlohmann::ordered_json::parse(DiscardCountsToJson(result.discarded));

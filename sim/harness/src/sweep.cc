@@ -70,6 +70,7 @@ double Percentile(std::vector<double> v, double p) {
 struct Variant {
   double noise_px, t_vis, focal_error, distortion_error;
   PnpMethod pnp;
+  PnpOptions::RowTime row_time = PnpOptions::RowTime::kOff;
 };
 
 std::string Number(double v) {
@@ -142,6 +143,35 @@ SweepConfig LoadSweep(const std::string& path) {
   root.Check(c.repeats >= 1 && c.repeats <= 100000, "repeats", "must be in [1, 100000]");
   c.seed = static_cast<std::uint64_t>(root.Get<int>("seed", 1));
   c.camera = ParseCameraRig(root, "camera");
+  for (const char* key : {"ego_speed_mps", "ego_yaw_rate_deg_s", "relative_speed_mps",
+                          "readout_ms", "pnp_row_time"}) {
+    c.motion |= root.Has(key);
+  }
+  c.ego_speed_mps = Axis(root, "ego_speed_mps", c.ego_speed_mps);
+  for (double v : c.ego_speed_mps) {
+    root.Check(v >= 0.0 && v <= 150.0, "ego_speed_mps", "must be in [0, 150]");
+  }
+  c.ego_yaw_rate_deg_s = Axis(root, "ego_yaw_rate_deg_s", c.ego_yaw_rate_deg_s);
+  for (double v : c.ego_yaw_rate_deg_s) {
+    root.Check(std::abs(v) <= 180.0, "ego_yaw_rate_deg_s", "must be within +-180");
+  }
+  c.relative_speed_mps = Axis(root, "relative_speed_mps", c.relative_speed_mps);
+  for (double v : c.relative_speed_mps) {
+    root.Check(std::abs(v) <= 100.0, "relative_speed_mps", "must be within +-100");
+  }
+  c.readout_ms = Axis(root, "readout_ms", {1e3 * c.camera.shutter.readout_s});
+  for (double v : c.readout_ms) {
+    root.Check(v >= 0.0 && v <= 1000.0, "readout_ms", "must be within [0, 1000]");
+  }
+  if (root.Has("pnp_row_time")) {
+    c.pnp_row_time.clear();
+    for (const std::string& b : root.Get<std::vector<std::string>>("pnp_row_time", {})) {
+      const std::optional<PnpOptions::RowTime> mode = ParseRowTime(b);
+      root.Check(mode.has_value(), "pnp_row_time", "'" + b + "' is not off, rotation or full");
+      c.pnp_row_time.push_back(*mode);
+    }
+    root.Check(!c.pnp_row_time.empty(), "pnp_row_time", "needs at least one value");
+  }
   file.Finish();
   return c;
 }
@@ -150,6 +180,8 @@ namespace {
 
 struct Geometry {
   double range, heading, lateral;
+  double ego_speed = 0, ego_yaw_rate = 0, relative_speed = 0;
+  int readout = 0;  // index into the config's readout_ms
 };
 
 // The detector variants (noise, t_vis, PnP method, calibration error), in axis order.
@@ -161,7 +193,9 @@ std::vector<Variant> MakeVariants(const SweepConfig& c) {
     for (double t_vis : c.t_vis)
       for (PnpMethod pnp : c.pnp)
         for (double f : c.focal_error)
-          for (double k : c.distortion_error) variants.push_back({noise, t_vis, f, k, pnp});
+          for (double k : c.distortion_error)
+            for (PnpOptions::RowTime row_time : c.pnp_row_time)
+              variants.push_back({noise, t_vis, f, k, pnp, row_time});
   return variants;
 }
 
@@ -176,6 +210,7 @@ PnpEstimator MakeEstimator(const SweepConfig& c, const CarModel& model, const Va
   PnpOptions p;
   p.method = v.pnp;
   p.t_vis = v.t_vis;
+  p.row_time = v.row_time;
   return PnpEstimator(believed, c.camera.vehicle_from_cam, model, p);
 }
 
@@ -214,8 +249,13 @@ class SweepRun {
         car_(LoadCarAsset(options.asset)),
         model_(CarModelFromAsset(car_)),
         variants_(MakeVariants(c)),
-        stages_({LoadScene(c.scene_path)}, car_),
-        pipeline_(car_, c.camera, FrameOptionsOf(c)) {
+        stages_({LoadScene(c.scene_path)}, car_) {
+    // A pipeline per readout (the camera's shutter differs).
+    for (double readout : c.readout_ms) {
+      CameraConfig camera = c.camera;
+      camera.shutter.readout_s = 1e-3 * readout;
+      pipelines_.push_back(std::make_unique<FramePipeline>(car_, camera, FrameOptionsOf(c)));
+    }
     for (const Variant& v : variants_) {
       OracleOptions o = c.base;
       o.pixel_sigma_px = v.noise_px;
@@ -235,14 +275,16 @@ class SweepRun {
   void RunCell(std::size_t g, const Geometry& geo, SweepCell* cells) {
     ThrowIfInterrupted();
     Stage& stage = stages_.Local(0);
-    const FramePlan plan = SweepCellPlan(c_, car_.dims, g, geo.range, geo.heading, geo.lateral);
-    const PlacedFrame placed = pipeline_.Place(stage, plan);
+    const FramePlan plan = SweepCellPlan(c_, car_.dims, g, geo.range, geo.heading, geo.lateral,
+                                         geo.ego_speed, geo.ego_yaw_rate, geo.relative_speed);
+    const FramePipeline& pipeline = *pipelines_.at(static_cast<std::size_t>(geo.readout));
+    const PlacedFrame placed = pipeline.Place(stage, plan);
     Frame frame;
     std::vector<std::vector<KeypointDetection>> rendered;  // a network's, per repeat
     std::optional<CarLabel> truth;
     const int renders = c_.network.empty() ? 1 : c_.repeats;
     for (int r = 0; r < renders; ++r) {
-      pipeline_.Shoot(stage, plan, placed, SweepRepeatSeed(c_.seed, r), 0, frame);
+      pipeline.Shoot(stage, plan, placed, SweepRepeatSeed(c_.seed, r), 0, frame);
       if (!truth) truth = frame.labels.cars.at(0);
       if (c_.network.empty()) break;
       if (!options_.frames_dir.empty()) SaveFrame(g, r, frame);
@@ -258,6 +300,11 @@ class SweepRun {
       cell.pnp = variants_[v].pnp;
       cell.focal_error = variants_[v].focal_error;
       cell.distortion_error = variants_[v].distortion_error;
+      cell.pnp_row_time = variants_[v].row_time;
+      cell.ego_speed_mps = geo.ego_speed;
+      cell.ego_yaw_rate_deg_s = geo.ego_yaw_rate;
+      cell.relative_speed_mps = geo.relative_speed;
+      cell.readout_ms = c_.readout_ms.at(static_cast<std::size_t>(geo.readout));
       cell.visible_keypoints = truth->num_visible;
       cell.repeats = c_.repeats;
       std::vector<std::optional<Detection3D>> best(static_cast<std::size_t>(c_.repeats));
@@ -267,7 +314,7 @@ class SweepRun {
                                : rendered[static_cast<std::size_t>(r)];
         for (const KeypointDetection& k : keypoints) {
           if (c_.network.empty() && k.source_id != truth->id) continue;
-          const PoseEstimate e = estimators_[v].Estimate(k);
+          const PoseEstimate e = estimators_[v].Estimate(k, frame.labels.camera_motion);
           std::optional<Detection3D>& b = best[static_cast<std::size_t>(r)];
           if (e.status == PoseStatus::kOk && (!b || e.detection.score > b->score)) {
             b = e.detection;
@@ -285,7 +332,8 @@ class SweepRun {
     o.images = !c.network.empty();
     // Checked before the pipeline allocates the camera's ray table.
     if (o.images) {
-      CheckImageMemory({c.camera.intrinsics}, tbb::this_task_arena::max_concurrency(), "camera");
+      CheckImageMemory({c.camera.intrinsics}, tbb::this_task_arena::max_concurrency(), "camera",
+                       c.camera.sensor);
     }
     return o;
   }
@@ -323,7 +371,7 @@ class SweepRun {
   std::vector<OracleKeypoints> oracles_;
   std::vector<PnpEstimator> estimators_;
   StagePool stages_;  // a stage per thread (each moves its own cars)
-  const FramePipeline pipeline_;
+  std::vector<std::unique_ptr<FramePipeline>> pipelines_;  // per readout_ms
   tbb::enumerable_thread_specific<std::unique_ptr<OnnxYoloPose>> networks_;
 };
 
@@ -334,7 +382,9 @@ std::uint64_t SweepRepeatSeed(std::uint64_t seed, int repeat) {
 }
 
 FramePlan SweepCellPlan(const SweepConfig& c, const CarDimensions& car, std::int64_t cell,
-                        double range_m, double heading_deg, double lateral_m) {
+                        double range_m, double heading_deg, double lateral_m,
+                        double ego_speed_mps, double ego_yaw_rate_deg_s,
+                        double relative_speed_mps) {
   // The box centre `range` from the camera: along the track by the remaining distance.
   const Eigen::Vector3d mount = c.camera.vehicle_from_cam.translation();
   const double dy = lateral_m - mount.y(), dz = 0.5 * car.height - mount.z();
@@ -344,6 +394,10 @@ FramePlan SweepCellPlan(const SweepConfig& c, const CarDimensions& car, std::int
   plan.ego = {c.ego_s, c.ego_d, 0.0};
   const CarOnTrack car_pose{c.ego_s + mount.x() + along, c.ego_d + lateral_m, heading_deg * kDeg};
   plan.cars = {PlannedCar{car_pose, std::nullopt, CarOnTrackRate{}}};
+  if (c.motion) {
+    plan.ego_rate = {ego_speed_mps, 0.0, ego_yaw_rate_deg_s * kDeg};
+    plan.cars[0].rate = {ego_speed_mps + relative_speed_mps, 0.0, 0.0};
+  }
   return plan;
 }
 
@@ -356,9 +410,16 @@ SweepResult RunSweep(const SweepConfig& c, const SweepOptions& options) {
   std::vector<Geometry> geometry;
   for (double r : c.range_m)
     for (double h : c.heading_deg)
-      for (double l : c.lateral_m) geometry.push_back({r, h, l});
+      for (double l : c.lateral_m)
+        for (double speed : c.ego_speed_mps)
+          for (double yaw_rate : c.ego_yaw_rate_deg_s)
+            for (double relative : c.relative_speed_mps)
+              for (std::size_t k = 0; k < c.readout_ms.size(); ++k) {
+                geometry.push_back({r, h, l, speed, yaw_rate, relative, static_cast<int>(k)});
+              }
   const std::size_t num_variants = run.variants().size();
   SweepResult result;
+  result.motion = c.motion;
   result.cells.resize(geometry.size() * num_variants);
   result.pose_evaluations =
       static_cast<std::int64_t>(result.cells.size()) * static_cast<std::int64_t>(c.repeats);
@@ -371,15 +432,18 @@ SweepResult RunSweep(const SweepConfig& c, const SweepOptions& options) {
   return result;
 }
 
-std::string SweepCsvHeader() {
-  return "range_m,heading_deg,lateral_m,noise_px,t_vis,pnp,focal_error,distortion_error,"
-         "visible_keypoints,repeats,detected,detection_rate,translation_median_m,"
-         "translation_p90_m,depth_median_m,depth_p90_m,lateral_median_m,lateral_p90_m,"
-         "yaw_median_deg,yaw_p90_deg";
+std::string SweepCsvHeader(bool motion) {
+  return std::string(
+             "range_m,heading_deg,lateral_m,noise_px,t_vis,pnp,focal_error,distortion_error,"
+             "visible_keypoints,repeats,detected,detection_rate,translation_median_m,"
+             "translation_p90_m,depth_median_m,depth_p90_m,lateral_median_m,lateral_p90_m,"
+             "yaw_median_deg,yaw_p90_deg") +
+         (motion ? ",ego_speed_mps,ego_yaw_rate_deg_s,relative_speed_mps,readout_ms,pnp_row_time"
+                 : "");
 }
 
 std::string SweepCsv(const SweepResult& result) {
-  std::string csv = SweepCsvHeader() + "\n";
+  std::string csv = SweepCsvHeader(result.motion) + "\n";
   for (const SweepCell& c : result.cells) {
     const std::string fields[] = {Number(c.range_m),
                                   Number(c.heading_deg),
@@ -404,6 +468,12 @@ std::string SweepCsv(const SweepResult& result) {
     for (std::size_t i = 0; i < std::size(fields); ++i) {
       csv += fields[i];
       csv += i + 1 < std::size(fields) ? ',' : '\n';
+    }
+    if (result.motion) {
+      csv.back() = ',';
+      csv += Number(c.ego_speed_mps) + ',' + Number(c.ego_yaw_rate_deg_s) + ',' +
+             Number(c.relative_speed_mps) + ',' + Number(c.readout_ms) + ',' +
+             std::string(RowTimeName(c.pnp_row_time)) + '\n';
     }
   }
   return csv;

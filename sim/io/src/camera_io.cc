@@ -1,5 +1,6 @@
 #include "sparksim/io/camera_io.h"
 #include "sparksim/core/file_util.h"
+#include "sparksim/geometry/option_error.h"
 
 #include <cmath>
 #include <filesystem>
@@ -32,6 +33,76 @@ Eigen::Isometry3d ParseMount(const YamlMap& mount) {
                              mount.GetAngleDeg("roll_deg", 0.0));
   vehicle_from_cam.translation() = Eigen::Vector3d(t[0], t[1], t[2]);
   return vehicle_from_cam;
+}
+
+template <std::size_t N>
+void GetArray(const YamlMap& map, const std::string& key, std::array<double, N>& out) {
+  if (!map.Has(key)) return;
+  const std::vector<double> v = map.Get<std::vector<double>>(key, {});
+  map.Check(v.size() == N, key, "expected " + std::to_string(N) + " values");
+  std::copy(v.begin(), v.end(), out.begin());
+}
+
+SensorOptions ParseSensor(const YamlMap& parent) {
+  if (!parent.IsMap("sensor")) {
+    try {
+      return SensorPreset(parent.Get<std::string>("sensor", "ideal"));
+    } catch (const OptionError& e) {
+      parent.Fail("sensor", e.message());
+    }
+  }
+  const YamlMap map = parent.Map("sensor");
+  SensorOptions o;
+  try {
+    o = SensorPreset(map.Get<std::string>("preset", "ideal"));
+  } catch (const OptionError& e) {
+    map.Fail("preset", e.message());
+  }
+  if (o.ideal) {
+    for (const std::string& key : map.Keys()) {
+      map.Check(key == "preset", key, "the ideal sensor has no parameters (start from preset: "
+                                      "imx728_like)");
+    }
+    return o;
+  }
+  o.photosites_per_pixel = map.Get<int>("photosites_per_pixel", o.photosites_per_pixel);
+  o.corner_illumination = map.Get<double>("corner_illumination", o.corner_illumination);
+  GetArray(map, "lateral_ca_px", o.lateral_ca_px);
+  o.psf_sigma_px = map.Get<double>("psf_sigma_px", o.psf_sigma_px);
+  o.full_well_e = map.Get<double>("full_well_e", o.full_well_e);
+  o.saturation = map.Get<double>("saturation", o.saturation);
+  GetArray(map, "sensitivity", o.sensitivity);
+  o.prnu = map.Get<double>("prnu", o.prnu);
+  o.dark_e = map.Get<double>("dark_e", o.dark_e);
+  o.dsnu_e = map.Get<double>("dsnu_e", o.dsnu_e);
+  o.read_noise_e = map.Get<double>("read_noise_e", o.read_noise_e);
+  o.shot_noise = map.Get<bool>("shot_noise", o.shot_noise);
+  o.adc_bits = map.Get<int>("adc_bits", o.adc_bits);
+  o.black_level = map.Get<int>("black_level", o.black_level);
+  const int pattern_seed = map.Get<int>("pattern_seed", static_cast<int>(o.pattern_seed));
+  map.Check(pattern_seed >= 0, "pattern_seed", "must be non-negative");
+  o.pattern_seed = static_cast<std::uint64_t>(pattern_seed);
+  GetArray(map, "white_balance", o.white_balance);
+  try {
+    o.demosaic = ParseDemosaic(map.Get<std::string>("demosaic", DemosaicName(o.demosaic)));
+  } catch (const std::invalid_argument& e) {
+    map.Fail("demosaic", e.what());
+  }
+  o.auto_exposure = map.Get<bool>("auto_exposure", o.auto_exposure);
+  o.ae_target = map.Get<double>("ae_target", o.ae_target);
+  o.ae_min_gain = map.Get<double>("ae_min_gain", o.ae_min_gain);
+  o.ae_max_gain = map.Get<double>("ae_max_gain", o.ae_max_gain);
+  try {
+    o.tone = ParseTone(map.Get<std::string>("tone", ToneName(o.tone)));
+  } catch (const std::invalid_argument& e) {
+    map.Fail("tone", e.what());
+  }
+  try {
+    o.Check();
+  } catch (const OptionError& e) {
+    map.Fail(e.key(), e.message());
+  }
+  return o;
 }
 
 }  // namespace
@@ -85,6 +156,7 @@ CameraConfig ParseCamera(const YamlMap& map) {
       shutter->Fail("timestamp", e.what());
     }
   }
+  config.sensor = ParseSensor(map);
   try {
     in.Check();
   } catch (const std::invalid_argument& e) {
@@ -130,7 +202,35 @@ nlohmann::ordered_json CameraConfigJson(const CameraConfig& camera) {
                       {"readout_s", camera.shutter.readout_s},
                       {"timestamp", ShutterTimestampName(camera.shutter.timestamp)}};
   }
+  if (!camera.sensor.ideal) out["sensor"] = SensorOptionsJson(camera.sensor);
   return out;
+}
+
+nlohmann::ordered_json SensorOptionsJson(const SensorOptions& o) {
+  if (o.ideal) return {{"preset", "ideal"}};
+  return {{"preset", o.preset},
+          {"photosites_per_pixel", o.photosites_per_pixel},
+          {"corner_illumination", o.corner_illumination},
+          {"lateral_ca_px", o.lateral_ca_px},
+          {"psf_sigma_px", o.psf_sigma_px},
+          {"full_well_e", o.full_well_e},
+          {"saturation", o.saturation},
+          {"sensitivity", o.sensitivity},
+          {"prnu", o.prnu},
+          {"dark_e", o.dark_e},
+          {"dsnu_e", o.dsnu_e},
+          {"read_noise_e", o.read_noise_e},
+          {"shot_noise", o.shot_noise},
+          {"adc_bits", o.adc_bits},
+          {"black_level", o.black_level},
+          {"pattern_seed", o.pattern_seed},
+          {"white_balance", o.white_balance},
+          {"demosaic", DemosaicName(o.demosaic)},
+          {"auto_exposure", o.auto_exposure},
+          {"ae_target", o.ae_target},
+          {"ae_min_gain", o.ae_min_gain},
+          {"ae_max_gain", o.ae_max_gain},
+          {"tone", ToneName(o.tone)}};
 }
 
 }  // namespace sparksim

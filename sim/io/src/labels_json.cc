@@ -344,6 +344,16 @@ bool FastFrameLabels(std::string_view text, FrameLabels& labels) {
       !(r.Field("vehicle_from_cam") && FastMatrix(r, labels.vehicle_from_cam))) {
     return false;
   }
+  if (r.NextFieldIs("camera_motion")) {
+    CameraMotion& m = labels.camera_motion;
+    if (!(r.Field("camera_motion") && r.Begin('{') && r.Field("row_time_offset_s") &&
+          r.Double(m.row_time_offset_s) && r.Field("row_time_per_row_s") &&
+          r.Double(m.row_time_per_row_s) && r.Field("angular_velocity_rad_s") &&
+          r.Doubles(m.angular_velocity.data(), 3) && r.Field("velocity_mps") &&
+          r.Doubles(m.velocity.data(), 3) && r.End('}'))) {
+      return false;
+    }
+  }
   if (!(r.Field("cars") && r.Begin('['))) return false;
   while (!r.TryEnd(']')) {
     if (!FastCar(r, labels.cars.emplace_back())) return false;
@@ -441,6 +451,21 @@ FrameLabels FrameLabelsFromNlohmann(const std::string& text) {
     labels.camera.dist = At(cam, "dist").get<std::vector<double>>();
     labels.world_from_cam = MatrixFrom(j, "world_from_cam");
     if (j.contains("vehicle_from_cam")) labels.vehicle_from_cam = MatrixFrom(j, "vehicle_from_cam");
+    if (j.contains("camera_motion")) {
+      const Json& m = At(j, "camera_motion");
+      CameraMotion& motion = labels.camera_motion;
+      motion.row_time_offset_s = At(m, "row_time_offset_s").get<double>();
+      motion.row_time_per_row_s = At(m, "row_time_per_row_s").get<double>();
+      const auto vector3 = [&](const char* key) {
+        const std::vector<double> v = At(m, key).get<std::vector<double>>();
+        if (v.size() != 3) {
+          throw std::invalid_argument(std::string("labels.json: '") + key + "' needs 3 numbers");
+        }
+        return Eigen::Vector3d(v[0], v[1], v[2]);
+      };
+      motion.angular_velocity = vector3("angular_velocity_rad_s");
+      motion.velocity = vector3("velocity_mps");
+    }
     for (const Json& o : At(j, "cars")) {
       CarLabel car;
       car.id = IntegerOf<int>(At(o, "id"), "id");
@@ -618,6 +643,23 @@ std::string FrameLabelsToJson(const FrameLabels& labels, JsonLayout layout) {
   WriteMatrix(w, labels.world_from_cam);
   w.Key("vehicle_from_cam");
   WriteMatrix(w, labels.vehicle_from_cam);
+  if (!labels.camera_motion.still()) {
+    const CameraMotion& m = labels.camera_motion;
+    w.Key("camera_motion");
+    w.BeginObject();
+    w.Key("row_time_offset_s");
+    w.Double(m.row_time_offset_s);
+    w.Key("row_time_per_row_s");
+    w.Double(m.row_time_per_row_s);
+    for (const auto& [key, v] : {std::pair{"angular_velocity_rad_s", &m.angular_velocity},
+                                 std::pair{"velocity_mps", &m.velocity}}) {
+      w.Key(key);
+      w.BeginArray();
+      for (int i = 0; i < 3; ++i) w.Double((*v)[i]);
+      w.EndArray();
+    }
+    w.EndObject();
+  }
   w.Key("cars");
   w.BeginArray();
   for (const CarLabel& car : labels.cars) WriteCar(w, car);

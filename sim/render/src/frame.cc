@@ -9,25 +9,63 @@
 #include "sparksim/geometry/random.h"
 
 namespace sparksim {
+namespace {
+
+// The camera's motion over the window of `shutter` (a camera that is not still): the rows'
+// times, and the mean angular and linear velocity over the window in the camera frame at the
+// timestamp, as the ego's odometry would report them for the frame.
+CameraMotion CameraMotionOf(const PoseTrajectory& world_from_cam, const Shutter& shutter,
+                            int height) {
+  CameraMotion m;
+  m.row_time_offset_s = shutter.MidExposureOffset(height);
+  m.row_time_per_row_s = shutter.MidExposureSlope(height);
+  const double start = shutter.WindowStart(), end = shutter.WindowEnd();
+  if (!(end > start)) return m;
+  const Eigen::Isometry3d cam = world_from_cam.At(0.0);
+  const Eigen::Isometry3d cam_from_start = cam.inverse() * world_from_cam.At(start);
+  const Eigen::Isometry3d cam_from_end = cam.inverse() * world_from_cam.At(end);
+  const Eigen::AngleAxisd turn(cam_from_start.linear().transpose() * cam_from_end.linear());
+  m.angular_velocity = cam_from_start.linear() * turn.axis() * (turn.angle() / (end - start));
+  m.velocity = (cam_from_end.translation() - cam_from_start.translation()) / (end - start);
+  return m;
+}
+
+}  // namespace
 
 void FrameOptions::Check() const {
   render.Check();
   if (exposure && !(*exposure > 0.0)) throw OptionError("exposure", "must be positive");
 }
 
-FrameCamera::FrameCamera(const CameraIntrinsics& intrinsics, bool images) : camera_(intrinsics) {
-  if (images) rays_ = std::make_unique<RayTable>(camera_);
+FrameCamera::FrameCamera(const CameraIntrinsics& intrinsics, bool images,
+                         const SensorOptions& sensor)
+    : camera_(intrinsics) {
+  if (!images) return;
+  rays_ = std::make_unique<RayTable>(camera_);
+  if (!sensor.ideal) sensor_ = std::make_unique<SensorModel>(sensor, intrinsics);
+}
+
+PhotositeOptions FrameCamera::photosites() const {
+  PhotositeOptions o;
+  if (!sensor_) return o;
+  o.per_pixel = sensor_->photosites();
+  o.cx = static_cast<float>(intrinsics().cx);
+  o.cy = static_cast<float>(intrinsics().cy);
+  o.red_magnification = sensor_->red_magnification();
+  o.blue_magnification = sensor_->blue_magnification();
+  o.psf_sigma_px = sensor_->psf_sigma_px();
+  return o;
 }
 
 FramePipeline::FramePipeline(const CarAsset& car, const CameraConfig& rig,
                              const FrameOptions& options)
     : rig_(rig), options_(options), labeler_(car) {
   options_.Check();
-  cameras_.push_back(std::make_unique<FrameCamera>(rig_.intrinsics, options_.images));
+  cameras_.push_back(std::make_unique<FrameCamera>(rig_.intrinsics, options_.images, rig_.sensor));
 }
 
 int FramePipeline::AddCamera(const CameraIntrinsics& intrinsics, bool images) {
-  cameras_.push_back(std::make_unique<FrameCamera>(intrinsics, images));
+  cameras_.push_back(std::make_unique<FrameCamera>(intrinsics, images, rig_.sensor));
   return static_cast<int>(cameras_.size()) - 1;
 }
 
@@ -56,6 +94,7 @@ void FramePipeline::Shoot(const Stage& stage, const FramePlan& plan, const Place
     render.seed = FrameRenderSeed(seed, plan.frame);
     render.exposure = static_cast<float>(options_.exposure ? *options_.exposure : plan.exposure);
     render.supersample_boxes = SupersampleBoxes(frame.labels);
+    render.photosites = camera.photosites();
     if (shutter.still()) {
       RenderInto(world, *camera.rays(), placed.world_from_cam, stage.shading(), placed.lighting,
                  render, frame.image);
@@ -67,6 +106,10 @@ void FramePipeline::Shoot(const Stage& stage, const FramePlan& plan, const Place
       labeler_.AddImageMeasurements(world, *camera.rays(), placed.world_from_cam_motion, shutter,
                                     frame.image.ids, frame.labels);
     }
+    if (camera.sensor()) {
+      camera.sensor()->Develop(frame.image.mosaic, FrameSensorSeed(seed, plan.frame),
+                               frame.image.rgb);
+    }
   } else {
     frame.image = RenderResult{};
   }
@@ -77,6 +120,10 @@ void FramePipeline::Shoot(const Stage& stage, const FramePlan& plan, const Place
   labels.time_s = plan.time_s;
   labels.scene = stage.scene().name;
   labels.vehicle_from_cam = rig_.vehicle_from_cam;
+  if (!shutter.still()) {
+    labels.camera_motion =
+        CameraMotionOf(placed.world_from_cam_motion, shutter, camera.intrinsics().height);
+  }
   frame.image_description =
       camera.rays() ? FrameImageDescription(labels.scene, seed, plan.frame, camera.intrinsics())
                     : std::string();
@@ -88,23 +135,25 @@ void FramePipeline::Make(Stage& stage, const FramePlan& plan, std::uint64_t seed
 }
 
 std::uint64_t ImageMemoryEstimate(const std::vector<CameraIntrinsics>& cameras,
-                                  int frames_in_flight) {
+                                  int frames_in_flight, const SensorOptions& sensor) {
   constexpr std::uint64_t kRayTableNode = sizeof(float) * 2 + 1;  // RayTable: xy and valid
   constexpr std::uint64_t kFilesPerPixel = 12;  // encoded rgb, depth, ids; the overlay
   std::uint64_t bytes = 0;
   for (const CameraIntrinsics& c : cameras) {
     const std::uint64_t pixels = static_cast<std::uint64_t>(c.width) * c.height;
+    const std::uint64_t sensor_bytes = SensorModel::BytesPerPixel(sensor);
     const std::uint64_t nodes = static_cast<std::uint64_t>(c.width + 1) * (c.height + 1);
     bytes += nodes * kRayTableNode +
              static_cast<std::uint64_t>(std::max(1, frames_in_flight)) * pixels *
-                 (RenderBytesPerPixel() + kFilesPerPixel);
+                 (RenderBytesPerPixel() + sensor_bytes + kFilesPerPixel);
   }
   return bytes;
 }
 
 void CheckImageMemory(const std::vector<CameraIntrinsics>& cameras, int frames_in_flight,
-                      std::uint64_t available_bytes, const std::string& key) {
-  const std::uint64_t need = ImageMemoryEstimate(cameras, frames_in_flight);
+                      std::uint64_t available_bytes, const std::string& key,
+                      const SensorOptions& sensor) {
+  const std::uint64_t need = ImageMemoryEstimate(cameras, frames_in_flight, sensor);
   if (need <= available_bytes) return;
   std::string sizes;
   for (const CameraIntrinsics& c : cameras) {
@@ -119,10 +168,14 @@ void CheckImageMemory(const std::vector<CameraIntrinsics>& cameras, int frames_i
 }
 
 void CheckImageMemory(const std::vector<CameraIntrinsics>& cameras, int frames_in_flight,
-                      const std::string& key) {
+                      const std::string& key, const SensorOptions& sensor) {
   if (const std::optional<std::uint64_t> available = AvailableMemoryBytes()) {
-    CheckImageMemory(cameras, frames_in_flight, *available, key);
+    CheckImageMemory(cameras, frames_in_flight, *available, key, sensor);
   }
+}
+
+std::uint64_t FrameSensorSeed(std::uint64_t seed, std::int64_t frame) {
+  return HashCombine(FrameRenderSeed(seed, frame), PurposeId("sensor"));
 }
 
 std::uint64_t FrameRenderSeed(std::uint64_t seed, std::int64_t frame) {

@@ -7,10 +7,13 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include "sparksim/geometry/option_error.h"
 #include "sparksim/geometry/random.h"
+#include "sparksim/sensor/sensor.h"
+#include "sparksim/sensor/tone.h"
 
 namespace sparksim {
 namespace {
@@ -24,16 +27,10 @@ int SquareRoot(int n) {
   return r * r == n ? r : -1;
 }
 
-// ACES filmic curve (Narkowicz 2015 fit), display-linear output in [0, 1].
-float ToneMap(float x) {
-  x = std::max(x, 0.0f);
-  const float y = (x * (2.51f * x + 0.03f)) / (x * (2.43f * x + 0.59f) + 0.14f);
-  return std::clamp(y, 0.0f, 1.0f);
-}
-
 float Luma(const Eigen::Vector3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); }
 
-// One traced sample, in display-linear units after tone mapping.
+// One traced sample, in display-linear units after tone mapping (exposure units, linear, for a
+// sensor's photosites).
 struct Sample {
   Eigen::Vector3f color = Eigen::Vector3f::Zero();
   float luma = 0.0f;          // of `color`
@@ -42,42 +39,6 @@ struct Sample {
   std::uint32_t key = 0;      // surface identity for edge detection (object and material)
   std::int16_t car = kNoHit;  // -1 static scene, kNoHit nothing hit
   bool valid = false;         // the pixel position has a ray
-};
-
-// Display-linear value -> 8-bit sRGB code, rounded to the nearest code of the exact sRGB
-// encoding: the 255 midpoints between codes are decoded to linear once; a bucket table gives
-// the code at the bucket's start, and the buckets are fine enough (the curve's steepest part,
-// near black, spans 0.2 codes per bucket) that one comparison, without a branch, finishes.
-class SrgbQuantizer {
- public:
-  SrgbQuantizer() {
-    for (int code = 0; code < 255; ++code) {
-      const double mid = (code + 0.5) / 255.0;  // encoded midpoint between code and code + 1
-      thresholds_[code] =
-          static_cast<float>(mid <= 0.04045 ? mid / 12.92 : std::pow((mid + 0.055) / 1.055, 2.4));
-    }
-    thresholds_[255] = std::numeric_limits<float>::infinity();
-    for (int b = 0; b <= kBuckets; ++b) {
-      const float start = static_cast<float>(b) / kBuckets;
-      int code = 0;
-      while (thresholds_[code] <= start) ++code;
-      bucket_code_[b] = static_cast<std::uint8_t>(code);
-      // Every value of the bucket is at most one code above its start.
-      if (b > 0 && bucket_code_[b] - bucket_code_[b - 1] > 1) {
-        throw std::logic_error("SrgbQuantizer: buckets too coarse");
-      }
-    }
-  }
-  std::uint8_t operator()(float linear) const {
-    const float c = std::clamp(linear, 0.0f, 1.0f);
-    const int code = bucket_code_[std::min(static_cast<int>(c * kBuckets), kBuckets - 1)];
-    return static_cast<std::uint8_t>(code + (c >= thresholds_[code]));
-  }
-
- private:
-  static constexpr int kBuckets = 16384;
-  std::array<float, 256> thresholds_;
-  std::array<std::uint8_t, kBuckets + 1> bucket_code_;
 };
 
 // Rays traced, counted per task and added to the frame's totals once per task (a shared
@@ -119,13 +80,14 @@ struct ShadingConstants {
   float cos_sun_radius;
   float exposure;
   float draw_sky;  // 1 or 0
+  float linear;    // 1: no tone curve (a sensor's photosites), 0: the renderer's own film
 };
 
 // The shading of 16 lanes without branches, so the compiler runs it on SIMD registers (8 lanes
 // at once where the CPU has AVX2; the same IEEE operations in either clone, no contraction, so
 // the same bytes): the sky for rays that miss, else sun (Lambert and a Blinn-Phong lobe by
 // Schlick's rational x^n ~ x / (n - n x + x), so no pow), sky-dome ambient and distance haze;
-// then exposure and the tone curve.
+// then exposure and the tone curve (none for a sensor's photosites).
 __attribute__((target_clones("avx2", "default"))) void ShadeLanes(const ShadingConstants& k,
                                                                   const PacketLanes& p,
                                                                   float* __restrict red,
@@ -141,6 +103,7 @@ __attribute__((target_clones("avx2", "default"))) void ShadeLanes(const ShadingC
   const float cos_sun_radius = k.cos_sun_radius;
   const float exposure = k.exposure;
   const float draw_sky = k.draw_sky;
+  const bool linear = k.linear != 0.0f;
   const float* const ray_x = p.rx;
   const float* const ray_y = p.ry;
   const float* const ray_z = p.rz;
@@ -197,9 +160,12 @@ __attribute__((target_clones("avx2", "default"))) void ShadeLanes(const ShadingC
     cg = cg * t + hor_g * (1.0f - t);
     cb = cb * t + hor_b * (1.0f - t);
     const float hit = surface[i];
-    red[i] = ToneMap(exposure * (hit * cr + (1.0f - hit) * draw_sky * sky_r));
-    green[i] = ToneMap(exposure * (hit * cg + (1.0f - hit) * draw_sky * sky_g));
-    blue[i] = ToneMap(exposure * (hit * cb + (1.0f - hit) * draw_sky * sky_b));
+    const float r = exposure * (hit * cr + (1.0f - hit) * draw_sky * sky_r);
+    const float g = exposure * (hit * cg + (1.0f - hit) * draw_sky * sky_g);
+    const float b = exposure * (hit * cb + (1.0f - hit) * draw_sky * sky_b);
+    red[i] = linear ? r : ToneMapAces(r);
+    green[i] = linear ? g : ToneMapAces(g);
+    blue[i] = linear ? b : ToneMapAces(b);
   }
 }
 
@@ -262,7 +228,8 @@ class Tracer {
         origin_(world_from_cam.translation().cast<float>()),
         shading_(shading),
         lighting_(lighting),
-        options_(options) {
+        options_(options),
+        linear_(options.photosites.per_pixel > 0) {
     cos_sun_radius_ = std::cos(lighting_.sun_angular_radius);
     // The sky dome seen by an upward normal: half zenith, half horizon; the ground below.
     ambient_sky_ =
@@ -280,7 +247,8 @@ class Tracer {
                   ambient_sky_.y(),           ambient_sky_.z(),
                   ambient_ground_.x(),        ambient_ground_.y(),
                   ambient_ground_.z(),        cos_sun_radius_,
-                  options_.exposure,          L.draw_sky ? 1.0f : 0.0f};
+                  options_.exposure,          L.draw_sky ? 1.0f : 0.0f,
+                  options_.photosites.per_pixel > 0 ? 1.0f : 0.0f};
   }
 
   // Traces up to 16 image positions. Lane by lane in structure-of-arrays loops without
@@ -369,7 +337,8 @@ class Tracer {
       const bool valid = packet.valid[i] != 0;
       const bool hit = hits.car[i] != kNoHit;
       o.color = valid ? Eigen::Vector3f(red[i], green[i], blue[i]) : Eigen::Vector3f::Zero();
-      o.luma = valid ? Luma(o.color) : 0.0f;
+      // The edge test's luminance in display units either way.
+      o.luma = !valid ? 0.0f : linear_ ? ToneMapAces(Luma(o.color)) : Luma(o.color);
       o.depth = hits.t[i];  // +inf where nothing is hit
       o.inv_depth = hit ? 1.0f / hits.t[i] : 0.0f;
       o.key = hit ? (static_cast<std::uint32_t>(hits.car[i] + 2) << 16) | material_of[i] : 0u;
@@ -472,6 +441,7 @@ class Tracer {
   const ShadingTables& shading_;
   const Lighting& lighting_;
   const RenderOptions& options_;
+  bool linear_;  // photosites: linear samples
   float cos_sun_radius_ = 1.0f;
   Eigen::Vector3f ambient_sky_;
   Eigen::Vector3f ambient_ground_;
@@ -540,7 +510,21 @@ void Lighting::Check() const {
   }
 }
 
+void PhotositeOptions::Check() const {
+  if (per_pixel < 0 || per_pixel > 2) throw OptionError("per_pixel", "must be 0, 1 or 2");
+  if (!(red_magnification > 0.5f && red_magnification < 2.0f)) {
+    throw OptionError("red_magnification", "must be within (0.5, 2)");
+  }
+  if (!(blue_magnification > 0.5f && blue_magnification < 2.0f)) {
+    throw OptionError("blue_magnification", "must be within (0.5, 2)");
+  }
+  if (!(psf_sigma_px >= 0.0f && psf_sigma_px <= 20.0f)) {
+    throw OptionError("psf_sigma_px", "must be within [0, 20]");
+  }
+}
+
 void RenderOptions::Check() const {
+  photosites.Check();
   if (spp < 1 || SquareRoot(spp) < 0) throw OptionError("spp", "must be a square (1, 4, 9, ...)");
   if (edge_spp < 1 || SquareRoot(edge_spp) < 0) {
     throw OptionError("edge_spp", "must be a square (1, 4, 9, ...)");
@@ -710,12 +694,141 @@ void SupersampleSpans(const RenderOptions& options, int y, int w,
   }
 }
 
+// The photosites of one image row (PhotositeOptions): their samples queued and traced 16 at a
+// time, whichever pixels they belong to, and averaged per photosite into the mosaic's rows.
+class PhotositeRow {
+ public:
+  PhotositeRow(const Tracer& tracer, const PhotositeOptions& options, int width,
+               std::uint64_t seed, Image<float>& mosaic, RayCount& count)
+      : tracer_(tracer),
+        o_(options),
+        p_(options.per_pixel),
+        mosaic_(mosaic),
+        seed_(seed),
+        count_(count),
+        blur_(tracer.moving() && tracer.moving()->blurs()),
+        sum_(static_cast<std::size_t>(p_) * mosaic.width),
+        hits_(sum_.size()) {}
+
+  void Start(int y) {
+    y_ = y;
+    std::fill(sum_.begin(), sum_.end(), 0.0f);
+    std::fill(hits_.begin(), hits_.end(), 0);
+  }
+
+  // Pixel x of the row, which gets n samples; `centre` is its centre sample.
+  void AddPixel(int x, int n, const Sample& centre) {
+    const int m = SquareRoot(n);
+    const int per_site = n == 1 ? 0 : std::max(1, m / p_);  // 0: at the centre
+    for (int j = 0; j < p_; ++j) {
+      for (int i = 0; i < p_; ++i) {
+        const int col = p_ * x + i, row = p_ * y_ + j;
+        const int slot = j * mosaic_.width + col;
+        const int colour = MosaicColour(col, row);
+        const float mag = colour == 0 ? o_.red_magnification
+                          : colour == 2 ? o_.blue_magnification
+                                        : 1.0f;
+        const std::uint64_t site = static_cast<std::uint64_t>(row) * mosaic_.width + col;
+        CounterRng psf(seed_, site, "render.psf");
+        std::uint64_t psf_bits = 0;
+        int psf_left = 0;  // deviates left in psf_bits
+        auto blur = [&](float& u, float& v) {
+          if (o_.psf_sigma_px == 0.0f) return;
+          if (psf_left == 0) {
+            psf_bits = psf.Bits();
+            psf_left = 2;
+          }
+          u += o_.psf_sigma_px * NormalFromBits(static_cast<std::uint16_t>(psf_bits));
+          v += o_.psf_sigma_px * NormalFromBits(static_cast<std::uint16_t>(psf_bits >> 16));
+          psf_bits >>= 32;
+          --psf_left;
+        };
+        if (per_site == 0) {
+          if (p_ == 1 && mag == 1.0f) {  // the pixel's centre is the photosite's
+            sum_[slot] = centre.valid ? centre.color[colour] : 0.0f;
+            hits_[slot] = centre.valid ? 1 : 0;
+            continue;
+          }
+          const float xi =
+              blur_ ? static_cast<float>(CounterRng(seed_, site, "render.time.site").Uniform())
+                    : 0.5f;
+          Push(x + (i + 0.5f) / p_ - 0.5f, y_ + (j + 0.5f) / p_ - 0.5f, mag, xi, slot, colour);
+          continue;
+        }
+        const int k = per_site * per_site;
+        float xi[kMaxSpp];
+        if (blur_) StratifiedSampleTimes(k, seed_, site, xi);
+        CounterRng rng(seed_, site, "render.aa.site");
+        for (int b = 0; b < per_site; ++b) {
+          for (int a = 0; a < per_site; ++a) {
+            float u = static_cast<float>(x - 0.5 + (i + (a + rng.Uniform()) / per_site) / p_);
+            float v = static_cast<float>(y_ - 0.5 + (j + (b + rng.Uniform()) / per_site) / p_);
+            blur(u, v);
+            Push(u, v, mag, blur_ ? xi[b * per_site + a] : 0.5f, slot, colour);
+          }
+        }
+      }
+    }
+  }
+
+  // Traces what is queued and writes the row's photosites.
+  void Finish() {
+    Flush();
+    for (int j = 0; j < p_; ++j) {
+      float* out = &mosaic_.data[static_cast<std::size_t>(p_ * y_ + j) * mosaic_.width];
+      const float* sum = &sum_[static_cast<std::size_t>(j) * mosaic_.width];
+      const int* hits = &hits_[static_cast<std::size_t>(j) * mosaic_.width];
+      for (int col = 0; col < mosaic_.width; ++col) {
+        out[col] = hits[col] > 0 ? sum[col] / static_cast<float>(hits[col]) : 0.0f;
+      }
+    }
+  }
+
+ private:
+  void Push(float u, float v, float magnification, float xi, int slot, int colour) {
+    u_[queued_] = o_.cx + (u - o_.cx) * magnification;
+    v_[queued_] = o_.cy + (v - o_.cy) * magnification;
+    xi_[queued_] = xi;
+    slot_[queued_] = slot;
+    colour_[queued_] = colour;
+    if (++queued_ == 16) Flush();
+  }
+
+  void Flush() {
+    if (queued_ == 0) return;
+    Sample samples[16];
+    tracer_.Trace(u_, v_, queued_, samples, count_, blur_ ? xi_ : nullptr);
+    for (int k = 0; k < queued_; ++k) {
+      if (!samples[k].valid) continue;
+      sum_[slot_[k]] += samples[k].color[colour_[k]];
+      ++hits_[slot_[k]];
+    }
+    queued_ = 0;
+  }
+
+  const Tracer& tracer_;
+  const PhotositeOptions& o_;
+  int p_;
+  Image<float>& mosaic_;
+  std::uint64_t seed_;
+  RayCount& count_;
+  bool blur_;
+  int y_ = 0;
+  std::vector<float> sum_;  // p rows of the mosaic
+  std::vector<int> hits_;
+  float u_[16], v_[16], xi_[16];
+  int slot_[16], colour_[16];
+  int queued_ = 0;
+};
+
 // Pass 2: every pixel's depth and id from its centre sample, and its colour from the centre
-// alone or, at edges and in supersample boxes, from edge_spp samples.
+// alone or, at edges and in supersample boxes, from edge_spp samples; with photosites, its
+// photosites' values instead (PhotositeRow).
 void ShadePixels(const Tracer& tracer, const std::vector<Sample>& centre, const EdgeTest& is_edge,
                  const RenderOptions& options, RenderResult& result, RayCounters& counters) {
-  const int w = result.rgb.width, h = result.rgb.height;
-  static const SrgbQuantizer quantize;
+  const int w = result.depth.width, h = result.depth.height;
+  const SrgbQuantizer& quantize = SrgbQuantizer::Get();
+  const bool sites = options.photosites.per_pixel > 0;
   std::atomic<std::uint64_t> edge_pixels{0};
   std::atomic<std::uint64_t> invalid_pixels{0};
   tbb::parallel_for(
@@ -724,8 +837,11 @@ void ShadePixels(const Tracer& tracer, const std::vector<Sample>& centre, const 
         RayCount count;
         std::uint64_t edges = 0, invalid = 0;
         std::vector<std::array<int, 2>> spans;
+        std::optional<PhotositeRow> site_row;
+        if (sites) site_row.emplace(tracer, options.photosites, w, options.seed, result.mosaic, count);
         for (int y = range.begin(); y != range.end(); ++y) {
           SupersampleSpans(options, y, w, spans);
+          if (sites) site_row->Start(y);
           const std::size_t row = static_cast<std::size_t>(y) * w;
           const Sample* const centre_row = &centre[row];
           float* const depth_row = &result.depth.data[row];
@@ -749,12 +865,17 @@ void ShadePixels(const Tracer& tracer, const std::vector<Sample>& centre, const 
               }
             }
             samples_row[x] = static_cast<std::uint16_t>(n);
+            if (sites) {
+              site_row->AddPixel(x, n, c);
+              continue;
+            }
             const Eigen::Vector3f color =
                 n == 1 ? c.color : SuperSample(tracer, x, y, n, options.seed, row + x, count);
             rgb_row[3 * x] = quantize(color[0]);
             rgb_row[3 * x + 1] = quantize(color[1]);
             rgb_row[3 * x + 2] = quantize(color[2]);
           }
+          if (sites) site_row->Finish();
         }
         counters.Add(count);
         edge_pixels.fetch_add(edges, std::memory_order_relaxed);
@@ -802,6 +923,10 @@ void RenderWith(const World& world, const RayTable& rays, const Eigen::Isometry3
     result.depth = Image<float>(w, h, 1);
     result.ids = Image<std::uint16_t>(w, h, 1);
     result.samples = Image<std::uint16_t>(w, h, 1);
+  }
+  const int p = options.photosites.per_pixel;
+  if (p > 0 && (result.mosaic.width != p * w || result.mosaic.height != p * h)) {
+    result.mosaic = Image<float>(p * w, p * h, 1);
   }
   ShadePixels(tracer, centre, EdgeTest(edge_info, w, h, options), options, result, counters);
   result.stats.primary_rays = counters.primary_rays.load();

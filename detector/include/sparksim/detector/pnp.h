@@ -23,6 +23,19 @@
 //      m over 106 m);
 //   5. report cam_from_car, the ego-frame position and yaw (vehicle_from_cam), the car model's
 //      box, the points used and the reprojection RMSE in the distorted image.
+//
+// Row-time-aware PnP (PnpOptions::row_time, with the frame's CameraMotion): under a rolling
+// shutter each keypoint was seen at its own row's time, from where the (moving) camera was
+// then. SPARK as published solves as if every keypoint were seen at the timestamp (kOff). The
+// row-time-aware variants take keypoint i's time t_i from its detected row, turn its ray back
+// by the camera's rotation over t_i (so any method above starts from rays of one instant), and
+// refine the pose at the timestamp with every keypoint projected from the camera at t_i
+// (Gauss-Newton with Levenberg damping on the normalised reprojection error). What matters is
+// the motion relative to the opponent, whose own motion one frame does not tell:
+//   kRotation  the camera's rotation only: the opponent taken to move with the ego's velocity
+//              (racing: cars at similar speeds); its closing speed is what is left
+//   kFull      the camera's rotation and translation: the opponent taken to be at rest in the
+//              world (a stopped car); wrong for an opponent moving with the ego
 #pragma once
 
 #include <array>
@@ -38,6 +51,7 @@
 #include "sparksim/detector/detection3d.h"
 #include "sparksim/detector/keypoint_detection.h"
 #include "sparksim/geometry/camera.h"
+#include "sparksim/geometry/camera_motion.h"
 
 namespace sparksim {
 
@@ -65,12 +79,19 @@ struct PnpOptions {
   double min_depth_m = 0.3;       // every used keypoint's z in the camera frame must exceed this, m
   double max_below_road_m = 1.0;  // the car origin may lie this far below ego z = 0, m,
   double max_road_slope = 0.1;    // plus this much per metre of horizontal distance
+  // Row-time-aware PnP (above); kOff: every keypoint taken as seen at the timestamp.
+  enum class RowTime { kOff, kRotation, kFull };
+  RowTime row_time = RowTime::kOff;
 
   // Throws std::invalid_argument naming the field (an unknown subset name included).
   void Check() const;
   // Which keypoints the subset allows, in label order.
   std::array<bool, kNumKeypoints> SubsetMask() const;
 };
+
+// "off" | "rotation" | "full".
+std::optional<PnpOptions::RowTime> ParseRowTime(std::string_view name);
+std::string_view RowTimeName(PnpOptions::RowTime row_time);
 
 enum class PoseStatus { kOk, kTooFewPoints, kSolverFailed, kBehindCamera, kBelowRoad };
 
@@ -86,9 +107,13 @@ class PnpEstimator {
   PnpEstimator(const CameraIntrinsics& camera, const Eigen::Isometry3d& vehicle_from_cam,
                const CarModel& car, const PnpOptions& options = {});
 
-  PoseEstimate Estimate(const KeypointDetection& detection) const;
+  // `motion`: the frame's camera motion, used unless options().row_time is kOff (one whose rows
+  // all saw the world at the timestamp changes nothing).
+  PoseEstimate Estimate(const KeypointDetection& detection,
+                        const CameraMotion& motion = {}) const;
   // Every detection of a frame: the poses that pass, in input order, and the discard counts.
-  FrameDetections EstimateAll(const std::vector<KeypointDetection>& detections) const;
+  FrameDetections EstimateAll(const std::vector<KeypointDetection>& detections,
+                              const CameraMotion& motion = {}) const;
 
   const PnpOptions& options() const { return options_; }
   const Camera& camera() const { return camera_; }

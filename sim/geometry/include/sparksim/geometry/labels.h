@@ -16,6 +16,7 @@
 #include <Eigen/Geometry>
 
 #include "sparksim/geometry/camera.h"
+#include "sparksim/geometry/camera_motion.h"
 #include "sparksim/geometry/keypoints.h"
 
 namespace sparksim {
@@ -81,6 +82,10 @@ struct FrameLabels {
   // centre of the ego's box). Optional in labels.json (identity when absent); detections and
   // the evaluator's ego-frame positions use it.
   Eigen::Isometry3d vehicle_from_cam = Eigen::Isometry3d::Identity();
+  // When each row saw the world and how the camera moved over the frame (rolling shutter,
+  // a moving ego); still (all zero) for a still camera. Optional in labels.json ("camera_motion",
+  // written when not still).
+  CameraMotion camera_motion;
   std::vector<CarLabel> cars;
   std::uint64_t seed = 0;
   std::int64_t frame = 0;

@@ -27,6 +27,15 @@
 //   distortion_error:   axis         relative error of its k1, k2, k3  default [0]
 //   repeats:            int >= 1                                       default 4
 //   seed:               int                                            default 1
+// Motion (the rolling-shutter study; any of these keys makes every cell a moving frame):
+//   ego_speed_mps:      axis, m/s    the ego's speed along the track          default [0]
+//   ego_yaw_rate_deg_s: axis, deg/s  the ego's yaw rate (turning left > 0)     default [0]
+//   relative_speed_mps: axis, m/s    the opponent's speed minus the ego's    default [0]
+//   readout_ms:         axis, ms     the camera's readout (its exposure kept) default the camera's
+//   pnp_row_time:       list of off (SPARK's PnP as published), rotation, full: the
+//                       row-time-aware variants (sparksim/detector/pnp.h)  default [off]
+// and the CSV gains the columns ego_speed_mps, ego_yaw_rate_deg_s, relative_speed_mps,
+// readout_ms and pnp_row_time after the others.
 // An axis is a list of values, or {from: a, to: b, step: s} (inclusive of b within 1e-9).
 //
 // With `detector: onnx:MODEL.onnx` (relative to this file; its sidecar gives the input size
@@ -74,6 +83,11 @@ struct SweepConfig {
   std::vector<double> focal_error, distortion_error;
   int repeats = 4;
   std::uint64_t seed = 1;
+  // Motion: on when any of its keys is given.
+  bool motion = false;
+  std::vector<double> ego_speed_mps = {0.0}, ego_yaw_rate_deg_s = {0.0},
+                      relative_speed_mps = {0.0}, readout_ms;  // readout: the camera's when empty
+  std::vector<PnpOptions::RowTime> pnp_row_time = {PnpOptions::RowTime::kOff};
 };
 
 // Loads a sweep file strictly. Throws InputError (file, line, key).
@@ -83,6 +97,8 @@ struct SweepCell {
   double range_m = 0, heading_deg = 0, lateral_m = 0;
   double noise_px = 0, t_vis = 0, focal_error = 0, distortion_error = 0;
   PnpMethod pnp = PnpMethod::kSqpnp;
+  double ego_speed_mps = 0, ego_yaw_rate_deg_s = 0, relative_speed_mps = 0, readout_ms = 0;
+  PnpOptions::RowTime pnp_row_time = PnpOptions::RowTime::kOff;
   int visible_keypoints = 0;  // of the labelled car
   int repeats = 0, detected = 0;
   double detection_rate = 0;
@@ -102,6 +118,7 @@ struct SweepOptions {
 };
 
 struct SweepResult {
+  bool motion = false;           // the config's: the CSV's motion columns
   std::vector<SweepCell> cells;  // geometry-major, then variant, in axis order
   std::int64_t pose_evaluations = 0;
 };
@@ -113,12 +130,18 @@ SweepResult RunSweep(const SweepConfig& config, const SweepOptions& options = {}
 // ego_d), the opponent's box centre `range_m` from the camera along the track, `lateral_m` to
 // the left of the ego's line, turned by `heading_deg`. Every command renders it alike
 // (`sparksim render --scene S --ego s=..,d=.. --car s=..,d=..,yaw_deg=.. --frame cell`).
+// Moving (the motion keys): the ego at `ego_speed_mps` along the track turning at
+// `ego_yaw_rate_deg_s`, the opponent at ego_speed_mps + relative_speed_mps (positions at the
+// timestamp as above).
 FramePlan SweepCellPlan(const SweepConfig& config, const CarDimensions& car, std::int64_t cell,
-                        double range_m, double heading_deg, double lateral_m);
+                        double range_m, double heading_deg, double lateral_m,
+                        double ego_speed_mps = 0.0, double ego_yaw_rate_deg_s = 0.0,
+                        double relative_speed_mps = 0.0);
 // The seed of repeat `repeat` (the oracle's, and with the cell's frame number the render's).
 std::uint64_t SweepRepeatSeed(std::uint64_t seed, int repeat);
 
-std::string SweepCsvHeader();
+// The CSV's header, with the motion columns when `motion`.
+std::string SweepCsvHeader(bool motion = false);
 std::string SweepCsv(const SweepResult& result);  // header + rows, '\n'-terminated
 
 }  // namespace sparksim

@@ -21,6 +21,10 @@
 //     timestamp:   -      what the frame's time names: middle | readout_start |
 //                         exposure_start                                  default middle
 //   Both times 0 (the default) is an ideal still: every output as without the key.
+//   sensor:               what the sensor and its ISP make of the light (sparksim/sensor):
+//                         a preset name, ideal | imx728_like, or a mapping of `preset` (default
+//                         ideal) and any SensorOptions field by its name to change on top of
+//                         it (docs/camera.md, "Sensor"); ideal takes no other key  default ideal
 // With all angles zero the camera looks straight ahead: camera z = vehicle x,
 // camera x = -vehicle y, camera y = -vehicle z.
 #pragma once
@@ -33,6 +37,7 @@
 #include "sparksim/core/yaml_reader.h"
 #include "sparksim/geometry/camera.h"
 #include "sparksim/geometry/shutter.h"
+#include "sparksim/sensor/sensor_options.h"
 
 namespace sparksim {
 
@@ -41,6 +46,7 @@ struct CameraConfig {
   CameraIntrinsics intrinsics;
   Eigen::Isometry3d vehicle_from_cam = Eigen::Isometry3d::Identity();
   Shutter shutter;  // still by default
+  SensorOptions sensor;  // ideal by default
 };
 
 // Rotation of a camera looking straight ahead (see above), then yawed, pitched and rolled.
@@ -59,7 +65,9 @@ CameraConfig LoadCameraYaml(const std::string& path);
 CameraConfig ParseCameraRig(const YamlMap& parent, const std::string& key);
 
 // The camera as JSON (for configuration records): name, width, height, fx, fy, cx, cy, dist,
-// vehicle_from_cam (4x4, rows), and shutter {exposure_s, readout_s, timestamp} unless still.
+// vehicle_from_cam (4x4, rows), shutter {exposure_s, readout_s, timestamp} unless still, and
+// sensor (every field) unless ideal.
 nlohmann::ordered_json CameraConfigJson(const CameraConfig& camera);
+nlohmann::ordered_json SensorOptionsJson(const SensorOptions& sensor);
 
 }  // namespace sparksim

@@ -6,7 +6,8 @@
 //   1. place     the plan's ego and cars on the stage over the frame's window (PlaceFrame)
 //   2. label     exact labels from the geometry and the camera model (Labeler::Label)
 //   3. boxes     the boxes of small, distant cars, supersampled whole (SupersampleBoxes)
-//   4. render    RGB, depth and instance ids (RenderInto), unless labels only
+//   4. render    RGB, depth and instance ids (RenderInto), unless labels only; through the
+//                camera's sensor unless it is ideal (the photosites, then SensorModel::Develop)
 //   5. measure   visible boxes and pixel occlusion from the id image (AddImageMeasurements)
 //   6. metadata  seed, frame, time, scene and the camera's mount into the labels; the images'
 //                description (FrameImageDescription)
@@ -28,6 +29,7 @@
 #include "sparksim/render/renderer.h"
 #include "sparksim/render/stage.h"
 #include "sparksim/scene/frame_plan.h"
+#include "sparksim/sensor/sensor.h"
 
 namespace sparksim {
 
@@ -44,17 +46,21 @@ struct FrameOptions {
 };
 
 // A camera the pipeline shoots through: the intrinsics, the camera model and, for images, its
-// ray table; made once per run and shared by every thread.
+// ray table and its sensor; made once per run and shared by every thread.
 class FrameCamera {
  public:
-  FrameCamera(const CameraIntrinsics& intrinsics, bool images);
+  FrameCamera(const CameraIntrinsics& intrinsics, bool images, const SensorOptions& sensor = {});
   const CameraIntrinsics& intrinsics() const { return camera_.intrinsics(); }
   const Camera& camera() const { return camera_; }
-  const RayTable* rays() const { return rays_.get(); }  // null without images
+  const RayTable* rays() const { return rays_.get(); }        // null without images
+  const SensorModel* sensor() const { return sensor_.get(); }  // null: ideal or no images
+  // The renderer's photosite options for the sensor (per_pixel 0 when ideal).
+  PhotositeOptions photosites() const;
 
  private:
   Camera camera_;
   std::unique_ptr<RayTable> rays_;
+  std::unique_ptr<SensorModel> sensor_;
 };
 
 struct Frame {
@@ -75,7 +81,7 @@ class FramePipeline {
   const Labeler& labeler() const { return labeler_; }
   // Camera `index`: 0 is the rig's; AddCamera adds others on the same mount (KITTI's rectified
   // camera), rendering images or labels only, and returns their index. Not thread-safe: add
-  // cameras before making frames.
+  // cameras before making frames. Every camera's images go through the rig's sensor.
   const FrameCamera& camera(int index = 0) const { return *cameras_.at(index); }
   int AddCamera(const CameraIntrinsics& intrinsics, bool images);
 
@@ -98,18 +104,23 @@ class FramePipeline {
 
 // The memory, bytes, that making `frames_in_flight` frames at once with images through each of
 // `cameras` takes: their ray tables once, and per frame the render's buffers
-// (RenderBytesPerPixel) and the encoded files' and overlay's buffers (12 bytes a pixel at most).
-// An estimate made before anything is allocated; it leaves out the scenes' geometry.
+// (RenderBytesPerPixel), the sensor's (SensorModel::BytesPerPixel, unless `sensor` is ideal)
+// and the encoded files' and overlay's buffers (12 bytes a pixel at most). An estimate made
+// before anything is allocated; it leaves out the scenes' geometry.
 std::uint64_t ImageMemoryEstimate(const std::vector<CameraIntrinsics>& cameras,
-                                  int frames_in_flight);
+                                  int frames_in_flight, const SensorOptions& sensor = {});
 // Throws OptionError(key, ...) when ImageMemoryEstimate exceeds `available_bytes`, naming the
 // image size, the frames at once, both amounts and what to lower.
 void CheckImageMemory(const std::vector<CameraIntrinsics>& cameras, int frames_in_flight,
-                      std::uint64_t available_bytes, const std::string& key);
+                      std::uint64_t available_bytes, const std::string& key,
+                      const SensorOptions& sensor = {});
 // The same against the memory this process has left (AvailableMemoryBytes, sparksim/core);
 // no check where that is unknown.
 void CheckImageMemory(const std::vector<CameraIntrinsics>& cameras, int frames_in_flight,
-                      const std::string& key);
+                      const std::string& key, const SensorOptions& sensor = {});
+
+// The seed of frame `frame`'s sensor noise, for a source drawn with `seed`.
+std::uint64_t FrameSensorSeed(std::uint64_t seed, std::int64_t frame);
 
 // The anti-aliasing jitter seed of frame `frame` of a source drawn with `seed`.
 std::uint64_t FrameRenderSeed(std::uint64_t seed, std::int64_t frame);

@@ -66,6 +66,26 @@ struct Lighting {
   void Check() const;
 };
 
+// A sensor's photosites (sparksim/sensor/sensor.h) in place of the renderer's own film: the
+// image is not tone-mapped into `rgb`; every photosite of an RGGB mosaic of `per_pixel` x
+// `per_pixel` photosites per pixel gets the linear radiance (times the exposure) of its colour,
+// into RenderResult::mosaic. A photosite of a pixel that gets n samples is traced with
+// max(1, sqrt(n) / per_pixel)^2 of them, stratified over it, or at its centre where n = 1;
+// red and blue photosites through positions scaled about (cx, cy) by their magnification (so
+// their colour's image is scaled by its inverse: lateral colour). Where
+// a photosite has stratified samples (at edges: where the image has detail), each is displaced
+// by a Gaussian deviate of `psf_sigma_px`, so the samples integrate the lens's point spread
+// function with the photosite's area; away from edges the image is smooth over it.
+struct PhotositeOptions {
+  int per_pixel = 0;  // 0: the renderer's film (sRGB `rgb`); 1 or 2: a mosaic
+  float cx = 0.0f, cy = 0.0f;  // the principal point, px
+  float red_magnification = 1.0f;
+  float blue_magnification = 1.0f;
+  float psf_sigma_px = 0.0f;  // image px
+
+  void Check() const;
+};
+
 struct RenderOptions {
   int spp = 1;                  // samples per pixel away from edges (a square: 1, 4, 9, 16, ...)
   int edge_spp = 16;            // samples per pixel at edges (a square)
@@ -85,6 +105,7 @@ struct RenderOptions {
   // boxes of small, distant cars, whose thin parts (wing endplates, the camera dome) can fall
   // between pixel centres and so escape the edge test.
   std::vector<std::array<double, 4>> supersample_boxes;
+  PhotositeOptions photosites;
 
   void Check() const;
 };
@@ -97,11 +118,12 @@ struct RenderStats {
 };
 
 struct RenderResult {
-  Image<std::uint8_t> rgb;       // sRGB, 3 channels
+  Image<std::uint8_t> rgb;       // sRGB, 3 channels (not written with photosites)
   Image<float> depth;            // metres along the optical axis; +inf where nothing is hit
   Image<std::uint16_t> ids;      // 0 sky/track, 1..N cars in SetCars order
   Image<std::uint16_t> samples;  // samples per pixel: the centre's, or those supersampled
                                  // at StratifiedSamplePositions (the adaptive AA's choice)
+  Image<float> mosaic;           // with photosites: (per_pixel * width) x (per_pixel * height)
   RenderStats stats;
 };
 
