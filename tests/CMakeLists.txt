@@ -116,6 +116,14 @@ grep -q '\"row_time\": \"rotation\"' \"$0.detect/summary.json\""
           --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb
           --ego s=100,speed_mps=70,yaw_rate_deg_s=20 --car s=120,d=2,speed_mps=60
           --resolution-scale 0.25 --out ${CLI_OUT}/render_imx728)
+# A random dataset through the imx728_like sensor with per-frame sensor draws.
+add_test(NAME cli_dataset_random_imx728
+  COMMAND sh -c "\"$@\" && grep -q '\"white_balance_scale\"' \"$0/dataset.json\" && \
+test -s \"$0/images/test/000000.jpg\" -o -s \"$0/images/train/000000.jpg\" -o -s \"$0/images/val/000000.jpg\""
+          ${CLI_OUT}/dataset_imx728 ${SPARKSIM_EXE} dataset
+          --random ${SPARKSIM_SOURCE_DIR}/scenarios/random_imx728.yaml
+          --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb --frames 2 --seed 1
+          --resolution-scale 0.25 --format yolo --force --out ${CLI_OUT}/dataset_imx728)
 add_test(NAME cli_render_bad_sensor_key
   COMMAND ${EXPECT} 2 "bad_camera_sensor_key.yaml:7: key 'sensor.read_noise'" ${SPARKSIM_EXE}
           render --scene ${SPARKSIM_SOURCE_DIR}/scenes/yas_marina_straight.yaml

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <set>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -335,6 +337,44 @@ TEST(RandomFrames, MotionDrawsRatesAndLeavesThePlacements) {
   ExpectInputError(
       [&] { LoadRandomFramesFromString(kHeader + "motion: {ego_speed_mps: -1}\n", kInline); },
       kInline, 4, "motion.ego_speed_mps");
+}
+
+// `sensor` draws each frame's read noise, auto-exposure target and white-balance scales within
+// their ranges (keys left out stay unset), leaves every other draw, and needs a camera with a
+// sensor.
+TEST(RandomFrames, SensorVariationIsDrawnPerFrame) {
+  const std::string imx =
+      "scenes:\n  - {file: ../../scenes/yas_marina_straight.yaml}\n"
+      "camera: ../../assets/cameras/eav24_front_left_imx728.yaml\n";
+  const std::unique_ptr<RandomFrames> plain = LoadRandomFramesFromString(imx, kInline);
+  const std::unique_ptr<RandomFrames> varied = LoadRandomFramesFromString(
+      imx + "sensor:\n  read_noise_e: {min: 1, max: 6}\n  white_balance_scale: {min: 0.9, max: 1.1}\n",
+      kInline);
+  // (The camera's record carries its sensor; the draws' ranges are the configuration's own.)
+  EXPECT_EQ(plain->ConfigJson().find("\"read_noise_e\":{\"min\""), std::string::npos);
+  EXPECT_NE(varied->ConfigJson().find("\"read_noise_e\":{\"min\""), std::string::npos);
+  std::set<double> noises;
+  for (int k = 0; k < 40; ++k) {
+    const FramePlan a = plain->Plan(k, 3), b = varied->Plan(k, 3);
+    ExpectSamePlan(a, b);
+    EXPECT_EQ(a.sensor, SensorVariation{});
+    ASSERT_TRUE(b.sensor.read_noise_e.has_value());
+    EXPECT_GE(*b.sensor.read_noise_e, 1.0);
+    EXPECT_LT(*b.sensor.read_noise_e, 6.0);
+    EXPECT_FALSE(b.sensor.ae_target.has_value());
+    for (double scale : b.sensor.white_balance_scale) {
+      EXPECT_GE(scale, 0.9);
+      EXPECT_LT(scale, 1.1);
+    }
+    noises.insert(*b.sensor.read_noise_e);
+  }
+  EXPECT_EQ(noises.size(), 40u);
+  ExpectInputError(
+      [&] { LoadRandomFramesFromString(kHeader + "sensor: {read_noise_e: 2}\n", kInline); },
+      kInline, 4, "sensor");
+  ExpectInputError(
+      [&] { LoadRandomFramesFromString(imx + "sensor: {white_balance_scale: {min: 0.1}}\n", kInline); },
+      kInline, 4, "sensor.white_balance_scale.min");
 }
 
 TEST(RandomFrames, BadFixturesNameFileLineAndKey) {

@@ -296,6 +296,36 @@ TEST(SensorChain, FixedPatternIsTheSameInEveryFrame) {
   EXPECT_GT(GreenMoments(first).variance, 1.0);
 }
 
+// A frame's variation: auto-exposure's target moves the image's brightness, a white-balance
+// scale tints red or blue, and read noise replaces the camera's; no variation is the camera.
+TEST(SensorChain, FrameVariationChangesExposureColourAndNoise) {
+  SensorOptions o = Plain();
+  o.auto_exposure = true;
+  o.ae_max_gain = 100.0;
+  const SensorModel m(o, SmallCamera());
+  const Image<float> grey = FlatMosaic(m, {0.05f, 0.05f, 0.05f});
+  const SrgbQuantizer& quantize = SrgbQuantizer::Get();
+  Image<std::uint8_t> base, brighter, redder, noisy;
+  m.Develop(grey, 1, base);
+  EXPECT_NEAR(base.at(10, 10, 1), quantize(ToneMapAces(0.18f)), 1);  // 0.05 exposed to 0.18
+  SensorVariation v;
+  v.ae_target = 0.36;
+  m.Develop(grey, 1, brighter, v);
+  EXPECT_NEAR(brighter.at(10, 10, 1), quantize(ToneMapAces(0.36f)), 1);
+  v = {};
+  v.white_balance_scale = {1.2, 1.0};
+  m.Develop(grey, 1, redder, v);
+  EXPECT_NEAR(redder.at(10, 10, 0), quantize(ToneMapAces(0.18f * 1.2f)), 1);
+  EXPECT_EQ(redder.at(10, 10, 2), base.at(10, 10, 2));
+  v = {};
+  v.read_noise_e = 40.0;
+  m.Develop(grey, 1, noisy, v);
+  EXPECT_NE(noisy.data, base.data);
+  Image<std::uint8_t> again;
+  m.Develop(grey, 1, again, SensorVariation{});
+  EXPECT_EQ(again.data, base.data);
+}
+
 TEST(SensorOptions, PresetsAndChecks) {
   EXPECT_TRUE(SensorPreset("ideal").ideal);
   const SensorOptions imx = SensorPreset("imx728_like");

@@ -108,7 +108,7 @@ void FramePipeline::Shoot(const Stage& stage, const FramePlan& plan, const Place
     }
     if (camera.sensor()) {
       camera.sensor()->Develop(frame.image.mosaic, FrameSensorSeed(seed, plan.frame),
-                               frame.image.rgb);
+                               frame.image.rgb, plan.sensor);
     }
   } else {
     frame.image = RenderResult{};

@@ -1059,6 +1059,22 @@ std::optional<RangeField> ParseDistributions(const YamlMap& root, const CameraIn
         range("lateral_speed_mps", 1.0, -20.0, 20.0, "must be within [-20, 20] m/s");
     c.motion = m;
   }
+  if (const std::optional<YamlMap> sensor = root.OptionalMap("sensor")) {
+    RandomFramesConfig::Sensor v;
+    const auto range = [&](const char* key, double lo, double hi, const char* bound) {
+      std::optional<UniformRange> out;
+      if (!sensor->Has(key)) return out;
+      const RangeField f = ParseRange(*sensor, key, {lo, lo});
+      f.Check(f.value.min >= lo, "min", bound);
+      f.Check(f.value.max <= hi, "max", bound);
+      out = f.value;
+      return out;
+    };
+    v.read_noise_e = range("read_noise_e", 0.0, 1000.0, "must be within [0, 1000] e-");
+    v.ae_target = range("ae_target", 1e-4, 1e3, "must be within [1e-4, 1000]");
+    v.white_balance_scale = range("white_balance_scale", 0.5, 2.0, "must be within [0.5, 2]");
+    c.sensor = v;
+  }
   c.min_gap_m = root.Get<double>("min_gap_m", c.min_gap_m);
   root.Check(c.min_gap_m >= 0.0, "min_gap_m", "must be >= 0");
   c.max_attempts = root.Get<int>("max_attempts", c.max_attempts);
@@ -1083,6 +1099,9 @@ std::unique_ptr<RandomFrames> RandomFrames::FromYaml(YamlFile& file,
   out->camera_ = ParseCameraRig(root, "camera");
   const CameraIntrinsics& in = out->camera_.intrinsics;
   const std::optional<RangeField> ego_d = ParseDistributions(root, in, c);
+  root.Check(!c.sensor || !out->camera_.sensor.ideal, "sensor",
+             "the camera's sensor is ideal: nothing to vary (give the camera a sensor, e.g. "
+             "sensor: imx728_like)");
   file.Finish();
 
   // Scenes and what the sampler needs of each.
@@ -1239,6 +1258,19 @@ RandomFrame RandomFrames::Sample(std::int64_t frame, std::uint64_t seed) const {
   plan.split = u_split < c.split_train                 ? "train"
                : u_split < c.split_train + c.split_val ? "val"
                                                        : "test";
+  if (c.sensor) {
+    const RandomFramesConfig::Sensor& v = *c.sensor;
+    CounterRng sensor_rng(seed, k, "sensor");
+    if (v.read_noise_e) {
+      plan.sensor.read_noise_e = sensor_rng.Uniform(v.read_noise_e->min, v.read_noise_e->max);
+    }
+    if (v.ae_target) plan.sensor.ae_target = sensor_rng.Uniform(v.ae_target->min, v.ae_target->max);
+    if (v.white_balance_scale) {
+      for (double& scale : plan.sensor.white_balance_scale) {
+        scale = sensor_rng.Uniform(v.white_balance_scale->min, v.white_balance_scale->max);
+      }
+    }
+  }
   if (c.motion) {
     const RandomFramesConfig::Motion& m = *c.motion;
     CounterRng motion_rng(seed, k, "motion");
@@ -1287,6 +1319,15 @@ std::string RandomFrames::ConfigJson() const {
   out["min_gap_m"] = c.min_gap_m;
   out["max_attempts"] = c.max_attempts;
   out["image_margin_px"] = c.image_margin_px;
+  if (c.sensor) {  // only when given, as motion below
+    Json sensor = Json::object();
+    if (c.sensor->read_noise_e) sensor["read_noise_e"] = RangeJson(*c.sensor->read_noise_e);
+    if (c.sensor->ae_target) sensor["ae_target"] = RangeJson(*c.sensor->ae_target);
+    if (c.sensor->white_balance_scale) {
+      sensor["white_balance_scale"] = RangeJson(*c.sensor->white_balance_scale);
+    }
+    out["sensor"] = sensor;
+  }
   if (c.motion) {  // only when given: the records of configurations without it are unchanged
     out["motion"] = {{"ego_speed_mps", RangeJson(c.motion->ego_speed_mps)},
                      {"ego_yaw_rate", RangeJson(c.motion->ego_yaw_rate)},

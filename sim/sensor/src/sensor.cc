@@ -172,7 +172,8 @@ double SensorModel::Vignetting(double u, double v) const {
   return 1.0 / (g * g);
 }
 
-double SensorModel::AutoExposureGain(const Image<float>& mosaic, double* log_average) const {
+double SensorModel::AutoExposureGain(const Image<float>& mosaic, double* log_average,
+                                     const SensorVariation& variation) const {
   // The log-average of the luminance of every 8th 2 x 2 block each way, in order (the same sum
   // whatever the thread count).
   constexpr int kStride = 8;
@@ -186,10 +187,11 @@ double SensorModel::AutoExposureGain(const Image<float>& mosaic, double* log_ave
       ++n;
     }
   }
-  const double average = n > 0 ? std::exp(sum / n) : options_.ae_target;
+  const double target = variation.ae_target.value_or(options_.ae_target);
+  const double average = n > 0 ? std::exp(sum / n) : target;
   if (log_average) *log_average = average;
   if (!options_.auto_exposure) return 1.0;
-  return std::clamp(options_.ae_target / average, options_.ae_min_gain, options_.ae_max_gain);
+  return std::clamp(target / average, options_.ae_min_gain, options_.ae_max_gain);
 }
 
 namespace {
@@ -210,8 +212,10 @@ struct ExposeRow {
 };
 
 // A balanced code: the black level off, the white balance's gain in working codes.
+// Above 16 bits (a white balance scaled up by a random dataset) clips.
 inline std::uint16_t BalancedCode(float code, float black, float gain) {
-  return static_cast<std::uint16_t>(static_cast<int>(std::max(code - black, 0.0f) * gain + 0.5f));
+  return static_cast<std::uint16_t>(
+      static_cast<int>(std::min(std::max(code - black, 0.0f) * gain + 0.5f, 65535.0f)));
 }
 
 __attribute__((target_clones("avx2", "default"))) std::uint64_t ExposeRowCodes(
@@ -248,11 +252,12 @@ __attribute__((target_clones("avx2", "default"))) std::uint64_t ExposeRowCodes(
 
 std::uint64_t SensorModel::Expose(const Image<float>& mosaic, double gain, std::uint64_t seed,
                                   Image<std::uint16_t>& raw) const {
-  return ExposeCodes(mosaic, gain, seed, false, raw);
+  return ExposeCodes(mosaic, gain, seed, false, {}, raw);
 }
 
 std::uint64_t SensorModel::ExposeCodes(const Image<float>& mosaic, double gain,
                                        std::uint64_t seed, bool balanced,
+                                       const SensorVariation& variation,
                                        Image<std::uint16_t>& out) const {
   const int w = mosaic.width, h = mosaic.height;
   if (out.width != w || out.height != h || out.channels != 1) out = Image<std::uint16_t>(w, h, 1);
@@ -266,7 +271,11 @@ std::uint64_t SensorModel::ExposeCodes(const Image<float>& mosaic, double gain,
   base.width = w;
   base.k = static_cast<float>(vignetting_k_);
   base.dark = static_cast<float>(o.dark_e);
-  base.read2 = static_cast<float>(o.read_noise_e * o.read_noise_e);
+  const double read_noise = variation.read_noise_e.value_or(o.read_noise_e);
+  base.read2 = static_cast<float>(read_noise * read_noise);
+  std::array<float, 3> balance = balance_;
+  balance[0] *= static_cast<float>(variation.white_balance_scale[0]);
+  balance[2] *= static_cast<float>(variation.white_balance_scale[1]);
   base.shot = o.shot_noise ? 1.0f : 0.0f;
   base.full_well = static_cast<float>(o.full_well_e);
   base.conversion = static_cast<float>((o.white_level() - o.black_level) / o.full_well_e);
@@ -298,8 +307,8 @@ std::uint64_t SensorModel::ExposeCodes(const Image<float>& mosaic, double gain,
       r.scale_even = scale[MosaicColour(0, row)];
       r.scale_odd = scale[MosaicColour(1, row)];
       if (balanced) {
-        r.balance_even = balance_[MosaicColour(0, row)];
-        r.balance_odd = balance_[MosaicColour(1, row)];
+        r.balance_even = balance[MosaicColour(0, row)];
+        r.balance_odd = balance[MosaicColour(1, row)];
       }
       r.in = &mosaic.data[first];
       r.noise = noise.data();
@@ -391,12 +400,13 @@ void SensorModel::Process(const Image<std::uint16_t>& raw, Image<std::uint8_t>& 
 }
 
 SensorStats SensorModel::Develop(const Image<float>& mosaic, std::uint64_t seed,
-                                 Image<std::uint8_t>& rgb) const {
+                                 Image<std::uint8_t>& rgb,
+                                 const SensorVariation& variation) const {
   SensorStats stats;
-  stats.gain = AutoExposureGain(mosaic, &stats.log_average);
+  stats.gain = AutoExposureGain(mosaic, &stats.log_average, variation);
   static thread_local Image<std::uint16_t> balanced_scratch;
   Image<std::uint16_t>& balanced = balanced_scratch;
-  stats.saturated = ExposeCodes(mosaic, stats.gain, seed, true, balanced);
+  stats.saturated = ExposeCodes(mosaic, stats.gain, seed, true, variation, balanced);
   Finish(balanced, rgb);
   return stats;
 }

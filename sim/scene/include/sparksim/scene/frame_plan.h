@@ -72,6 +72,7 @@ struct FramePlan {
   std::optional<Sun> sun;        // replaces the scene's sun when set
   double exposure = 0.6;         // RenderOptions::exposure
   std::string split = "test";    // train | val | test
+  SensorVariation sensor;        // this frame's changes to the camera's sensor (if not ideal)
 };
 
 // A source of frames: a scripted scenario or a random dataset configuration.

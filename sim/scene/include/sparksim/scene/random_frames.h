@@ -72,6 +72,13 @@
 //     ego_yaw_rate_deg_s: {min, max} deg/s  its yaw rate relative to the track, |.| <= 180
 //     relative_speed_mps: {min, max} m/s    an opponent's ds/dt minus the ego's, |.| <= 100
 //     lateral_speed_mps:  {min, max} m/s    an opponent's dd/dt, |.| <= 20
+//   sensor:          mapping          frame-by-frame changes to the camera's sensor (a camera
+//                                     with a sensor other than ideal; docs/camera.md); each
+//                                     key left out keeps the camera's value:
+//     read_noise_e:        {min, max} e-    read noise, 0 to 1000
+//     ae_target:           {min, max}       auto-exposure's target (bright and dark frames)
+//     white_balance_scale: {min, max}       the red and blue gains each multiplied by a draw
+//                                           (a colour cast), 0.5 to 2
 //
 // Sampling of frame k with seed S. Every draw comes from CounterRng(S, k, purpose) (random.h),
 // so a plan is a pure function of (configuration, S, k):
@@ -83,6 +90,8 @@
 //   lateral i, a (purpose HashCombine(HashCombine(PurposeId("lateral"), i), a)): the d of each
 //                of car i's placement attempts under ego attempt a;
 //   "sun"        elevation, then azimuth;  "exposure";  "split";
+//   "sensor"     with `sensor`: read noise, auto-exposure target, red then blue white-balance
+//                scale (each drawn only when its key is given);
 //   "motion"     with `motion`: the ego's speed, then its yaw rate; motion i (purpose
 //                HashCombine(PurposeId("motion"), i), i the opponent's index in the plan): its
 //                relative speed, then its lateral speed. New purposes leave every other draw,
@@ -200,6 +209,11 @@ struct RandomFramesConfig {
     UniformRange lateral_speed_mps{0.0, 0.0};   // an opponent's dd/dt
   };
   std::optional<Motion> motion;
+  // Frame-by-frame sensor changes; unset: none.
+  struct Sensor {
+    std::optional<UniformRange> read_noise_e, ae_target, white_balance_scale;
+  };
+  std::optional<Sensor> sensor;
 };
 
 // The targets drawn for one opponent and what became of them.

@@ -63,12 +63,13 @@ class SensorModel {
   double Vignetting(double u, double v) const;
 
   // The whole chain: `mosaic` (mosaic_width x mosaic_height, 1 channel, exposure units) to
-  // `rgb` (the image's size, sRGB).
-  SensorStats Develop(const Image<float>& mosaic, std::uint64_t seed,
-                      Image<std::uint8_t>& rgb) const;
+  // `rgb` (the image's size, sRGB). `variation`: this frame's changes (random datasets).
+  SensorStats Develop(const Image<float>& mosaic, std::uint64_t seed, Image<std::uint8_t>& rgb,
+                      const SensorVariation& variation = {}) const;
 
   // The stages, for tests.
-  double AutoExposureGain(const Image<float>& mosaic, double* log_average = nullptr) const;
+  double AutoExposureGain(const Image<float>& mosaic, double* log_average = nullptr,
+                          const SensorVariation& variation = {}) const;
   // Stage 3 at `gain`: raw ADC codes; returns the photosites at the white level.
   std::uint64_t Expose(const Image<float>& mosaic, double gain, std::uint64_t seed,
                        Image<std::uint16_t>& raw) const;
@@ -100,9 +101,11 @@ class SensorModel {
   std::array<float, 3> balance_;    // working codes per raw code above black, per colour
   std::vector<std::uint8_t> tone_;  // working code -> sRGB code
 
-  // Expose, the codes balanced on the way out when `balanced`.
+  // Expose, the codes balanced on the way out when `balanced` (with the variation's white
+  // balance and read noise).
   std::uint64_t ExposeCodes(const Image<float>& mosaic, double gain, std::uint64_t seed,
-                            bool balanced, Image<std::uint16_t>& out) const;
+                            bool balanced, const SensorVariation& variation,
+                            Image<std::uint16_t>& out) const;
   // Demosaic into store(x, y, r, g, b) per output pixel; Finish: into the sRGB image.
   template <typename Store>
   void DemosaicInto(const Image<std::uint16_t>& balanced, Store store) const;

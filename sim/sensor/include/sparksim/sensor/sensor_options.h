@@ -15,6 +15,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 namespace sparksim {
@@ -67,6 +68,18 @@ struct SensorOptions {
   void Check() const;
   // The ADC's largest code, 2^adc_bits - 1: a full well.
   int white_level() const { return (1 << adc_bits) - 1; }
+};
+
+// What a random dataset changes of a camera's sensor frame by frame (RandomFramesConfig's
+// `sensor`): unset fields keep the camera's own.
+struct SensorVariation {
+  std::optional<double> read_noise_e;  // replaces SensorOptions::read_noise_e
+  std::optional<double> ae_target;     // replaces SensorOptions::ae_target
+  // The ISP's white balance gains for red and blue multiplied by these (a colour cast: an
+  // auto white balance that misjudged the light).
+  std::array<double, 2> white_balance_scale = {1.0, 1.0};
+
+  bool operator==(const SensorVariation&) const = default;
 };
 
 // "ideal" or "imx728_like"; OptionError("preset", ...) for another name.
