@@ -729,20 +729,6 @@ class PhotositeRow {
                           : colour == 2 ? o_.blue_magnification
                                         : 1.0f;
         const std::uint64_t site = static_cast<std::uint64_t>(row) * mosaic_.width + col;
-        CounterRng psf(seed_, site, "render.psf");
-        std::uint64_t psf_bits = 0;
-        int psf_left = 0;  // deviates left in psf_bits
-        auto blur = [&](float& u, float& v) {
-          if (o_.psf_sigma_px == 0.0f) return;
-          if (psf_left == 0) {
-            psf_bits = psf.Bits();
-            psf_left = 2;
-          }
-          u += o_.psf_sigma_px * NormalFromBits(static_cast<std::uint16_t>(psf_bits));
-          v += o_.psf_sigma_px * NormalFromBits(static_cast<std::uint16_t>(psf_bits >> 16));
-          psf_bits >>= 32;
-          --psf_left;
-        };
         if (per_site == 0) {
           if (p_ == 1 && mag == 1.0f) {  // the pixel's centre is the photosite's
             sum_[slot] = centre.valid ? centre.color[colour] : 0.0f;
@@ -756,6 +742,22 @@ class PhotositeRow {
           continue;
         }
         const int k = per_site * per_site;
+        // The PSF's displacements, two deviates per draw.
+        std::optional<CounterRng> psf;
+        std::uint64_t psf_bits = 0;
+        int psf_left = 0;
+        auto blur = [&](float& u, float& v) {
+          if (o_.psf_sigma_px == 0.0f) return;
+          if (!psf) psf.emplace(seed_, site, "render.psf");
+          if (psf_left == 0) {
+            psf_bits = psf->Bits();
+            psf_left = 2;
+          }
+          u += o_.psf_sigma_px * NormalFromBits(static_cast<std::uint16_t>(psf_bits));
+          v += o_.psf_sigma_px * NormalFromBits(static_cast<std::uint16_t>(psf_bits >> 16));
+          psf_bits >>= 32;
+          --psf_left;
+        };
         float xi[kMaxSpp];
         if (blur_) StratifiedSampleTimes(k, seed_, site, xi);
         CounterRng rng(seed_, site, "render.aa.site");
