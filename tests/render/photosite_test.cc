@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include "sparksim/core/error.h"
 #include "sparksim/geometry/camera.h"
@@ -140,6 +141,29 @@ TEST(PhotositeRenderTest, OnePhotositePerPixelKeepsTheCentreSample) {
     }
   }
   EXPECT_GT(checked, 100);
+}
+
+// The photosites are a pure function of the frame: the same mosaic on one thread as on all.
+TEST(PhotositeRenderTest, TheMosaicDoesNotDependOnTheThreadCount) {
+  const SphereScene s;
+  RenderOptions options;
+  options.photosites.per_pixel = 2;
+  options.photosites.cx = static_cast<float>(s.in.cx);
+  options.photosites.cy = static_cast<float>(s.in.cy);
+  options.photosites.red_magnification = 1.0005f;
+  options.photosites.psf_sigma_px = 0.3f;
+  options.seed = 11;
+  const ShadingTables shading = testing::UniformShading(0, s.sphere.triangles.size());
+  RenderResult all, one;
+  RenderInto(*s.world, s.table, s.world_from_cam, shading, testing::CoverageLighting(), options,
+             all);
+  {
+    tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+    RenderInto(*s.world, s.table, s.world_from_cam, shading, testing::CoverageLighting(), options,
+               one);
+  }
+  EXPECT_EQ(all.mosaic.data, one.mosaic.data);
+  EXPECT_EQ(all.ids.data, one.ids.data);
 }
 
 TEST(SensorYaml, PresetsMappingsAndErrors) {
