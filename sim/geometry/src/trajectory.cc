@@ -25,6 +25,9 @@ void PoseTrajectory::Prepare() {
     const double abs_d = std::abs(d);
     s.negate = d < 0.0;
     s.linear = abs_d >= one;
+    // A car driving straight: no slerp, no normalisation, no conversion per call.
+    s.constant = rotations_[i].coeffs() == rotations_[i + 1].coeffs();
+    if (s.constant) s.rotation = rotations_[i].normalized().toRotationMatrix();
     if (!s.linear) {
       s.theta = std::acos(abs_d);
       s.sin_theta = std::sin(s.theta);
@@ -59,6 +62,12 @@ Eigen::Isometry3d PoseTrajectory::At(double t) const {
   const Eigen::Isometry3d& b = poses_[i + 1];
   // Eigen's slerp, its constants from Prepare.
   const Interval& s = intervals_[i];
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = a.translation() + f * (b.translation() - a.translation());
+  if (s.constant) {
+    pose.linear() = s.rotation;
+    return pose;
+  }
   double scale0, scale1;
   if (s.linear) {
     scale0 = 1.0 - f;
@@ -71,9 +80,7 @@ Eigen::Isometry3d PoseTrajectory::At(double t) const {
   }
   if (s.negate) scale1 = -scale1;
   const Eigen::Quaterniond q(scale0 * rotations_[i].coeffs() + scale1 * rotations_[i + 1].coeffs());
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   pose.linear() = q.normalized().toRotationMatrix();
-  pose.translation() = a.translation() + f * (b.translation() - a.translation());
   return pose;
 }
 

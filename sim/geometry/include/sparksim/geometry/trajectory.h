@@ -48,6 +48,8 @@ class PoseTrajectory {
     double theta = 0.0, sin_theta = 1.0, cos_theta = 1.0;
     bool linear = true;   // the rotations (nearly) equal: Eigen's lerp branch
     bool negate = false;  // the shorter arc: the second quaternion's sign flipped
+    bool constant = false;  // the same rotation at both ends: `rotation` throughout
+    Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
   };
   void Prepare();
 
