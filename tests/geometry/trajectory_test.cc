@@ -103,7 +103,9 @@ TEST(PoseTrajectoryTest, AtIsEigensSlerp) {
                                            .normalized()
                                            .toRotationMatrix();
       EXPECT_TRUE(traj->At(t).linear().isApprox(expected, 1e-14)) << t;
-      if (i == 0) EXPECT_GT((traj->At(t).linear() - pr.linear()).norm(), 1e-3);  // it turns
+      if (i == 0) {
+        EXPECT_GT((traj->At(t).linear() - pr.linear()).norm(), 1e-3);  // it turns
+      }
     }
   }
 }

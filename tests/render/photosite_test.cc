@@ -111,7 +111,9 @@ TEST(PhotositeRenderTest, MosaicImagesWhereTheCameraProjects) {
         largest_shift = std::max(largest_shift, (expected - uv).norm());
       }
     }
-    if (lateral_colour) EXPECT_GT(largest_shift, 0.5);  // the test sees lateral colour
+    if (lateral_colour) {
+      EXPECT_GT(largest_shift, 0.5);  // the test sees lateral colour
+    }
   }
 }
 
