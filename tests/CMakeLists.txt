@@ -124,6 +124,13 @@ test -s \"$0/images/test/000000.jpg\" -o -s \"$0/images/train/000000.jpg\" -o -s
           --random ${SPARKSIM_SOURCE_DIR}/scenarios/random_imx728.yaml
           --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb --frames 2 --seed 1
           --resolution-scale 0.25 --format yolo --force --out ${CLI_OUT}/dataset_imx728)
+# --frames A:B writes every frame into OUT/NNNNNN/ as the help says, a range of one frame too.
+add_test(NAME cli_render_frames_range_of_one
+  COMMAND sh -c "rm -rf \"$0\" && \"$@\" && test -s \"$0/000003/labels.json\" && test ! -e \"$0/labels.json\""
+          ${CLI_OUT}/render_frames_one ${SPARKSIM_EXE} render
+          --scenario ${SPARKSIM_SOURCE_DIR}/scenarios/approach_120m.yaml
+          --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb --frames 3:4
+          --resolution-scale 0.125 --out ${CLI_OUT}/render_frames_one)
 add_test(NAME cli_render_bad_sensor_key
   COMMAND ${EXPECT} 2 "bad_camera_sensor_key.yaml:7: key 'sensor.read_noise'" ${SPARKSIM_EXE}
           render --scene ${SPARKSIM_SOURCE_DIR}/scenes/yas_marina_straight.yaml

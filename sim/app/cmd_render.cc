@@ -59,7 +59,8 @@ void RunRender(const RenderArgs& a) {
   rig.intrinsics = ScaleIntrinsics(rig.intrinsics, a.resolution_scale);
   CheckImageMemory({rig.intrinsics}, 1, "--resolution-scale", rig.sensor);
   const FramePipeline pipeline(selection.car(), rig, options);  // every stage holds this car
-  const bool many = selection.frames().size() > 1;
+  // --frames writes each frame into OUT/NNNNNN/, even a range of one; --frame into OUT.
+  const bool many = !a.frame.frames.empty();
   const std::int64_t num_frames =
       std::max<std::int64_t>(selection.source().num_frames(), selection.frames().back() + 1);
   Frame frame;
