@@ -265,7 +265,8 @@ PoseEstimate PnpEstimator::Estimate(const KeypointDetection& detection,
                      (motion.row_time_offset_s != 0.0 || motion.row_time_per_row_s != 0.0);
   CameraMotion relative = motion;  // the camera's motion relative to the opponent, as modelled
   if (options_.row_time == PnpOptions::RowTime::kRotation) relative.velocity.setZero();
-  std::vector<TimedPoint> timed_points;
+  // Per keypoint (label order), where it was seen and the camera then (timed only).
+  std::array<TimedPoint, kNumKeypoints> timed_points;
   // 1. Visibility filter, subset, and exact undistortion.
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;  // normalised undistorted coordinates
@@ -291,7 +292,7 @@ PoseEstimate PnpEstimator::Estimate(const KeypointDetection& detection,
     // Seen at its row's time: its ray turned back into the camera at the timestamp for the
     // solvers' start (the camera's displacement is left to the refinement).
     const Eigen::Isometry3d cam_at_from_cam = relative.CamAtFromCam(relative.RowTime(k.uv.y()));
-    timed_points.push_back({p, u.xy, cam_at_from_cam});
+    timed_points[i] = {p, u.xy, cam_at_from_cam};
     const Eigen::Vector3d ray = cam_at_from_cam.linear().transpose() * u.xy.homogeneous();
     image.emplace_back(ray.x() / ray.z(), ray.y() / ray.z());
   }
@@ -385,15 +386,9 @@ PoseEstimate PnpEstimator::Estimate(const KeypointDetection& detection,
   d.cam_from_car = PoseFromRvecTvec(rvec, tvec);
   d.num_points = static_cast<int>(image.size());
   if (timed) {
-    // RANSAC's inliers only.
-    std::vector<TimedPoint> used;
-    for (int n = 0; n < d.num_points; ++n) {
-      for (const TimedPoint& p : timed_points) {
-        if (p.object == car_.keypoints[index[n]]) used.push_back(p);
-      }
-    }
-    timed_points.swap(used);
-    if (!RefineTimed(timed_points, d.cam_from_car)) {
+    std::vector<TimedPoint> used;  // the solver's points (RANSAC's inliers)
+    for (int n = 0; n < d.num_points; ++n) used.push_back(timed_points[index[n]]);
+    if (!RefineTimed(used, d.cam_from_car)) {
       result.status = PoseStatus::kSolverFailed;
       return result;
     }
@@ -405,9 +400,7 @@ PoseEstimate PnpEstimator::Estimate(const KeypointDetection& detection,
     const Eigen::Vector3d p_cam = d.cam_from_car * car_.keypoints[i];
     min_depth = std::min(min_depth, p_cam.z());
     // Reprojected from the camera where it was when the keypoint's row saw it.
-    const Eigen::Vector3d seen =
-        timed ? relative.CamAtFromCam(relative.RowTime(detection.keypoints[i].uv.y())) * p_cam
-              : p_cam;
+    const Eigen::Vector3d seen = timed ? timed_points[i].cam_at_from_cam * p_cam : p_cam;
     sum_sq += (camera_.Project(seen).uv - detection.keypoints[i].uv).squaredNorm();
   }
   if (!(min_depth > options_.min_depth_m)) {

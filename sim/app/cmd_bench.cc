@@ -120,19 +120,25 @@ struct MovingFixture {
 // row's time and an instant of its exposure) rendered, and the frame developed.
 struct SensorFixture {
   SensorModel sensor;
-  FrameCamera camera;
+  PhotositeOptions photosites;
   explicit SensorFixture(const CameraIntrinsics& intrinsics)
       : sensor(SensorPreset("imx728_like"), intrinsics),
-        camera(intrinsics, true, SensorPreset("imx728_like")) {}
+        photosites(PhotositesOf(sensor, intrinsics)) {}
 };
+
+// The sensor of the benchmark camera (the still and the moving fixtures share it), made once.
+SensorFixture& Imx728(const CameraIntrinsics& intrinsics) {
+  static SensorFixture s(intrinsics);
+  return s;
+}
 
 // The still benchmark frame traced at the same photosites (a still camera, no sensor chain):
 // the same spatial samples as BM_RenderFrameImx728.
 void BM_RenderFramePhotosites(benchmark::State& state) {
   RenderFixture& f = Fixture3();
-  static SensorFixture s(f.cam.intrinsics);
+  SensorFixture& s = Imx728(f.cam.intrinsics);
   RenderOptions options;
-  options.photosites = s.camera.photosites();
+  options.photosites = s.photosites;
   RenderResult r;
   for (auto _ : state) {
     RenderInto(f.stage.world(), f.rays, f.world_from_cam, f.stage.shading(), f.stage.lighting(),
@@ -143,9 +149,9 @@ void BM_RenderFramePhotosites(benchmark::State& state) {
 
 void BM_RenderFrameImx728(benchmark::State& state) {
   static MovingFixture f(3);
-  static SensorFixture s(f.cam.intrinsics);
+  SensorFixture& s = Imx728(f.cam.intrinsics);
   RenderOptions options;
-  options.photosites = s.camera.photosites();
+  options.photosites = s.photosites;
   RenderResult r;
   for (auto _ : state) {
     RenderInto(f.stage.world(), f.rays, f.placed.world_from_cam_motion, f.cam.shutter,
@@ -158,9 +164,9 @@ void BM_RenderFrameImx728(benchmark::State& state) {
 // The sensor chain alone (SensorModel::Develop) on that frame's photosites.
 void BM_SensorChain(benchmark::State& state) {
   static MovingFixture f(3);
-  static SensorFixture s(f.cam.intrinsics);
+  SensorFixture& s = Imx728(f.cam.intrinsics);
   RenderOptions options;
-  options.photosites = s.camera.photosites();
+  options.photosites = s.photosites;
   RenderResult r;
   RenderInto(f.stage.world(), f.rays, f.placed.world_from_cam_motion, f.cam.shutter,
              f.stage.shading(), f.stage.lighting(), options, r);

@@ -53,7 +53,9 @@ TEST(NormalTable, HasTheStandardNormalsMoments) {
     sum += t[i];
     sum2 += static_cast<double>(t[i]) * t[i];
     sum4 += std::pow(static_cast<double>(t[i]), 4);
-    if (i > 0) EXPECT_LE(t[i - 1], t[i]);
+    if (i > 0) {
+      EXPECT_LE(t[i - 1], t[i]);
+    }
   }
   EXPECT_NEAR(sum / 65536, 0.0, 1e-7);
   EXPECT_NEAR(sum2 / 65536, 1.0, 1e-5);

@@ -45,16 +45,19 @@ FrameCamera::FrameCamera(const CameraIntrinsics& intrinsics, bool images,
   if (!sensor.ideal) sensor_ = std::make_unique<SensorModel>(sensor, intrinsics);
 }
 
-PhotositeOptions FrameCamera::photosites() const {
+PhotositeOptions PhotositesOf(const SensorModel& sensor, const CameraIntrinsics& camera) {
   PhotositeOptions o;
-  if (!sensor_) return o;
-  o.per_pixel = sensor_->photosites();
-  o.cx = static_cast<float>(intrinsics().cx);
-  o.cy = static_cast<float>(intrinsics().cy);
-  o.red_magnification = sensor_->red_magnification();
-  o.blue_magnification = sensor_->blue_magnification();
-  o.psf_sigma_px = sensor_->psf_sigma_px();
+  o.per_pixel = sensor.photosites();
+  o.cx = static_cast<float>(camera.cx);
+  o.cy = static_cast<float>(camera.cy);
+  o.red_magnification = sensor.red_magnification();
+  o.blue_magnification = sensor.blue_magnification();
+  o.psf_sigma_px = sensor.psf_sigma_px();
   return o;
+}
+
+PhotositeOptions FrameCamera::photosites() const {
+  return sensor_ ? PhotositesOf(*sensor_, intrinsics()) : PhotositeOptions{};
 }
 
 FramePipeline::FramePipeline(const CarAsset& car, const CameraConfig& rig,

@@ -698,8 +698,7 @@ void SupersampleSpans(const RenderOptions& options, int y, int w,
 // time, whichever pixels they belong to, and averaged per photosite into the mosaic's rows.
 class PhotositeRow {
  public:
-  PhotositeRow(const Tracer& tracer, const PhotositeOptions& options, int width,
-               std::uint64_t seed, Image<float>& mosaic, RayCount& count)
+  PhotositeRow(const Tracer& tracer, const PhotositeOptions& options, std::uint64_t seed, Image<float>& mosaic, RayCount& count)
       : tracer_(tracer),
         o_(options),
         p_(options.per_pixel),
@@ -840,7 +839,7 @@ void ShadePixels(const Tracer& tracer, const std::vector<Sample>& centre, const 
         std::uint64_t edges = 0, invalid = 0;
         std::vector<std::array<int, 2>> spans;
         std::optional<PhotositeRow> site_row;
-        if (sites) site_row.emplace(tracer, options.photosites, w, options.seed, result.mosaic, count);
+        if (sites) site_row.emplace(tracer, options.photosites, options.seed, result.mosaic, count);
         for (int y = range.begin(); y != range.end(); ++y) {
           SupersampleSpans(options, y, w, spans);
           if (sites) site_row->Start(y);

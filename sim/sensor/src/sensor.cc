@@ -152,13 +152,13 @@ SensorModel::SensorModel(const SensorOptions& options, const CameraIntrinsics& c
   const int range = options_.white_level() - options_.black_level;
   const double max_gain =
       *std::max_element(options_.white_balance.begin(), options_.white_balance.end());
-  working_scale_ = 65535.0 / (range * max_gain);
+  const double working_scale = 65535.0 / (range * max_gain);
   for (int c = 0; c < 3; ++c) {
-    balance_[c] = static_cast<float>(options_.white_balance[c] * working_scale_);
+    balance_[c] = static_cast<float>(options_.white_balance[c] * working_scale);
   }
   const SrgbQuantizer& quantize = SrgbQuantizer::Get();
   tone_.resize(65536);
-  const double to_exposure = options_.saturation / (working_scale_ * range);
+  const double to_exposure = options_.saturation / (working_scale * range);
   for (int w = 0; w < 65536; ++w) {
     const float x = static_cast<float>(w * to_exposure);
     tone_[w] = quantize(options_.tone == SensorOptions::Tone::kAces ? ToneMapAces(x)
@@ -198,7 +198,7 @@ namespace {
 
 // One row of photosites to ADC codes (SensorModel::Expose), in a loop without branches or calls
 // so the compiler vectorises it. With
-// `balance_even` / `balance_odd` > 0 the codes are balanced (SensorModel::Balance) on the way out.
+// `balance_even` / `balance_odd` > 0 the codes are balanced (the black level off, the white balance's gain in working codes) on the way out.
 struct ExposeRow {
   const float* in;
   const float* noise;
@@ -321,20 +321,6 @@ std::uint64_t SensorModel::ExposeCodes(const Image<float>& mosaic, double gain,
   return saturated.load();
 }
 
-void SensorModel::Balance(const Image<std::uint16_t>& raw, Image<std::uint16_t>& balanced) const {
-  const int w = raw.width, h = raw.height;
-  if (balanced.width != w || balanced.height != h || balanced.channels != 1) {
-    balanced = Image<std::uint16_t>(w, h, 1);
-  }
-  const float black = static_cast<float>(options_.black_level);
-  for (int row = 0; row < h; ++row) {
-    for (int col = 0; col < w; ++col) {
-      const std::size_t i = static_cast<std::size_t>(row) * w + col;
-      balanced.data[i] = BalancedCode(raw.data[i], black, balance_[MosaicColour(col, row)]);
-    }
-  }
-}
-
 template <typename Store>
 void SensorModel::DemosaicInto(const Image<std::uint16_t>& balanced, Store store) const {
   const int w = balanced.width, h = balanced.height;
@@ -391,12 +377,6 @@ void SensorModel::Finish(const Image<std::uint16_t>& balanced, Image<std::uint8_
     o[1] = tone[g];
     o[2] = tone[b];
   });
-}
-
-void SensorModel::Process(const Image<std::uint16_t>& raw, Image<std::uint8_t>& rgb) const {
-  Image<std::uint16_t> balanced;
-  Balance(raw, balanced);
-  Finish(balanced, rgb);
 }
 
 SensorStats SensorModel::Develop(const Image<float>& mosaic, std::uint64_t seed,

@@ -45,6 +45,10 @@ struct FrameOptions {
   void Check() const;  // OptionError naming the field
 };
 
+// The renderer's photosite options for `sensor` on `camera` (its principal point, the lateral
+// colour's magnifications, the PSF).
+PhotositeOptions PhotositesOf(const SensorModel& sensor, const CameraIntrinsics& camera);
+
 // A camera the pipeline shoots through: the intrinsics, the camera model and, for images, its
 // ray table and its sensor; made once per run and shared by every thread.
 class FrameCamera {

@@ -73,14 +73,10 @@ class SensorModel {
   // Stage 3 at `gain`: raw ADC codes; returns the photosites at the white level.
   std::uint64_t Expose(const Image<float>& mosaic, double gain, std::uint64_t seed,
                        Image<std::uint16_t>& raw) const;
-  // Stage 4: the black level off and the white balance's gains, in ISP working codes
-  // (`working_scale()` per raw code at gain 1: the largest balanced value fills 16 bits).
-  void Balance(const Image<std::uint16_t>& raw, Image<std::uint16_t>& balanced) const;
-  // The balanced mosaic demosaiced (and downscaled) to the image's size, in working codes.
+  // Stage 4's demosaic: a balanced mosaic (the black level off and the white balance's gains,
+  // in ISP working codes: the largest balanced value fills 16 bits) demosaiced (and
+  // downscaled) to the image's size, in working codes.
   void Demosaic(const Image<std::uint16_t>& balanced, Image<std::uint16_t>& rgb16) const;
-  // Raw codes to the image: Balance, Demosaic, the tone curve and the sRGB codes.
-  void Process(const Image<std::uint16_t>& raw, Image<std::uint8_t>& rgb) const;
-  double working_scale() const { return working_scale_; }
 
   // Memory a sensor of `options` takes per image pixel, bytes: one Develop's buffers and the
   // mosaic, and the fixed pattern (once per camera, counted as if per frame).
@@ -97,7 +93,6 @@ class SensorModel {
   // The fixed pattern per photosite (empty without PRNU and DSNU): the standard normal deviates
   // of its gain and its dark offset, in steps of 1/6000.
   std::vector<std::int16_t> pattern_;
-  double working_scale_;
   std::array<float, 3> balance_;    // working codes per raw code above black, per colour
   std::vector<std::uint8_t> tone_;  // working code -> sRGB code
 
