@@ -41,6 +41,8 @@ option(SPARKSIM_DETECTOR_ONLY "Build only the geometry and detector libraries an
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core calib3d imgproc imgcodecs dnn)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(Protobuf REQUIRED)  # libonnx's ModelProto
+find_package(ONNX REQUIRED)
 find_package(GTest REQUIRED)
 
 set(SPARKSIM_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})

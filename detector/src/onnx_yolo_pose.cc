@@ -138,6 +138,85 @@ void YoloPoseOptions::Check() const {
     throw std::invalid_argument("YoloPoseOptions::num_classes must be >= 1, got " +
                                 std::to_string(num_classes));
   }
+  if (class_index < 0 || class_index >= num_classes) {
+    throw std::invalid_argument("YoloPoseOptions::class_index must be in [0, num_classes = " +
+                                std::to_string(num_classes) + "), got " +
+                                std::to_string(class_index));
+  }
+}
+
+namespace {
+
+std::string ClassList(const std::vector<std::string>& names) {
+  std::string list;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    list += (i ? ", " : "") + std::to_string(i) + " '" + names[i] + "'";
+  }
+  return list;
+}
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+}  // namespace
+
+int ClassIndexByName(const std::string& name_or_index, const std::vector<std::string>& names,
+                     int num_classes) {
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (names[i] == name_or_index) return static_cast<int>(i);
+  }
+  const bool number = !name_or_index.empty() && name_or_index.size() <= 6 &&
+                      name_or_index.find_first_not_of("0123456789") == std::string::npos;
+  if (number && std::stoi(name_or_index) < num_classes) return std::stoi(name_or_index);
+  throw std::invalid_argument(
+      "no class '" + name_or_index + "' in the model: " +
+      (names.empty() ? "it has " + std::to_string(num_classes) + " classes (0 .. " +
+                           std::to_string(num_classes - 1) + "), without names"
+                     : "its classes are " + ClassList(names)));
+}
+
+namespace {
+
+// Refuses a model that is not a 9-keypoint pose model by its metadata.
+void CheckPoseMetadata(const UltralyticsMetadata& metadata) {
+  if (!metadata.task.empty() && metadata.task != "pose") {
+    throw std::invalid_argument("the model is a '" + metadata.task +
+                                "' model by its metadata, not a pose model");
+  }
+  if (metadata.num_keypoints &&
+      (*metadata.num_keypoints != kNumKeypoints || metadata.keypoint_dims.value_or(3) != 3)) {
+    throw std::invalid_argument(
+        "the model's kpt_shape is [" + std::to_string(*metadata.num_keypoints) + ", " +
+        std::to_string(metadata.keypoint_dims.value_or(0)) + "]; SPARK's detector needs [9, 3]" +
+        (*metadata.num_keypoints == 17 ? " (17 keypoints: a COCO person-pose model?)" : ""));
+  }
+}
+
+}  // namespace
+
+YoloPoseOptions YoloPoseOptionsFromMetadata(const UltralyticsMetadata& metadata,
+                                            YoloPoseOptions base) {
+  CheckPoseMetadata(metadata);
+  if (metadata.input_width) base.input_width = *metadata.input_width;
+  if (metadata.input_height) base.input_height = *metadata.input_height;
+  if (!metadata.names.empty()) {
+    base.num_classes = static_cast<int>(metadata.names.size());
+    base.class_index = -1;
+    for (std::size_t i = 0; i < metadata.names.size(); ++i) {
+      if (Lower(metadata.names[i]) == "car") base.class_index = static_cast<int>(i);
+    }
+    if (base.class_index < 0) {
+      if (base.num_classes != 1) {
+        throw std::invalid_argument("the model has " + std::to_string(base.num_classes) +
+                                    " classes and none is named car (" +
+                                    ClassList(metadata.names) + "): choose one with --class");
+      }
+      base.class_index = 0;
+    }
+  }
+  return base;
 }
 
 Letterbox ComputeLetterbox(int image_width, int image_height, int input_width, int input_height) {
@@ -225,13 +304,17 @@ std::vector<KeypointDetection> DecodeYoloPose(const cv::Mat& output, const Lette
   std::vector<Candidate> candidates;
   for (int n = 0; n < n_anchors; ++n) {
     float score = -std::numeric_limits<float>::infinity();
+    int best = 0;
     bool finite = true;
     for (int k = 0; k < nc; ++k) {
       const float s = value(4 + k, n);
       finite = finite && std::isfinite(s);
-      score = std::max(score, s);
+      if (s > score) {
+        score = s;
+        best = k;
+      }
     }
-    if (!finite || !(score >= options.confidence)) continue;
+    if (!finite || best != options.class_index || !(score >= options.confidence)) continue;
     for (int c = 0; c < layout.channels && finite; ++c) finite = std::isfinite(value(c, n));
     if (!finite || value(2, n) < 0.0f || value(3, n) < 0.0f) continue;
     candidates.push_back({n, score});
@@ -290,22 +373,41 @@ OnnxYoloPose::OnnxYoloPose(const std::string& model_path, const YoloPoseOptions&
   if (!std::filesystem::is_regular_file(model_path, ec)) {
     throw std::invalid_argument("OnnxYoloPose: model file not found: '" + model_path + "'");
   }
+  import_ = ImportOnnxModel(model_path, options_.rewrites);
+  const UltralyticsMetadata& meta = import_.metadata;
+  auto fail = [&](const std::string& what) {
+    throw std::invalid_argument("OnnxYoloPose: '" + model_path + "': " + what);
+  };
   try {
-    net_ = cv::dnn::readNetFromONNX(model_path);
+    CheckPoseMetadata(meta);
+  } catch (const std::invalid_argument& e) {
+    fail(e.what());
+  }
+  if (!meta.names.empty() && static_cast<int>(meta.names.size()) != options_.num_classes) {
+    fail("its metadata names " + std::to_string(meta.names.size()) + " classes, the options say " +
+         std::to_string(options_.num_classes));
+  }
+  const std::vector<std::int64_t>& in = import_.input_shape;
+  if (in.size() == 4 && in[2] > 0 && in[3] > 0 &&
+      (in[2] != options_.input_height || in[3] != options_.input_width)) {
+    fail("its input is fixed at " + std::to_string(in[3]) + " x " + std::to_string(in[2]) +
+         " (width x height); it cannot run at " + std::to_string(options_.input_width) + " x " +
+         std::to_string(options_.input_height));
+  }
+  try {
+    net_ = cv::dnn::readNetFromONNX(import_.bytes.data(), import_.bytes.size());
   } catch (const cv::Exception& e) {
-    throw std::invalid_argument("OnnxYoloPose: OpenCV cannot read the ONNX model '" + model_path +
-                                "': " + OpenCvMessage(e));
+    fail("OpenCV cannot read the ONNX model" +
+         std::string(options_.rewrites.rewrite ? " (after the import's rewrites)" : "") + ": " +
+         OpenCvMessage(e));
   }
-  if (net_.empty()) {
-    throw std::invalid_argument("OnnxYoloPose: OpenCV read an empty network from '" + model_path +
-                                "'");
-  }
+  if (net_.empty()) fail("OpenCV read an empty network");
   net_.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
   net_.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+  net_.enableFusion(options_.layer_fusion);
 }
 
-std::vector<KeypointDetection> OnnxYoloPose::Detect(const cv::Mat& image_rgb) {
-  timing_ = {};
+cv::Mat OnnxYoloPose::RunNetwork(const cv::Mat& image_rgb, Letterbox* letterbox) {
   const Clock::time_point t0 = Clock::now();
   if (image_rgb.empty()) throw std::invalid_argument("OnnxYoloPose::Detect: empty image");
   if (image_rgb.type() != CV_8UC3) {
@@ -313,9 +415,9 @@ std::vector<KeypointDetection> OnnxYoloPose::Detect(const cv::Mat& image_rgb) {
         "OnnxYoloPose::Detect: expected an 8-bit 3-channel RGB image (CV_8UC3), got " +
         cv::typeToString(image_rgb.type()));
   }
-  const Letterbox letterbox =
+  *letterbox =
       ComputeLetterbox(image_rgb.cols, image_rgb.rows, options_.input_width, options_.input_height);
-  const cv::Mat padded = LetterboxImage(image_rgb, letterbox);
+  const cv::Mat padded = LetterboxImage(image_rgb, *letterbox);
   // 0..1 float32 NCHW, channels as they are (RGB).
   const cv::Mat blob = cv::dnn::blobFromImage(padded, 1.0 / 255.0, cv::Size(), cv::Scalar(),
                                               /*swapRB=*/false, /*crop=*/false, CV_32F);
@@ -332,12 +434,23 @@ std::vector<KeypointDetection> OnnxYoloPose::Detect(const cv::Mat& image_rgb) {
                              std::to_string(options_.input_height) +
                              " failed: " + OpenCvMessage(e));
   }
-  const Clock::time_point t2 = Clock::now();
+  timing_ = {Ms(t0, t1), Ms(t1, Clock::now()), 0.0};
+  return output;
+}
 
+std::vector<KeypointDetection> OnnxYoloPose::Detect(const cv::Mat& image_rgb) {
+  timing_ = {};
+  Letterbox letterbox;
+  const cv::Mat output = RunNetwork(image_rgb, &letterbox);
+  const Clock::time_point t2 = Clock::now();
   std::vector<KeypointDetection> detections = DecodeYoloPose(output, letterbox, options_);
-  const Clock::time_point t3 = Clock::now();
-  timing_ = {Ms(t0, t1), Ms(t1, t2), Ms(t2, t3)};
+  timing_.decode_ms = Ms(t2, Clock::now());
   return detections;
+}
+
+cv::Mat OnnxYoloPose::Forward(const cv::Mat& image_rgb) {
+  Letterbox letterbox;
+  return RunNetwork(image_rgb, &letterbox).clone();
 }
 
 }  // namespace sparksim

@@ -8,8 +8,10 @@ add_executable(sparksim_detector_tests
   pnp_test.cc
   spark_tiny_test.cc
   sqpnp_test.cc
+  ultralytics_export_test.cc
 )
-target_link_libraries(sparksim_detector_tests PRIVATE sparksim_detector opencv_imgcodecs GTest::gtest_main)
+target_link_libraries(sparksim_detector_tests PRIVATE sparksim_detector opencv_imgcodecs
+                                                      nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(sparksim_detector_tests PRIVATE
   SPARKSIM_SOURCE_DIR="${SPARKSIM_SOURCE_DIR}")
 gtest_discover_tests(sparksim_detector_tests DISCOVERY_TIMEOUT 60)

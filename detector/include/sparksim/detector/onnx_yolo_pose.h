@@ -38,7 +38,9 @@
 // (cx -+ w/2, cy -+ h/2) map the same way and are then clipped to [-0.5, W - 0.5] x
 // [-0.5, H - 0.5]; keypoints are not clipped (a keypoint may lie outside the image).
 //
-// Decoding. Per anchor, score = max over the nc class channels; anchors with score >=
+// Decoding. Per anchor, score = max over the nc class channels, and the anchor is a car only
+// when that maximum is the car's class channel (`class_index`; as Ultralytics' predict with
+// classes=[class_index]: the best class, then the class filter); anchors with score >=
 // confidence are kept (Ultralytics keeps > conf: they differ only for a score exactly at the
 // threshold). Anchors with a non-finite value in any channel (box, class scores, keypoints) or
 // a negative box size are skipped: a NaN or inf from the network never reaches pose
@@ -59,6 +61,7 @@
 #include <opencv2/dnn.hpp>
 
 #include "sparksim/detector/keypoint_detection.h"
+#include "sparksim/detector/onnx_import.h"
 
 namespace sparksim {
 
@@ -69,9 +72,26 @@ struct YoloPoseOptions {
   double nms_iou = 0.7;      // class-agnostic NMS IoU threshold, [0, 1] (Ultralytics default)
   int max_detections = 300;  // most detections returned per image, >= 1
   int num_classes = 1;       // nc: class channels in the output (C = 4 + nc + 27), >= 1
+  int class_index = 0;       // the car's class channel, [0, nc)
+  bool layer_fusion = true;  // OpenCV's layer fusion (off only to check a model against it)
+  OnnxImportOptions rewrites;  // how the model's graph is rewritten for OpenCV (onnx_import.h)
   // Throws std::invalid_argument naming the first offending field.
   void Check() const;
 };
+
+// `base` with what the model's metadata says (onnx_import.h): imgsz as the input size,
+// the number of names as num_classes, and the class named "car" (any case) as class_index when
+// there is one (else class 0 of a one-class model). Throws std::invalid_argument for a model
+// that is not a 9-keypoint pose model by its metadata (task, kpt_shape), and for a multi-class
+// model without a class named car (the caller must choose: see ClassIndexByName).
+YoloPoseOptions YoloPoseOptionsFromMetadata(const UltralyticsMetadata& metadata,
+                                            YoloPoseOptions base = {});
+
+// The index of class `name_or_index` ("car", or a number) among `names` (a number may also be
+// given without names, checked against num_classes). Throws std::invalid_argument listing the
+// classes when there is no such class.
+int ClassIndexByName(const std::string& name_or_index, const std::vector<std::string>& names,
+                     int num_classes);
 
 // Letterbox geometry of one image size and network input (see the header comment).
 struct Letterbox {
@@ -108,8 +128,11 @@ std::vector<KeypointDetection> DecodeYoloPose(const cv::Mat& output, const Lette
 // network keeps state between forward passes); use one per thread.
 class OnnxYoloPose {
  public:
-  // Loads the model with cv::dnn::readNetFromONNX. Throws std::invalid_argument naming the
-  // path when the file does not exist or OpenCV cannot read it, and for invalid options.
+  // Reads the model (ImportOnnxModel: metadata, the graph rewrites of options.rewrites) and
+  // hands it to cv::dnn::readNetFromONNX. Throws std::invalid_argument naming the path when the
+  // file does not exist, cannot be read by libonnx or OpenCV, when its metadata says it is not a
+  // 9-keypoint pose model or names a number of classes other than options.num_classes, when its
+  // input is fixed at a size other than the options', and for invalid options.
   explicit OnnxYoloPose(const std::string& model_path, const YoloPoseOptions& options = {});
 
   OnnxYoloPose(const OnnxYoloPose&) = delete;
@@ -123,6 +146,9 @@ class OnnxYoloPose {
   // OpenCV's forward pass fails (e.g. a fixed-size model run at another input size).
   std::vector<KeypointDetection> Detect(const cv::Mat& image_rgb);
 
+  // The raw output tensor for `image_rgb` (letterbox and forward of Detect, no decode), a copy.
+  cv::Mat Forward(const cv::Mat& image_rgb);
+
   // Wall time of the last Detect, ms: letterbox and blob (preprocess), forward (network),
   // decode including NMS (decode).
   struct Timing {
@@ -131,10 +157,16 @@ class OnnxYoloPose {
   const Timing& last_timing() const { return timing_; }
   const YoloPoseOptions& options() const { return options_; }
   const std::string& model_path() const { return model_path_; }
+  // What was read from the file and changed in its graph.
+  const OnnxImport& onnx_import() const { return import_; }
 
  private:
+  // Letterbox, blob and forward; the output is a view of the network's buffer.
+  cv::Mat RunNetwork(const cv::Mat& image_rgb, Letterbox* letterbox);
+
   std::string model_path_;
   YoloPoseOptions options_;
+  OnnxImport import_;
   cv::dnn::Net net_;
   Timing timing_;
 };
