@@ -214,11 +214,13 @@ TEST(OnnxYoloPose, DecodesAHandBuiltTensorWithTheHandFormula) {
 
   YoloPoseOptions options;
   options.num_classes = 2;
+  options.class_index = 1;  // the car is class 1
   const std::vector<std::vector<float>> rows = {
-      Row(300.0f, 300.0f, 40.0f, 20.0f, {0.1f, 0.5f}),                   // class 1 wins: 0.5
-      Row(630.0f, 145.0f, 40.0f, 20.0f, {0.25f, 0.0f}, 600.0f, 100.0f),  // == confidence; clipped
+      Row(300.0f, 300.0f, 40.0f, 20.0f, {0.1f, 0.5f}),                   // the car wins: 0.5
+      Row(630.0f, 145.0f, 40.0f, 20.0f, {0.0f, 0.25f}, 600.0f, 100.0f),  // == confidence; clipped
       Row(100.0f, 400.0f, 40.0f, 20.0f, {0.2f, 0.24f}),                  // below 0.25
       Row(500.0f, 300.0f, 30.0f, 30.0f, {0.0f, 0.875f}),
+      Row(200.0f, 200.0f, 30.0f, 30.0f, {0.9f, 0.3f}),  // best class is not the car: dropped
   };
   for (const bool channels_first : {true, false}) {
     SCOPED_TRACE(channels_first ? "channels first" : "anchors first");
@@ -404,6 +406,8 @@ TEST(OnnxYoloPose, OptionsCheckNamesTheField) {
   EXPECT_TRUE(
       Contains(message([](YoloPoseOptions& o) { o.max_detections = 0; }), "max_detections"));
   EXPECT_TRUE(Contains(message([](YoloPoseOptions& o) { o.num_classes = 0; }), "num_classes"));
+  EXPECT_TRUE(Contains(message([](YoloPoseOptions& o) { o.class_index = 1; }), "class_index"));
+  EXPECT_TRUE(Contains(message([](YoloPoseOptions& o) { o.class_index = -1; }), "class_index"));
   YoloPoseOptions o;
   o.input_height = 100;
   EXPECT_TRUE(Contains(
