@@ -209,6 +209,19 @@ add_test(NAME cli_detect
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/detect_cli.sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR}
           ${CLI_OUT}/detect)
 set_tests_properties(cli_detect PROPERTIES TIMEOUT 300)
+# `sparksim model check` on a stock YOLO11 export passes; without the attention rewrite its
+# self-check (fusion on against fusion off) catches OpenCV's fusion bug and exits 1.
+add_test(NAME cli_model_check_yolo11
+  COMMAND sh -c "cd \"$0\" && \"$@\" | grep -q '^PASS'" ${SPARKSIM_SOURCE_DIR} ${SPARKSIM_EXE}
+          model check ${SPARKSIM_SOURCE_DIR}/tests/fixtures/ultralytics/yolo11t_pose_384x640_opset12.onnx)
+add_test(NAME cli_model_check_catches_the_fusion_bug
+  COMMAND ${EXPECT} 1 "FAIL: OpenCV's fused network disagrees" ${SPARKSIM_EXE} model check
+          ${SPARKSIM_SOURCE_DIR}/tests/fixtures/ultralytics/yolo11t_pose_640.onnx
+          --no-safe-attention
+          --image ${SPARKSIM_SOURCE_DIR}/tests/fixtures/ultralytics/frame_0.png)
+add_test(NAME cli_model_check_not_a_model
+  COMMAND ${EXPECT} 2 "README.md.*not an ONNX model" ${SPARKSIM_EXE} model check
+          ${SPARKSIM_SOURCE_DIR}/README.md --image ${SPARKSIM_SOURCE_DIR}/tests/fixtures/ultralytics/frame_0.png)
 add_test(NAME cli_dataset_bad_format
   COMMAND ${EXPECT} 2 "--format" ${SPARKSIM_EXE} dataset
           --random ${SPARKSIM_SOURCE_DIR}/scenarios/random_default.yaml --frames 2

@@ -121,10 +121,13 @@ def letterbox_batch(images_bgr, size):
     return torch.from_numpy(np.ascontiguousarray(np.stack(batch))).float()
 
 
-def make_model(name, seed, images_bgr):
-    base, scale, _ = ARCHITECTURES[name]
+def make_model(name, seed, images_bgr, base=None, scale=None, calibrate=True):
+    if base is None:
+        base, scale, _ = ARCHITECTURES[name]
     cfg = copy.deepcopy(yaml_model_load(base))
-    cfg.update(nc=1, kpt_shape=[9, 3], scales={"t": scale}, scale="t")
+    cfg.update(nc=1, kpt_shape=[9, 3])
+    if scale is not None:
+        cfg.update(scales={"t": scale}, scale="t")
     cfg.pop("yaml_file", None)
     tmp = tempfile.mkdtemp()
     cfg_path = os.path.join(tmp, f"{name}.yaml")
@@ -139,12 +142,14 @@ def make_model(name, seed, images_bgr):
     dfl = getattr(head, "dfl", None)
     with torch.no_grad():
         for m in model.modules():
+            if not calibrate:
+                break
             if isinstance(m, torch.nn.Conv2d) and (dfl is None or m is not dfl.conv):
                 m.weight.copy_(quantise(m.weight))
                 if m.bias is not None:
                     m.bias.copy_(torch.round(m.bias * 64) / 64)
     x = letterbox_batch(images_bgr, 640)
-    bns = [m for m in model.modules() if isinstance(m, torch.nn.BatchNorm2d)]
+    bns = [m for m in model.modules() if isinstance(m, torch.nn.BatchNorm2d)] if calibrate else []
     for bn in bns:  # layer by layer: each one sees its inputs as the frozen layers before make them
         model.eval()
         bn.train()
@@ -189,13 +194,37 @@ def predictions(yolo, images_bgr, imgsz):
     return results
 
 
+# Full-size stock architectures for `sparksim bench detector --models DIR` (not committed):
+# random weights (only the class bias set, so a frame has a few detections), 640 and 960.
+FULL_SIZE = ["yolov8n-pose.yaml", "yolo11n-pose.yaml", "yolo11s-pose.yaml", "yolo11m-pose.yaml"]
+
+
+def full_size(args):
+    os.makedirs(args.full_size, exist_ok=True)
+    frames = render_frames(args.sparksim, tempfile.mkdtemp())
+    images_bgr = [cv2.imread(p) for p in frames]
+    for base in FULL_SIZE:
+        name = base[:-len(".yaml")].replace("-", "_")
+        yolo, tmp = make_model(name, 0, images_bgr, base=base, calibrate=False)
+        for imgsz in (640, 960):
+            exported = yolo.export(format="onnx", imgsz=imgsz, verbose=False)
+            shutil.move(exported, os.path.join(args.full_size, f"{name}_{imgsz}.onnx"))
+            print(f"{name}_{imgsz}.onnx")
+        shutil.rmtree(tmp)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--sparksim", default="build/sim/sparksim")
     parser.add_argument("--out", default=OUT_DIR)
+    parser.add_argument("--full-size", metavar="DIR",
+                        help="instead: full-size " + ", ".join(FULL_SIZE) + " exports into DIR")
     args = parser.parse_args()
     if ultralytics.__version__ != ULTRALYTICS_VERSION:
         sys.exit(f"needs ultralytics=={ULTRALYTICS_VERSION}, found {ultralytics.__version__}")
+    if args.full_size:
+        full_size(args)
+        return
     os.makedirs(args.out, exist_ok=True)
     frames = render_frames(args.sparksim, args.out)
     images_bgr = [cv2.imread(p) for p in frames]

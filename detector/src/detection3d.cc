@@ -40,6 +40,34 @@ DiscardCounts& DiscardCounts::operator+=(const DiscardCounts& o) {
 
 std::string DiscardCountsToJson(const DiscardCounts& counts) { return DiscardJson(counts).dump(); }
 
+namespace {
+
+Json KeypointsJson(const KeypointDetection& d) {
+  Json kps = Json::array();
+  for (const DetectedKeypoint& k : d.keypoints) kps.push_back({k.uv.x(), k.uv.y(), k.vis_score});
+  return kps;
+}
+
+}  // namespace
+
+std::string KeypointDetectionsToJson(std::int64_t frame, const std::string& detector,
+                                     const std::vector<KeypointDetection>& detections) {
+  Json j;
+  j["frame"] = frame;
+  j["detector"] = detector;
+  Json list = Json::array();
+  for (const KeypointDetection& d : detections) {
+    Json o;
+    o["score"] = d.score;
+    o["box2d"] = d.box;
+    o["keypoints"] = KeypointsJson(d);
+    if (d.source_id != 0) o["source_id"] = d.source_id;
+    list.push_back(o);
+  }
+  j["detections"] = list;
+  return j.dump(1) + "\n";
+}
+
 std::string DetectionsToJson(const FrameDetections& f) {
   Json j;
   j["frame"] = f.frame;
@@ -64,11 +92,7 @@ std::string DetectionsToJson(const FrameDetections& f) {
     o["reprojection_rmse_px"] = d.reprojection_rmse_px;
     o["box2d"] = d.keypoints.box;
     o["source_id"] = d.keypoints.source_id;
-    Json kps = Json::array();
-    for (const DetectedKeypoint& k : d.keypoints.keypoints) {
-      kps.push_back({k.uv.x(), k.uv.y(), k.vis_score});
-    }
-    o["keypoints"] = kps;
+    o["keypoints"] = KeypointsJson(d.keypoints);
     list.push_back(o);
   }
   j["detections"] = list;

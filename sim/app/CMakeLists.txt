@@ -9,6 +9,7 @@ add_executable(sparksim
   cmd_detect.cc
   cmd_eval.cc
   cmd_export_scene.cc
+  cmd_model.cc
   cmd_render.cc
   cmd_run.cc
   cmd_sweep.cc

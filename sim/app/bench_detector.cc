@@ -14,12 +14,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <numbers>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "sparksim/asset/asset.h"
+#include "sparksim/detector/onnx_import.h"
 #include "sparksim/detector/onnx_yolo_pose.h"
 #include "sparksim/detector/pnp.h"
 #include "sparksim/detector/sqpnp.h"
@@ -196,6 +198,49 @@ void BM_ShippedModel(benchmark::State& state, std::string source_dir) {
   TimeNetwork(state, net, image);
 }
 
+// A stock Ultralytics export (its options from its metadata) on a rendered 1920 x 1080 frame,
+// then PnP on every detection: per-stage times as counters (letterbox + blob, forward, decode +
+// NMS, PnP of all the frame's detections).
+void BM_StockExport(benchmark::State& state, std::string source_dir, std::string model) {
+  OnnxYoloPose net(model, YoloPoseOptionsFromMetadata(ReadOnnxMetadata(model)));
+  Image<std::uint8_t> frame = ReadImageU8(source_dir + "/tests/fixtures/ultralytics/frame_0.png");
+  const cv::Mat image(frame.height, frame.width, CV_8UC3, frame.data.data());
+  const PnpData& d = Data(source_dir);
+  const PnpEstimator pnp(d.cam.intrinsics, d.cam.vehicle_from_cam, d.car, PnpOptions{});
+  double pre = 0, network = 0, decode = 0, pnp_ms = 0, detections = 0;
+  for (auto _ : state) {
+    std::vector<KeypointDetection> dets = net.Detect(image);
+    const auto start = std::chrono::steady_clock::now();
+    for (const KeypointDetection& det : dets) {
+      PoseEstimate e = pnp.Estimate(det);
+      benchmark::DoNotOptimize(e);
+    }
+    pnp_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                  .count();
+    pre += net.last_timing().preprocess_ms;
+    network += net.last_timing().network_ms;
+    decode += net.last_timing().decode_ms;
+    detections += static_cast<double>(dets.size());
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["preprocess_ms"] = pre / n;
+  state.counters["network_ms"] = network / n;
+  state.counters["decode_nms_ms"] = decode / n;
+  state.counters["pnp_ms"] = pnp_ms / n;
+  state.counters["detections"] = detections / n;
+}
+
+// The .onnx files of `dir`, sorted (none when it does not exist).
+std::vector<std::string> OnnxFiles(const std::string& dir) {
+  std::vector<std::string> files;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    if (e.path().extension() == ".onnx") files.push_back(e.path().string());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
 }  // namespace
 
 void RegisterPnpBenchmarks(const std::string& source_dir) {
@@ -220,7 +265,7 @@ void RegisterPnpBenchmarks(const std::string& source_dir) {
       ->UseRealTime();
 }
 
-void RegisterDetectorBenchmarks(const std::string& source_dir) {
+void RegisterDetectorBenchmarks(const std::string& source_dir, const std::string& models_dir) {
   benchmark::RegisterBenchmark("detector/onnx_fixture_640", BM_OnnxFixture, source_dir)
       ->Unit(benchmark::kMillisecond)
       ->MinTime(2.0)
@@ -229,6 +274,23 @@ void RegisterDetectorBenchmarks(const std::string& source_dir) {
       ->Unit(benchmark::kMillisecond)
       ->MinTime(2.0)
       ->UseRealTime();
+  // The committed tiny fixtures' architectures, then every model of --models (e.g. the
+  // full-size exports of `./run ultralytics-fixtures --full-size DIR`).
+  std::vector<std::string> models;
+  for (const std::string& f : OnnxFiles(source_dir + "/tests/fixtures/ultralytics")) {
+    if (f.find("_opset12") == std::string::npos) models.push_back(f);
+  }
+  if (!models_dir.empty()) {
+    const std::vector<std::string> extra = OnnxFiles(models_dir);
+    models.insert(models.end(), extra.begin(), extra.end());
+  }
+  for (const std::string& m : models) {
+    benchmark::RegisterBenchmark(("detector/" + std::filesystem::path(m).stem().string()).c_str(),
+                                 BM_StockExport, source_dir, m)
+        ->Unit(benchmark::kMillisecond)
+        ->MinTime(2.0)
+        ->UseRealTime();
+  }
 }
 
 }  // namespace sparksim

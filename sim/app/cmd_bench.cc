@@ -28,6 +28,7 @@ namespace {
 
 struct BenchData {
   std::string source_dir = ".";
+  std::string models_dir;  // bench detector --models
 };
 
 BenchData& Data() {
@@ -485,9 +486,14 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
   auto source = std::make_shared<std::string>(".");
   bench->add_option("--source-dir", *source, "Repository root (scenes/, assets/)")
       ->capture_default_str();
-  auto run = [source, &exit_code](const std::vector<std::string>& extra,
+  auto models = std::make_shared<std::string>();
+  bench->add_option("--models", *models,
+                    "bench detector: also every .onnx YOLO-pose export in this directory")
+      ->check(CLI::ExistingDirectory);
+  auto run = [source, models, &exit_code](const std::vector<std::string>& extra,
                                   const std::function<void()>& reg) {
     Data().source_dir = *source;
+    Data().models_dir = *models;
     reg();
     std::vector<std::string> args = {"sparksim-bench"};
     args.insert(args.end(), extra.begin(), extra.end());
@@ -578,9 +584,9 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
   add("pnp", "PnP latency per detection (median, p99) beside a bare cv::solvePnP",
       [] { RegisterPnpBenchmarks(Data().source_dir); });
   add("detector",
-      "ONNX keypoint sources (fixture at 640, shipped model at 512x288): preprocess, network, "
-      "decode + NMS",
-      [] { RegisterDetectorBenchmarks(Data().source_dir); });
+      "ONNX keypoint sources (fixture at 640, shipped model at 512x288, stock Ultralytics "
+      "exports, --models DIR): preprocess, network, decode + NMS, PnP",
+      [] { RegisterDetectorBenchmarks(Data().source_dir, Data().models_dir); });
   add("sweep",
       "Sweep pose evaluations per second, labels only (scenarios/sweep_range_heading.yaml)", [] {
         benchmark::RegisterBenchmark("sweep/range_heading_labels_only", BM_Sweep)

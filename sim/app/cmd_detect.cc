@@ -2,6 +2,8 @@
 // `sparksim dataset` and writes per-frame detections (JSON) and KITTI-format label files with
 // scores (DetectFrames, sparksim/detector_pipeline.h):
 //   OUT/detections/NAME.json   DetectionsToJson (sparksim/detector/detection3d.h)
+//   OUT/keypoints2d/NAME.json  every 2D detection of the keypoint source, also those the
+//                              visibility filter or PnP discarded (KeypointDetectionsToJson)
 //   OUT/kitti/NAME.txt         label_2 lines with a 16th score column
 //   OUT/summary.json           counts, the detector and PnP settings, mean timings, the
 //                              keypoints' 2D accuracy against the labels by range

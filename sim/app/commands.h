@@ -17,5 +17,6 @@ void RegisterDetectCommand(CLI::App& app, int& exit_code);
 void RegisterRunCommand(CLI::App& app, int& exit_code);
 void RegisterSweepCommand(CLI::App& app, int& exit_code);
 void RegisterEvalCommand(CLI::App& app, int& exit_code);
+void RegisterModelCommand(CLI::App& app, int& exit_code);
 
 }  // namespace sparksim

@@ -46,9 +46,12 @@ void AddDetectorOptions(CLI::App& cmd, DetectorArgs& a) {
       ->capture_default_str();
   cmd.add_option("--input-size", a.input_size,
                  "ONNX: network input, S or WxH px (default: MODEL.yaml beside the model, else "
-                 "640)");
+                 "the model's imgsz, else 640)");
   cmd.add_option("--confidence", a.confidence,
                  "ONNX: minimum detection score (default: MODEL.yaml, else 0.25)");
+  cmd.add_option("--class", a.class_name,
+                 "ONNX: the car's class in a multi-class model, by name or index (default: "
+                 "MODEL.yaml's class, else the class named car)");
   cmd.add_option("--nms-iou", a.nms_iou, "ONNX: NMS IoU threshold (default: MODEL.yaml, else 0.7)");
   cmd.add_option(
          "--inject-fault", a.fault,
@@ -77,7 +80,7 @@ DetectorPipelineOptions DetectorOptionsFromArgs(const DetectorArgs& a) {
   o.pnp.ransac_confidence = a.ransac_confidence;
   AsInput("--pnp options", [&] { o.pnp.Check(); });
   if (o.detector.kind == DetectorSpec::Kind::kOnnx) {
-    o.network = ResolveNetworkOptions(o.detector.argument, {a.input_size, a.confidence, a.nms_iou},
+    o.network = ResolveNetworkOptions(o.detector.argument, {a.input_size, a.confidence, a.nms_iou, a.class_name},
                                       "--input-size");
   }
   AsInput("--input-size/--confidence/--nms-iou", [&] { o.network.Check(); });

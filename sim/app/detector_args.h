@@ -3,7 +3,7 @@
 //   --detector oracle[:PRESET|:FILE.yaml] | onnx:MODEL.onnx   --asset CAR
 //   --pnp METHOD --t-vis T --subset all|paper|NAMES --min-points N --refine-lm
 //   --ransac-px PX --ransac-iterations N --ransac-confidence C
-//   --input-size S|WxH --confidence C --nms-iou IOU            (ONNX)
+//   --input-size S|WxH --confidence C --nms-iou IOU --class NAME|INDEX   (ONNX)
 //   --inject-fault none|distortion|visibility|keypoint-order   (regression tests of the suite)
 #pragma once
 
@@ -31,6 +31,7 @@ struct DetectorArgs {
   std::string input_size;            // empty: the model's sidecar, else 640
   std::optional<double> confidence;  // unset: the model's sidecar, else 0.25
   std::optional<double> nms_iou;     // unset: the model's sidecar, else 0.7
+  std::string class_name;            // empty: the sidecar, else the class named car
   std::string fault = "none";
 };
 

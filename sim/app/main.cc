@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   sparksim::RegisterRunCommand(app, exit_code);
   sparksim::RegisterSweepCommand(app, exit_code);
   sparksim::RegisterEvalCommand(app, exit_code);
+  sparksim::RegisterModelCommand(app, exit_code);
   sparksim::RegisterBenchCommand(app, exit_code);
   sparksim::InstallInterruptHandlers();
   try {

@@ -6,7 +6,8 @@
 #  2. an earlier run's detections are refused without --force;
 #  3. bad input exits 2 naming the culprit: an unknown preset, an oracle YAML with an unknown
 #     key (file:line:key), a missing model, the ONNX detector on frames without images;
-#  4. the ONNX detector runs on rendered frames (the test fixture model).
+#  4. the ONNX detector runs on rendered frames (the test fixture model, and stock Ultralytics
+#     exports with nothing but their metadata).
 source "$(dirname "$0")/lib.sh" "$@"
 asset=(--asset "$src/assets/eav24/eav24.glb")
 
@@ -62,6 +63,26 @@ expect2 "--subset" "$sparksim" detect --frames "$work/ds" "${asset[@]}" --subset
 [ -s "$work/onnx/detections/000000.json" ] && [ -e "$work/onnx/kitti/000001.txt" ] \
   || fail "ONNX detections missing"
 grep -q '"detector": "onnx:' "$work/onnx/detections/000000.json" || fail "ONNX detector name"
+# Stock Ultralytics exports (tests/fixtures/ultralytics/) run unchanged, no flags: the input
+# size, classes and keypoints come from their metadata (a 960 and a 384x640 model on 480x270
+# frames); keypoints2d/ has every 2D detection, detections/ only those PnP lifted. (The
+# fixtures' weights are random, their scores calibrated on full-size frames: a lower threshold
+# gives these small frames detections to write.)
+for m in yolo11t_pose_960 yolov8t_pose_384x640_opset12; do
+  "$sparksim" detect --frames "$work/frames" "${asset[@]}" --confidence 0.1 \
+    --detector "onnx:$src/tests/fixtures/ultralytics/$m.onnx" --out "$work/$m" 2>/dev/null \
+    || fail "detect with the stock export $m"
+  [ -s "$work/$m/keypoints2d/000000.json" ] || fail "$m: keypoints2d missing"
+  raw=$(grep -c '"score"' "$work/$m/keypoints2d/000000.json")
+  lifted=$(grep -c '"score"' "$work/$m/detections/000000.json")
+  [ "$raw" -ge 1 ] && [ "$raw" -ge "$lifted" ] || fail "$m: $raw 2D and $lifted 3D detections"
+done
+expect2 "key '--class'.*no class 'truck'.*0 'car'" "$sparksim" detect --frames "$work/frames" \
+  "${asset[@]}" --detector "onnx:$src/tests/fixtures/ultralytics/yolov8t_pose_640.onnx" \
+  --class truck --out "$work/badclass"
+expect2 "fixed at 960 x 960.*640 x 640" "$sparksim" detect --frames "$work/frames" "${asset[@]}" \
+  --detector "onnx:$src/tests/fixtures/ultralytics/yolov8t_pose_960.onnx" --input-size 640 \
+  --out "$work/badsize"
 # A model with another keypoint count fails at its first output: bad input, not a crash.
 expect2 "17 keypoints" "$sparksim" detect --frames "$work/frames" "${asset[@]}" \
   --detector "onnx:$src/tests/fixtures/onnx/yolo_pose_17kp.onnx" --out "$work/bad17"

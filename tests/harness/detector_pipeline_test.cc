@@ -275,17 +275,17 @@ TEST(DetectorPipeline, ANetworkTakesItsInputAndThresholdsFromTheSidecarUnlessGiv
   EXPECT_DOUBLE_EQ(o.confidence, 0.35);
   EXPECT_DOUBLE_EQ(o.nms_iou, 0.7);  // not in the sidecar
   // The command line wins, field by field.
-  o = ResolveNetworkOptions(model, {"640x384", std::nullopt, 0.5}, "--input-size");
+  o = ResolveNetworkOptions(model, {"640x384", std::nullopt, 0.5, ""}, "--input-size");
   EXPECT_EQ(o.input_width, 640);
   EXPECT_EQ(o.input_height, 384);
   EXPECT_DOUBLE_EQ(o.confidence, 0.35);
   EXPECT_DOUBLE_EQ(o.nms_iou, 0.5);
-  EXPECT_EQ(ResolveNetworkOptions(model, {"320", std::nullopt, std::nullopt}, "--input-size")
+  EXPECT_EQ(ResolveNetworkOptions(model, {"320", std::nullopt, std::nullopt, ""}, "--input-size")
                 .input_height,
             320);
   ExpectInputError(
       [&] {
-        ResolveNetworkOptions(model, {"512by288", std::nullopt, std::nullopt}, "--input-size");
+        ResolveNetworkOptions(model, {"512by288", std::nullopt, std::nullopt, ""}, "--input-size");
       },
       "", 0, "--input-size", "WxH");
   // A bad sidecar names its file, line and key.
@@ -296,6 +296,39 @@ TEST(DetectorPipeline, ANetworkTakesItsInputAndThresholdsFromTheSidecarUnlessGiv
   WriteTextAtomically((dir / "m.yaml").string(), "input_width: 500\ninput_height: 288\n");
   ExpectInputError([&] { ResolveNetworkOptions(model, {}, "--input-size"); },
                    (dir / "m.yaml").string(), 1, "input_width", "multiple of 32");
+  fs::remove_all(dir);
+}
+
+// A stock export's metadata gives its input size and class; the sidecar overrides it, the
+// command line overrides both; a class that the model does not have names its source.
+TEST(DetectorPipeline, ANetworkTakesItsSizeAndClassFromTheModelsMetadataUnderTheSidecar) {
+  const fs::path dir = fs::temp_directory_path() / ("sparksim_meta_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string model = (dir / "m.onnx").string();
+  fs::copy_file(std::string(SPARKSIM_SOURCE_DIR) +
+                    "/tests/fixtures/ultralytics/yolov8t_pose_384x640_opset12.onnx",
+                model);
+  YoloPoseOptions o = ResolveNetworkOptions(model, {}, "--input-size");
+  EXPECT_EQ(o.input_width, 640);  // imgsz [384, 640]
+  EXPECT_EQ(o.input_height, 384);
+  EXPECT_EQ(o.num_classes, 1);
+  EXPECT_EQ(o.class_index, 0);
+  WriteTextAtomically((dir / "m.yaml").string(), "confidence: 0.4\nclass: car\n");
+  o = ResolveNetworkOptions(model, {}, "--input-size");
+  EXPECT_EQ(o.input_height, 384);  // the sidecar gives no size: the metadata's
+  EXPECT_DOUBLE_EQ(o.confidence, 0.4);
+  o = ResolveNetworkOptions(model, {"960", std::nullopt, std::nullopt, "0"}, "--input-size");
+  EXPECT_EQ(o.input_width, 960);
+  EXPECT_EQ(o.class_index, 0);
+  ExpectInputError(
+      [&] { ResolveNetworkOptions(model, {"", std::nullopt, std::nullopt, "truck"}, "-"); }, "",
+      0, "--class", "no class 'truck'");
+  WriteTextAtomically((dir / "m.yaml").string(), "input_width: 512\nclass: person\n");
+  ExpectInputError([&] { ResolveNetworkOptions(model, {}, "--input-size"); },
+                   (dir / "m.yaml").string(), 1, "input_width", "go together");
+  WriteTextAtomically((dir / "m.yaml").string(), "class: person\n");
+  ExpectInputError([&] { ResolveNetworkOptions(model, {}, "--input-size"); },
+                   (dir / "m.yaml").string(), 1, "class", "no class 'person'");
   fs::remove_all(dir);
 }
 

@@ -51,15 +51,53 @@ std::string NetworkSidecarPath(const std::string& model_path) {
 YoloPoseOptions ResolveNetworkOptions(const std::string& model_path,
                                       const NetworkOverrides& overrides, const std::string& key) {
   YoloPoseOptions o;
-  const std::string sidecar = NetworkSidecarPath(model_path);
   std::error_code ec;
+  UltralyticsMetadata metadata;
+  if (std::filesystem::is_regular_file(model_path, ec)) {
+    try {
+      metadata = ReadOnnxMetadata(model_path);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(model_path, 0, "detector", e.what());
+    }
+  }
+  // The class is resolved last, once every source has had its say.
+  std::string class_name = overrides.class_name;
+  std::string class_source = "--class";
+  {
+    UltralyticsMetadata sizes_only = metadata;
+    sizes_only.names.clear();  // names are applied below, with the chosen class
+    try {
+      o = YoloPoseOptionsFromMetadata(sizes_only, o);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(model_path, 0, "detector", e.what());
+    }
+  }
+  const std::string sidecar = NetworkSidecarPath(model_path);
   if (std::filesystem::is_regular_file(sidecar, ec)) {
     YamlFile file = YamlFile::Load(sidecar);
     YamlMap map = file.Root();
-    o.input_width = map.Require<int>("input_width");
-    o.input_height = map.Require<int>("input_height");
+    const bool has_width = map.Has("input_width"), has_height = map.Has("input_height");
+    map.Check(has_width == has_height, has_width ? "input_width" : "input_height",
+              "input_width and input_height go together");
+    o.input_width = map.Get<int>("input_width", o.input_width);
+    o.input_height = map.Get<int>("input_height", o.input_height);
     o.confidence = map.Get<double>("confidence", o.confidence);
     o.nms_iou = map.Get<double>("nms_iou", o.nms_iou);
+    if (map.Has("class")) {
+      const std::string sidecar_class = map.Get<std::string>("class", "");
+      map.Check(!sidecar_class.empty(), "class", "must name the car's class or give its index");
+      if (class_name.empty()) {
+        class_name = sidecar_class;
+        class_source = "class";
+      }
+      const std::vector<std::string>& names = metadata.names;
+      const int nc = names.empty() ? 1 : static_cast<int>(names.size());
+      try {
+        ClassIndexByName(sidecar_class, names, nc);
+      } catch (const std::invalid_argument& e) {
+        map.Fail("class", e.what());
+      }
+    }
     map.Check(o.input_width >= 32 && o.input_width % 32 == 0, "input_width",
               "must be a positive multiple of 32");
     map.Check(o.input_height >= 32 && o.input_height % 32 == 0, "input_height",
@@ -67,6 +105,23 @@ YoloPoseOptions ResolveNetworkOptions(const std::string& model_path,
     map.Check(o.confidence >= 0.0 && o.confidence <= 1.0, "confidence", "must be in [0, 1]");
     map.Check(o.nms_iou >= 0.0 && o.nms_iou <= 1.0, "nms_iou", "must be in [0, 1]");
     file.Finish();
+  }
+  if (!metadata.names.empty()) {
+    o.num_classes = static_cast<int>(metadata.names.size());
+    if (class_name.empty()) {
+      try {
+        o = YoloPoseOptionsFromMetadata(metadata, o);  // the class named car
+      } catch (const std::invalid_argument& e) {
+        throw InputError(model_path, 0, "detector", e.what());
+      }
+    }
+  }
+  if (!class_name.empty()) {
+    try {
+      o.class_index = ClassIndexByName(class_name, metadata.names, o.num_classes);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(class_source == "class" ? sidecar : "", 0, class_source, e.what());
+    }
   }
   const std::string& text = overrides.input_size;
   if (!text.empty()) {

@@ -175,8 +175,10 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
                "holds detections of an earlier run; give --force to replace them");
     CheckInput(IsDetectOutput(out), run.out, 0, "--out",
                "holds a detections/ folder but no summary.json of a detect run: --force replaces "
-               "only a detect run's output (it would delete detections/ and kitti/ there)");
+               "only a detect run's output (it would delete detections/, keypoints2d/ and kitti/ "
+               "there)");
     fs::remove_all(out / "detections");
+    fs::remove_all(out / "keypoints2d");
     fs::remove_all(out / "kitti");
     fs::remove(out / "summary.json");
   }
@@ -235,6 +237,8 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
     }
     const std::string name = f.name.empty() ? "frame" : f.name;
     WriteTextAtomically((out / "detections" / (name + ".json")).string(), DetectionsToJson(d));
+    WriteTextAtomically((out / "keypoints2d" / (name + ".json")).string(),
+                        KeypointDetectionsToJson(d.frame, d.detector, pipeline->last_keypoints()));
     WriteTextAtomically((out / "kitti" / (name + ".txt")).string(),
                         KittiDetectionText(d.detections));
     PerFrame& r = per_frame[i];

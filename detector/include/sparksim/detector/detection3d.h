@@ -66,6 +66,12 @@ struct FrameDetections {
 };
 
 std::string DetectionsToJson(const FrameDetections& detections);
+// Every 2D detection of a frame's keypoint source, as pose estimation received it (before the
+// visibility filter and PnP, which may discard it): {"frame", "detector", "detections": [{
+// "score", "box2d": [x1, y1, x2, y2], "keypoints": [[u, v, vis] x 9] (label order)}]}, pixels
+// in the project's convention (keypoint_detection.h).
+std::string KeypointDetectionsToJson(std::int64_t frame, const std::string& detector,
+                                     const std::vector<KeypointDetection>& detections);
 // The discard counts as a JSON object (the "discarded" value of DetectionsToJson).
 std::string DiscardCountsToJson(const DiscardCounts& counts);
 

@@ -7,10 +7,13 @@
 //   --detector onnx:MODEL.onnx                an Ultralytics YOLO-pose ONNX export
 //
 // A network's settings, per field the first of: the command line (`--input-size S` (square)
-// or `WxH`, `--confidence`, `--nms-iou`), the model's sidecar MODEL.yaml beside MODEL.onnx
-// when there is one, YoloPoseOptions' defaults (640 x 640, Ultralytics' default). Sidecar keys:
-// `input_width`, `input_height` (px, multiples of 32, required), `confidence` and `nms_iou`
-// (optional, [0, 1]: the thresholds the model was tuned for); other keys are errors.
+// or `WxH`, `--confidence`, `--nms-iou`, `--class NAME|INDEX`), the model's sidecar MODEL.yaml
+// beside MODEL.onnx when there is one, the model's own metadata (an Ultralytics export's imgsz
+// and names: YoloPoseOptionsFromMetadata), YoloPoseOptions' defaults (640 x 640, one class, 0.25,
+// 0.7). Sidecar keys, all optional: `input_width`, `input_height` (px, multiples of 32, both or
+// neither), `confidence` and `nms_iou` ([0, 1]: the thresholds the model was tuned for), `class`
+// (the car's class name or index); other keys are errors. A multi-class model needs the car's
+// class from one of them unless a class is named car.
 //
 // Oracle YAML keys: `name` (string, default the file's stem) and every field of
 // OracleOptions (sparksim/detector/oracle_keypoints.h) under its own name, all numbers with
@@ -61,6 +64,7 @@ std::unique_ptr<OnnxYoloPose> LoadNetwork(const std::string& model_path,
 struct NetworkOverrides {
   std::string input_size;  // "S" or "WxH"; empty: not given
   std::optional<double> confidence, nms_iou;
+  std::string class_name;  // the car's class name or index; empty: not given
 };
 // The options of the network `model_path` (above). Errors in `overrides` name `key`, errors in
 // the sidecar its file, line and key.
