@@ -10,10 +10,12 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <numeric>
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -69,6 +71,7 @@ class LiteralParser {
         if (!Peek(close)) Expect(',');
       }
       Expect(close);
+      if (out.empty()) Fail("empty list");
     } else {
       out.push_back(Int());
     }
@@ -209,11 +212,26 @@ bool ReadTensor(const TensorProto& t, Const* out) {
   return static_cast<std::int64_t>(v.size()) == out->Size();
 }
 
+// `x` as T, saturated at T's limits for integers (INT64_MAX, "to the end" in Slice ends, is
+// 2^63 as a double, which does not convert back).
+template <typename T>
+T Saturate(double x) {
+  if constexpr (std::is_integral_v<T>) {
+    if (!(x > static_cast<double>(std::numeric_limits<T>::min()))) {
+      return std::numeric_limits<T>::min();
+    }
+    if (!(x < static_cast<double>(std::numeric_limits<T>::max()))) {
+      return std::numeric_limits<T>::max();
+    }
+  }
+  return static_cast<T>(x);
+}
+
 template <typename T>
 std::string WriteRaw(const std::vector<double>& v) {
   std::string raw(v.size() * sizeof(T), '\0');
   for (std::size_t i = 0; i < v.size(); ++i) {
-    const T value = static_cast<T>(v[i]);
+    const T value = Saturate<T>(v[i]);
     std::memcpy(raw.data() + i * sizeof(T), &value, sizeof(T));
   }
   return raw;
@@ -258,13 +276,14 @@ std::vector<std::int64_t> Strides(const std::vector<std::int64_t>& shape) {
   return s;
 }
 
+// An axis in [0, rank); throws std::out_of_range (the node is then left to the runtime).
 std::int64_t NormaliseAxis(std::int64_t axis, std::size_t rank) {
   if (axis < 0) axis += static_cast<std::int64_t>(rank);
-  if (axis < 0 || axis >= static_cast<std::int64_t>(std::max<std::size_t>(rank, 1))) {
-    throw std::out_of_range("axis");
-  }
+  if (axis < 0 || axis >= static_cast<std::int64_t>(rank)) throw std::out_of_range("axis");
   return axis;
 }
+
+constexpr std::int64_t kMaxFoldedElements = 1 << 24;
 
 // numpy broadcasting of two shapes; empty optional when incompatible.
 std::optional<std::vector<std::int64_t>> Broadcast(const std::vector<std::int64_t>& a,
@@ -332,7 +351,20 @@ std::optional<Const> Evaluate(const NodeProto& n, const std::vector<const Const*
     for (double& x : out.v) x = ToType(x, to);
     return out;
   }
+  if (op == "Identity") return *in[0];
+  if (op == "Expand") {
+    if (!input(1)) return std::nullopt;
+    std::vector<std::int64_t> shape;
+    for (double d : input(1)->v) shape.push_back(Saturate<std::int64_t>(d));
+    const auto out = Broadcast(in[0]->shape, shape);
+    if (!out) return std::nullopt;
+    Const probe;
+    probe.shape = *out;
+    if (probe.Size() > kMaxFoldedElements) return std::nullopt;
+    return BroadcastTo(*in[0], *out);
+  }
   if (op == "Gather") {
+    if (!input(1)) return std::nullopt;
     const Const& data = *in[0];
     const Const& idx = *input(1);
     const std::int64_t axis = NormaliseAxis(IntAttribute(n, "axis", 0), data.shape.size());
@@ -364,7 +396,12 @@ std::optional<Const> Evaluate(const NodeProto& n, const std::vector<const Const*
     out.shape = in[0]->shape;
     out.shape[axis] = 0;
     for (const Const* c : in) {
-      if (c->type != out.type || c->shape.size() != out.shape.size()) return std::nullopt;
+      if (!c || c->type != out.type || c->shape.size() != out.shape.size()) return std::nullopt;
+      for (std::size_t d = 0; d < out.shape.size(); ++d) {
+        if (static_cast<std::int64_t>(d) != axis && c->shape[d] != in[0]->shape[d]) {
+          return std::nullopt;
+        }
+      }
       out.shape[axis] += c->shape[axis];
     }
     const std::int64_t outer = std::accumulate(out.shape.begin(), out.shape.begin() + axis,
@@ -401,6 +438,7 @@ std::optional<Const> Evaluate(const NodeProto& n, const std::vector<const Const*
     return out;
   }
   if (op == "Reshape") {
+    if (!input(1)) return std::nullopt;  // Reshape-1 (the shape as an attribute): not folded
     const Const& shape = *input(1);
     Const out = *in[0];
     out.shape.clear();
@@ -420,10 +458,11 @@ std::optional<Const> Evaluate(const NodeProto& n, const std::vector<const Const*
     const Const& data = *in[0];
     std::vector<std::int64_t> starts, ends, axes, steps;
     if (in.size() >= 3) {
-      for (double x : in[1]->v) starts.push_back(static_cast<std::int64_t>(x));
-      for (double x : in[2]->v) ends.push_back(static_cast<std::int64_t>(std::clamp(x, -9.0e18, 9.0e18)));
-      if (const Const* a = input(3)) for (double x : a->v) axes.push_back(static_cast<std::int64_t>(x));
-      if (const Const* s = input(4)) for (double x : s->v) steps.push_back(static_cast<std::int64_t>(x));
+      if (!input(1) || !input(2)) return std::nullopt;
+      for (double x : in[1]->v) starts.push_back(Saturate<std::int64_t>(x));
+      for (double x : in[2]->v) ends.push_back(Saturate<std::int64_t>(x));
+      if (const Const* a = input(3)) for (double x : a->v) axes.push_back(Saturate<std::int64_t>(x));
+      if (const Const* s = input(4)) for (double x : s->v) steps.push_back(Saturate<std::int64_t>(x));
     } else {
       starts = IntsAttribute(n, "starts");
       ends = IntsAttribute(n, "ends");
@@ -432,12 +471,17 @@ std::optional<Const> Evaluate(const NodeProto& n, const std::vector<const Const*
     const std::size_t rank = data.shape.size();
     if (axes.empty()) for (std::size_t i = 0; i < starts.size(); ++i) axes.push_back(i);
     if (steps.empty()) steps.assign(starts.size(), 1);
+    if (ends.size() != starts.size() || axes.size() != starts.size() ||
+        steps.size() != starts.size()) {
+      return std::nullopt;
+    }
     std::vector<std::int64_t> begin(rank, 0), step(rank, 1), count = data.shape;
     for (std::size_t i = 0; i < starts.size(); ++i) {
       const std::int64_t a = NormaliseAxis(axes[i], rank), dim = data.shape[a];
       if (steps[i] <= 0) return std::nullopt;  // (negative steps are not folded)
-      std::int64_t s = starts[i] < 0 ? starts[i] + dim : starts[i];
-      std::int64_t e = ends[i] < 0 ? ends[i] + dim : ends[i];
+      // Saturated "to the end" values stay far outside [0, dim] after the shift.
+      std::int64_t s = starts[i] < 0 ? std::max(starts[i], -dim - 1) + dim : starts[i];
+      std::int64_t e = ends[i] < 0 ? std::max(ends[i], -dim - 1) + dim : ends[i];
       s = std::clamp<std::int64_t>(s, 0, dim);
       e = std::clamp<std::int64_t>(e, 0, dim);
       begin[a] = s;
@@ -460,12 +504,14 @@ std::optional<Const> Evaluate(const NodeProto& n, const std::vector<const Const*
     return out;
   }
   if (op == "Range") {
+    if (in.size() != 3 || !in[1] || !in[2]) return std::nullopt;
     const double start = in[0]->v.at(0), limit = in[1]->v.at(0), delta = in[2]->v.at(0);
     if (delta == 0.0) return std::nullopt;
     Const out;
     out.type = in[0]->type;
     const std::int64_t count =
         std::max<std::int64_t>(0, static_cast<std::int64_t>(std::ceil((limit - start) / delta)));
+    if (count > kMaxFoldedElements) return std::nullopt;
     out.shape = {count};
     for (std::int64_t i = 0; i < count; ++i) out.v.push_back(ToType(start + i * delta, out.type));
     return out;
@@ -481,7 +527,7 @@ std::optional<Const> Evaluate(const NodeProto& n, const std::vector<const Const*
       value = c.v[0];
     }
     for (double d : in[0]->v) out.shape.push_back(static_cast<std::int64_t>(d));
-    if (out.Size() > (1 << 24)) return std::nullopt;
+    if (out.Size() > kMaxFoldedElements) return std::nullopt;
     out.v.assign(out.Size(), value);
     return out;
   }
@@ -489,8 +535,8 @@ std::optional<Const> Evaluate(const NodeProto& n, const std::vector<const Const*
 }
 
 const std::unordered_set<std::string> kFoldedOps = {
-    "Add",   "Sub",      "Mul",     "Div",     "Cast",  "Gather",          "Concat",
-    "Unsqueeze", "Squeeze", "Reshape", "Slice", "Range", "ConstantOfShape"};
+    "Add",     "Sub",   "Mul",   "Div",   "Cast",           "Gather",   "Concat", "Unsqueeze",
+    "Squeeze", "Reshape", "Slice", "Range", "ConstantOfShape", "Identity", "Expand"};
 
 // ---- The graph ------------------------------------------------------------------------------
 
@@ -737,7 +783,7 @@ class GraphRewriter {
       pre.set_name(n.name() + "/prescale");
       pre.add_input(n.input(0));
       pre.add_input(s->second.second);
-      pre.add_output(n.input(0) + "/prescaled");
+      pre.add_output(n.output(0) + "/prescaled_input");  // unique: the MatMul's output is
       NodeProto product = n;
       product.set_input(0, pre.output(0));
       product.set_output(0, s->second.first);
@@ -750,13 +796,25 @@ class GraphRewriter {
 
   int DropUnusedInitializers() {
     std::unordered_set<std::string> used(graph_outputs_.begin(), graph_outputs_.end());
-    for (const NodeProto& n : g_->node()) used.insert(n.input().begin(), n.input().end());
+    // Every node's inputs, those of subgraphs (If, Loop, Scan bodies) too.
+    std::function<void(const GraphProto&)> collect = [&](const GraphProto& graph) {
+      for (const NodeProto& n : graph.node()) {
+        used.insert(n.input().begin(), n.input().end());
+        for (const AttributeProto& a : n.attribute()) {
+          if (a.has_g()) collect(a.g());
+          for (const GraphProto& sub : a.graphs()) collect(sub);
+        }
+      }
+    };
+    collect(*g_);
+    std::unordered_set<std::string> dropped_names;
     std::vector<TensorProto> keep;
     int dropped = 0;
     for (const TensorProto& t : g_->initializer()) {
       if (used.count(t.name())) {
         keep.push_back(t);
       } else {
+        dropped_names.insert(t.name());
         ++dropped;
       }
     }
@@ -765,7 +823,7 @@ class GraphRewriter {
     // Graph inputs that named a dropped initializer (IR < 4 lists them) go too.
     std::vector<onnx::ValueInfoProto> inputs;
     for (const auto& vi : g_->input()) {
-      if (used.count(vi.name())) inputs.push_back(vi);
+      if (!dropped_names.count(vi.name())) inputs.push_back(vi);
     }
     g_->clear_input();
     for (auto& vi : inputs) *g_->add_input() = std::move(vi);
@@ -836,7 +894,7 @@ UltralyticsMetadata ParseUltralyticsMetadata(
   if (const std::string* v = get("task")) m.task = *v;
   if (const std::string* v = get("stride")) {
     const auto values = LiteralParser("stride", *v).IntList();
-    m.stride = PositiveInt("stride", values.back());
+    m.stride = PositiveInt("stride", *std::max_element(values.begin(), values.end()));
   }
   if (const std::string* v = get("imgsz")) {
     const auto values = LiteralParser("imgsz", *v).IntList();
@@ -900,7 +958,7 @@ OnnxImport ImportOnnxModel(const std::string& path, const OnnxImportOptions& opt
       folded += n;
     }
     note("nodes folded to constants (Shape chains)", folded);
-    note("constants expanded along non-trailing broadcast axes", rw.ExpandBroadcastConstants());
+    note("constants expanded to their broadcast shape", rw.ExpandBroadcastConstants());
     // After the expansion: the attribute form is not valid ONNX at opset >= 13, so shape
     // inference stops at it.
     note("Split sizes moved to the 'split' attribute", rw.SplitSizesToAttribute());

@@ -167,6 +167,9 @@ int ClassIndexByName(const std::string& name_or_index, const std::vector<std::st
   for (std::size_t i = 0; i < names.size(); ++i) {
     if (names[i] == name_or_index) return static_cast<int>(i);
   }
+  for (std::size_t i = 0; i < names.size(); ++i) {  // then in any case
+    if (Lower(names[i]) == Lower(name_or_index)) return static_cast<int>(i);
+  }
   const bool number = !name_or_index.empty() && name_or_index.size() <= 6 &&
                       name_or_index.find_first_not_of("0123456789") == std::string::npos;
   if (number && std::stoi(name_or_index) < num_classes) return std::stoi(name_or_index);
@@ -204,8 +207,10 @@ YoloPoseOptions YoloPoseOptionsFromMetadata(const UltralyticsMetadata& metadata,
   if (!metadata.names.empty()) {
     base.num_classes = static_cast<int>(metadata.names.size());
     base.class_index = -1;
-    for (std::size_t i = 0; i < metadata.names.size(); ++i) {
-      if (Lower(metadata.names[i]) == "car") base.class_index = static_cast<int>(i);
+    for (const char* wanted : {"car", "racecar"}) {  // car first
+      for (std::size_t i = 0; i < metadata.names.size() && base.class_index < 0; ++i) {
+        if (Lower(metadata.names[i]) == wanted) base.class_index = static_cast<int>(i);
+      }
     }
     if (base.class_index < 0) {
       if (base.num_classes != 1) {

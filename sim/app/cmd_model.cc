@@ -114,7 +114,10 @@ int Check(const ModelCheckArgs& a) {
   try {
     options.Check();
   } catch (const std::invalid_argument& e) {
-    throw InputError("", 0, "--input-size/--class", e.what());
+    throw InputError(a.model, 0, "options",
+                     std::string("as resolved from the command line, the sidecar and the "
+                                 "model's metadata: ") +
+                         e.what());
   }
   std::cout << "options\n  input " << options.input_width << " x " << options.input_height
             << ", " << options.num_classes << " class(es), car = class " << options.class_index
@@ -125,11 +128,23 @@ int Check(const ModelCheckArgs& a) {
   std::unique_ptr<OnnxYoloPose> plain = LoadNetwork(a.model, options);
   std::string what;
   const cv::Mat image = FrameImage(a, &what);
-  const cv::Mat y_fused = fused->Forward(image), y_plain = plain->Forward(image);
+  cv::Mat y_fused, y_plain;
+  std::vector<KeypointDetection> dets_fused, dets_plain;
   // Channels: 4 box, nc scores, 27 keypoint values (x, y, vis).
   const int channels = 4 + options.num_classes + 27;
-  const bool channels_first = y_fused.dims == 3 && y_fused.size[1] == channels;
-  const int anchors = y_fused.dims == 3 ? y_fused.size[channels_first ? 2 : 1] : 0;
+  try {
+    y_fused = fused->Forward(image);
+    y_plain = plain->Forward(image);
+    // The decoder checks the layout (and names what the output looks like otherwise).
+    dets_fused = fused->Detect(image);
+    dets_plain = plain->Detect(image);
+  } catch (const std::exception& e) {
+    throw InputError(a.model, 0, "model", e.what());
+  }
+  CheckInput(y_fused.dims == 3 && y_plain.dims == 3 && y_fused.total() == y_plain.total(),
+             a.model, 0, "model", "the fused and unfused outputs differ in shape");
+  const bool channels_first = y_fused.size[1] == channels;
+  const int anchors = y_fused.size[channels_first ? 2 : 1];
   double coord = 0, score = 0;
   const float* p = y_fused.ptr<float>();
   const float* q = y_plain.ptr<float>();
@@ -143,7 +158,6 @@ int Check(const ModelCheckArgs& a) {
       (is_score ? score : coord) = std::max(is_score ? score : coord, std::isnan(d) ? 1e9 : d);
     }
   }
-  const auto dets_fused = fused->Detect(image), dets_plain = plain->Detect(image);
   const bool ok = anchors > 0 && y_fused.total() == y_plain.total() &&
                   coord <= kCoordinateTolerance && score <= kScoreTolerance &&
                   dets_fused.size() == dets_plain.size();

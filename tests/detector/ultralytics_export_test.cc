@@ -254,6 +254,8 @@ TEST(UltralyticsMetadata, OptionsFollowTheMetadataAndChooseTheCarClass) {
   EXPECT_EQ(o.input_height, 544);
   EXPECT_EQ(o.num_classes, 3);
   EXPECT_EQ(o.class_index, 1);
+  m.names = {"person", "truck", "racecar"};  // a sparksim dataset's class name
+  EXPECT_EQ(YoloPoseOptionsFromMetadata(m).class_index, 2);
   m.names = {"person", "truck"};
   EXPECT_THROW(YoloPoseOptionsFromMetadata(m), std::invalid_argument);  // no car: say which
   EXPECT_EQ(ClassIndexByName("truck", m.names, 2), 1);

@@ -317,6 +317,12 @@ TEST(DetectorPipeline, ANetworkTakesItsSizeAndClassFromTheModelsMetadataUnderThe
   o = ResolveNetworkOptions(model, {}, "--input-size");
   EXPECT_EQ(o.input_height, 384);  // the sidecar gives no size: the metadata's
   EXPECT_DOUBLE_EQ(o.confidence, 0.4);
+  WriteTextAtomically((dir / "m.yaml").string(), "input_width: 960\ninput_height: 544\n");
+  o = ResolveNetworkOptions(model, {}, "--input-size");
+  EXPECT_EQ(o.input_width, 960);  // the sidecar's size wins over the metadata's imgsz
+  EXPECT_EQ(o.input_height, 544);
+  EXPECT_EQ(o.class_index, 0);  // the class still from the metadata's names
+  WriteTextAtomically((dir / "m.yaml").string(), "confidence: 0.4\nclass: car\n");
   o = ResolveNetworkOptions(model, {"960", std::nullopt, std::nullopt, "0"}, "--input-size");
   EXPECT_EQ(o.input_width, 960);
   EXPECT_EQ(o.class_index, 0);

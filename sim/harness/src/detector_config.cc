@@ -57,7 +57,7 @@ YoloPoseOptions ResolveNetworkOptions(const std::string& model_path,
     try {
       metadata = ReadOnnxMetadata(model_path);
     } catch (const std::invalid_argument& e) {
-      throw InputError(model_path, 0, "detector", e.what());
+      throw InputError("", 0, "detector", e.what());  // the message names the file
     }
   }
   // The class is resolved last, once every source has had its say.
@@ -109,8 +109,10 @@ YoloPoseOptions ResolveNetworkOptions(const std::string& model_path,
   if (!metadata.names.empty()) {
     o.num_classes = static_cast<int>(metadata.names.size());
     if (class_name.empty()) {
+      UltralyticsMetadata names_only;  // the class named car; the sizes stay the sidecar's
+      names_only.names = metadata.names;
       try {
-        o = YoloPoseOptionsFromMetadata(metadata, o);  // the class named car
+        o.class_index = YoloPoseOptionsFromMetadata(names_only, o).class_index;
       } catch (const std::invalid_argument& e) {
         throw InputError(model_path, 0, "detector", e.what());
       }

@@ -15,11 +15,13 @@
 //     biases are equal).
 //  2. Constant folding to a fixed point: ONNX shape inference (libonnx), then every Shape of a
 //     tensor with a static shape, and every Gather, Add, Sub, Mul, Div, Concat, Unsqueeze,
-//     Squeeze, Cast, Slice, Reshape, Range or ConstantOfShape whose inputs are all constants,
+//     Squeeze, Cast, Slice, Reshape, Range, ConstantOfShape, Expand or Identity whose inputs
+//     are all constants (results of at most 2^24 elements),
 //     is replaced by its value. This removes the head's run-time `Shape -> Gather -> Add -> Div
 //     -> Mul -> Slice` chains of torch.chunk (OpenCV: "parseBias: blob_0.size == blob_1.size").
 //     Values are computed in double and rounded to the element type: exact for the integer shape
-//     arithmetic (|v| < 2^53) and equal to float32 arithmetic for one operation.
+//     arithmetic (|v| < 2^53; INT64_MAX, Slice's "to the end", saturates back) and equal to
+//     float32 arithmetic for one operation.
 //  3. A constant operand of Add, Sub, Mul or Div that broadcasts along an axis other than the
 //     channel axis (e.g. the keypoint decode's strides (1, N) times (1, 9, 2, N)) is expanded to
 //     the output's full static shape; scalars, full-shape and per-channel (1, C, 1, ..) constants
@@ -31,7 +33,7 @@
 //     scale` in YOLO11) becomes `MatMul(Mul(a, s), b)`. OpenCV 4.6's layer fusion computes the
 //     original form wrong without an error (boxes hundreds of pixels off); the rewritten one is
 //     the same function up to float rounding and fuses correctly.
-// Unused initializers are dropped at the end.
+// Unused initializers are dropped at the end (those of subgraphs' nodes are kept).
 #pragma once
 
 #include <cstdint>

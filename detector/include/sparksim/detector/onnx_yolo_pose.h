@@ -80,8 +80,8 @@ struct YoloPoseOptions {
 };
 
 // `base` with what the model's metadata says (onnx_import.h): imgsz as the input size,
-// the number of names as num_classes, and the class named "car" (any case) as class_index when
-// there is one (else class 0 of a one-class model). Throws std::invalid_argument for a model
+// the number of names as num_classes, and the class named "car" or "racecar" (any case; a
+// sparksim YOLO-pose dataset names its class racecar) as class_index when there is one (else class 0 of a one-class model). Throws std::invalid_argument for a model
 // that is not a 9-keypoint pose model by its metadata (task, kpt_shape), and for a multi-class
 // model without a class named car (the caller must choose: see ClassIndexByName).
 YoloPoseOptions YoloPoseOptionsFromMetadata(const UltralyticsMetadata& metadata,
