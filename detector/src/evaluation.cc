@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <tuple>
 #include <vector>
 
 namespace sparksim {
@@ -362,7 +363,9 @@ struct DetRef {
   double score = 0.0;
 };
 
-// All finite detections by score, descending; ties keep frame order, then detection index.
+// All finite detections by score, descending; of equal scores the later input first (later
+// frame, then higher detection index), as the nuScenes devkit's accumulate ranks them: it sorts
+// (score, input index) pairs ascending and reverses the list.
 std::vector<DetRef> SortedDetections(const std::vector<FrameData>& frames) {
   std::vector<DetRef> refs;
   for (std::size_t f = 0; f < frames.size(); ++f) {
@@ -370,8 +373,10 @@ std::vector<DetRef> SortedDetections(const std::vector<FrameData>& frames) {
       refs.push_back({static_cast<int>(f), k, frames[f].frame->detections[k].score});
     }
   }
-  std::stable_sort(refs.begin(), refs.end(),
-                   [](const DetRef& a, const DetRef& b) { return a.score > b.score; });
+  std::sort(refs.begin(), refs.end(), [](const DetRef& a, const DetRef& b) {
+    if (a.score != b.score) return a.score > b.score;
+    return std::tie(a.frame, a.det) > std::tie(b.frame, b.det);
+  });
   return refs;
 }
 

@@ -270,21 +270,24 @@ TEST(Evaluation, NuscenesMatchingIsGreedyByScore) {
   EXPECT_DOUBLE_EQ(m.detection_rate, 1.0);
 }
 
-TEST(Evaluation, EqualScoresKeepFrameThenDetectionOrder) {
-  // Frame 0's FP and frame 1's TP share score 0.5: frame order puts the FP first (F T, the
-  // AP of 20 % above at every threshold; the devkit's reversed sort would give 80.5 / 81).
+TEST(Evaluation, EqualScoresRankTheLaterInputFirstAsTheNuscenesDevkit) {
+  // Frame 0's FP and frame 1's TP share score 0.5. The devkit sorts (score, index) ascending
+  // and reverses, so the later input, frame 1's TP, comes first: T F, precision 1 below recall
+  // 1 and 1/2 at it, AP = (89 * 0.9 + 0.4) / 81 = 80.5 / 81 at every threshold (input order
+  // would give F T and 20 %).
   EvalFrame f0;
   f0.detections.push_back(Det(Box(0, 30), 0.5));
   EvalFrame f1;
   f1.ground_truth.push_back(Gt(Box(0, 30)));
   f1.detections.push_back(Det(Box(0, 30), 0.5));
-  EXPECT_NEAR(Evaluate({f0, f1}).nuscenes_ap, 20.0, kTol);
-  // Within a frame the lower index goes first: detection 0 (1.5 m off) takes the ground truth.
+  EXPECT_NEAR(Evaluate({f0, f1}).nuscenes_ap, 100.0 * 80.5 / 81.0, kTol);
+  EXPECT_NEAR(Evaluate({f1, f0}).nuscenes_ap, 20.0, kTol);  // the FP is now the later one
+  // Within a frame the higher index goes first: detection 1 (0.1 m off) takes the ground truth.
   EvalFrame f;
   f.ground_truth.push_back(Gt(Box(0, 20)));
   f.detections.push_back(Det(Box(1.5, 20), 0.5));
   f.detections.push_back(Det(Box(0.1, 20), 0.5));
-  EXPECT_NEAR(Evaluate({f}).ate_m, 1.5, kTol);
+  EXPECT_NEAR(Evaluate({f}).ate_m, 0.1, kTol);
 }
 
 TEST(Evaluation, KittiSmallGroundTruthIsIgnoredForEasyOnly) {
