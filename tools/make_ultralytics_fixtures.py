@@ -150,6 +150,14 @@ def make_model(name, seed, images_bgr, base=None, scale=None, calibrate=True):
                     m.bias.copy_(torch.round(m.bias * 64) / 64)
     x = letterbox_batch(images_bgr, 640)
     bns = [m for m in model.modules() if isinstance(m, torch.nn.BatchNorm2d)] if calibrate else []
+    if not calibrate:  # one pass for every BatchNorm at once: statistics, no rounding
+        model.train()
+        for bn in model.modules():
+            if isinstance(bn, torch.nn.BatchNorm2d):
+                bn.reset_running_stats()
+                bn.momentum = None
+        with torch.no_grad():
+            model(x)
     for bn in bns:  # layer by layer: each one sees its inputs as the frozen layers before make them
         model.eval()
         bn.train()
@@ -195,7 +203,8 @@ def predictions(yolo, images_bgr, imgsz):
 
 
 # Full-size stock architectures for `sparksim bench detector --models DIR` (not committed):
-# random weights (only the class bias set, so a frame has a few detections), 640 and 960.
+# random weights, BatchNorm statistics from one pass over the frames and the class bias set as
+# above (so a frame has a few dozen detections, as the fixtures), 640 and 960.
 FULL_SIZE = ["yolov8n-pose.yaml", "yolo11n-pose.yaml", "yolo11s-pose.yaml", "yolo11m-pose.yaml"]
 
 
