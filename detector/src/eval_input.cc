@@ -14,6 +14,7 @@ EvalBox BoxFromKitti(const KittiObject& o) {
   b.height = o.h;
   b.rotation_y = o.rotation_y;
   b.box2d_height_px = o.bbox[3] - o.bbox[1];
+  b.box2d = o.bbox;
   return b;
 }
 
@@ -21,6 +22,7 @@ EvalBox BoxFromPose(const Eigen::Isometry3d& cam_from_car, double l, double w, d
                     const std::array<double, 4>& box2d) {
   EvalBox b = BoxFromKitti(KittiObjectFromPose(cam_from_car, l, w, h));
   b.box2d_height_px = box2d[3] - box2d[1];
+  b.box2d = box2d;
   return b;
 }
 

@@ -176,7 +176,8 @@ std::vector<FrameData> PrepareFrames(const std::vector<EvalFrame>& frames) {
 
 struct KittiFrame {
   const FrameData* data = nullptr;
-  int num_gt = 0;
+  int num_gt = 0;         // the class's ground truths, then the neighbouring class's
+  int num_class_gt = 0;   // the class's alone (the first num_class_gt)
   int num_det = 0;
   std::vector<double> overlap;  // [det * num_gt + gt], BEV IoU
   std::vector<double> score;    // per (finite) detection
@@ -188,7 +189,10 @@ std::vector<KittiFrame> PrepareKitti(const std::vector<FrameData>& frames) {
   for (std::size_t f = 0; f < frames.size(); ++f) {
     KittiFrame& k = out[f];
     k.data = &frames[f];
-    const auto& gts = frames[f].frame->ground_truth;
+    std::vector<EvalGroundTruth> gts = frames[f].frame->ground_truth;
+    k.num_class_gt = static_cast<int>(gts.size());
+    const auto& neighbours = frames[f].frame->kitti_neighbours;
+    gts.insert(gts.end(), neighbours.begin(), neighbours.end());
     k.num_gt = static_cast<int>(gts.size());
     k.num_det = static_cast<int>(frames[f].dets.size());
     k.overlap.assign(static_cast<std::size_t>(k.num_gt) * k.num_det, 0.0);
@@ -204,18 +208,20 @@ std::vector<KittiFrame> PrepareKitti(const std::vector<FrameData>& frames) {
   return out;
 }
 
-// clean_data for one frame (a single class, no DontCare): 0 = counted, 1 = ignored.
+// clean_data for one frame (one class): 0 = counted, 1 = ignored (a ground truth of the
+// neighbouring class is always ignored: valid_class 0 in the devkit).
 void CleanData(const KittiFrame& frame, KittiDifficulty difficulty, std::vector<int>& ignored_gt,
                std::vector<int>& ignored_det, int& num_valid_gt) {
-  ignored_gt.assign(frame.num_gt, 0);
+  ignored_gt.assign(frame.num_gt, 1);
+  std::fill(ignored_gt.begin(), ignored_gt.begin() + frame.num_class_gt, 0);
   ignored_det.assign(frame.num_det, 0);
   if (difficulty == KittiDifficulty::kNone) {
-    num_valid_gt += frame.num_gt;
+    num_valid_gt += frame.num_class_gt;
     return;
   }
   const DifficultyLimits& lim = kDifficultyLimits[static_cast<int>(difficulty) - 1];
   const auto& gts = frame.data->frame->ground_truth;
-  for (int i = 0; i < frame.num_gt; ++i) {
+  for (int i = 0; i < frame.num_class_gt; ++i) {
     const EvalGroundTruth& g = gts[i];
     const bool ignore = g.occluded > lim.max_occlusion || g.truncation > lim.max_truncation ||
                         g.box.box2d_height_px <= lim.min_height_px;
@@ -233,7 +239,7 @@ struct KittiCounts {
   int fn = 0;
 };
 
-// compute_statistics_jit for metric "bev" (no DontCare, no AOS). compute_fp = false is the first
+// compute_statistics_jit for metric "bev" (no AOS), with the C++ devkit's DontCare rule. compute_fp = false is the first
 // pass (each ground truth takes the unassigned detection with the highest score among those
 // with IoU > min_overlap; returns the true positives' scores in tp_scores); compute_fp = true
 // counts TP, FP, FN among the detections with score >= thresh (each ground truth takes the
@@ -288,6 +294,22 @@ KittiCounts ComputeStatistics(const KittiFrame& frame, const std::vector<int>& i
   if (compute_fp) {
     for (int j = 0; j < frame.num_det; ++j) {
       if (!assigned[j] && ignored_det[j] == 0 && !below_threshold[j]) ++counts.fp;
+    }
+    // Unassigned detections on a DontCare region are not false positives (the devkit's nstuff:
+    // boxoverlap criterion 0, intersection over the detection's 2D box, > min_overlap).
+    for (const std::array<double, 4>& dc : frame.data->frame->kitti_dont_care) {
+      for (int j = 0; j < frame.num_det; ++j) {
+        if (assigned[j] || ignored_det[j] != 0 || below_threshold[j]) continue;
+        const std::array<double, 4>& b = frame.Det(j).box.box2d;
+        const double iw = std::min(b[2], dc[2]) - std::max(b[0], dc[0]);
+        const double ih = std::min(b[3], dc[3]) - std::max(b[1], dc[1]);
+        const double area = (b[2] - b[0]) * (b[3] - b[1]);
+        if (iw <= 0.0 || ih <= 0.0 || area <= 0.0) continue;
+        if (iw * ih / area > min_overlap) {
+          assigned[j] = 1;
+          --counts.fp;
+        }
+      }
     }
   }
   return counts;

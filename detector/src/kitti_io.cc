@@ -45,13 +45,6 @@ std::vector<std::string> Split(const std::string& line) {
   return fields;
 }
 
-bool EqualsIgnoringCase(const std::string& a, const char* b) {
-  const std::string_view v(b);
-  return a.size() == v.size() && std::equal(a.begin(), a.end(), v.begin(), [](char x, char y) {
-           return std::tolower(static_cast<unsigned char>(x)) ==
-                  std::tolower(static_cast<unsigned char>(y));
-         });
-}
 
 // A finite number, or nullopt.
 std::optional<double> ParseNumber(const std::string& f) {
@@ -139,6 +132,15 @@ constexpr std::array<const char*, 16> kKittiFields = {
     "type", "truncated", "occluded", "alpha", "bbox_left", "bbox_top", "bbox_right", "bbox_bottom",
     "h",    "w",         "l",        "x",     "y",         "z",        "rotation_y", "score"};
 
+bool KittiTypeIs(const std::string& type, const char* name) {
+  const std::string_view v(name);
+  return type.size() == v.size() &&
+         std::equal(type.begin(), type.end(), v.begin(), [](char x, char y) {
+           return std::tolower(static_cast<unsigned char>(x)) ==
+                  std::tolower(static_cast<unsigned char>(y));
+         });
+}
+
 std::vector<KittiObject> ParseKittiLabelText(const std::string& text) {
   std::vector<KittiObject> objects;
   std::istringstream in(text);
@@ -177,7 +179,7 @@ std::vector<KittiObject> ParseKittiLabelText(const std::string& text) {
     o.h = number(8);
     o.w = number(9);
     o.l = number(10);
-    if (!EqualsIgnoringCase(o.type, "DontCare")) {
+    if (!KittiTypeIs(o.type, "DontCare")) {
       for (const int i : {8, 9, 10}) {
         if (number(i) < 0.0) {
           fail(i, std::string(kKittiFields[i]) + " " + f[i] + " of a '" + o.type +

@@ -3,7 +3,11 @@
 // `NAME.txt` of --gt is a frame; --det/NAME.txt holds its detections (16 columns, the score
 // last; a missing file: no detections). A --det/NAME.txt without a ground-truth frame is an
 // error (a wrong directory or a renamed frame would otherwise score as if nothing were amiss).
-// Only `Car` lines count (other types are left out).
+// Classes as the KITTI devkit treats them for cars (names compared case-insensitively): `Car`
+// lines are the ground truth and the detections; `Van` ground truths may be matched by a
+// detection without a TP or an FP in KITTI AP (the neighbouring class) and `DontCare` regions
+// excuse the unmatched detections on them; nuScenes AP, ATE and AOE count `Car` alone; other
+// types are left out.
 // Writes OUT/metrics.json (overall and per bin) and OUT/metrics.md, and prints the overall
 // line.
 #include <algorithm>
@@ -51,7 +55,7 @@ std::vector<fs::path> TextFiles(const std::string& dir) {
   return files;
 }
 
-bool IsCar(const KittiObject& o) { return o.type == "Car" || o.type == "car"; }
+bool TypeIs(const KittiObject& o, const char* name) { return KittiTypeIs(o.type, name); }
 
 void RunEval(const EvalArgs& a) {
   CheckInput(fs::is_directory(a.gt), a.gt, 0, "--gt", "not a directory");
@@ -76,7 +80,13 @@ void RunEval(const EvalArgs& a) {
     EvalFrame f;
     f.name = gt.stem().string();
     for (const KittiObject& o : ReadKitti(gt)) {
-      if (IsCar(o)) f.ground_truth.push_back(EvalGroundTruthFromKitti(o));
+      if (TypeIs(o, "Car")) {
+        f.ground_truth.push_back(EvalGroundTruthFromKitti(o));
+      } else if (TypeIs(o, "Van")) {
+        f.kitti_neighbours.push_back(EvalGroundTruthFromKitti(o));
+      } else if (TypeIs(o, "DontCare")) {
+        f.kitti_dont_care.push_back(o.bbox);
+      }
     }
     const fs::path det = fs::path(a.det) / gt.filename();
     if (fs::exists(det)) {
@@ -84,7 +94,7 @@ void RunEval(const EvalArgs& a) {
       for (const KittiObject& o : ReadKitti(det)) {
         CheckInput(o.score.has_value(), det.string(), o.line, "score",
                    "detections need the 16th column (score)");
-        if (IsCar(o)) f.detections.push_back(EvalDetectionFromKitti(o));
+        if (TypeIs(o, "Car")) f.detections.push_back(EvalDetectionFromKitti(o));
       }
     }
     frames.push_back(std::move(f));

@@ -290,6 +290,38 @@ TEST(Evaluation, EqualScoresRankTheLaterInputFirstAsTheNuscenesDevkit) {
   EXPECT_NEAR(Evaluate({f}).ate_m, 0.1, kTol);
 }
 
+// The KITTI devkit's class rules for cars: a detection matched to a Van (the neighbouring
+// class) and an unmatched detection on a DontCare region are neither TP nor FP; a Van is never
+// a miss; nuScenes ignores both.
+TEST(Evaluation, KittiVansAndDontCareRegionsExcuseTheirDetections) {
+  std::vector<EvalFrame> frames = PerfectFrames(50);  // KITTI AP 100 alone
+  for (EvalFrame& f : frames) {
+    const EvalBox van = Box(2.0, 60.0, 0.3, 5.0, 2.0);  // 30 m beyond the row of cars
+    f.kitti_neighbours.push_back(Gt(van));
+    f.detections.push_back(Det(van, 0.995));  // ranked first: as an FP it would cost the most
+    EvalBox stray = Box(-30.0, 80.0);         // nothing there in BEV ...
+    stray.box2d = {100, 100, 150, 140};       // ... but in the image inside a DontCare region
+    f.kitti_dont_care.push_back({90, 95, 170, 150});
+    f.detections.push_back(Det(stray, 0.99));
+  }
+  const EvalMetrics m = Evaluate(frames);
+  EXPECT_NEAR(m.kitti_bev_ap_r40, 100.0, kTol);
+  for (const double ap : m.kitti_bev_ap_r40_difficulty) EXPECT_NEAR(ap, 100.0, kTol);
+  EXPECT_EQ(m.num_ground_truth, 50);  // the vans are not cars for nuScenes
+  // Without the rules the 10 extra detections (2 in each of the 5 frames) are the top-ranked
+  // false positives: precision 50 / 60 at every recall.
+  std::vector<EvalFrame> plain = frames;
+  for (EvalFrame& f : plain) {
+    f.kitti_neighbours.clear();
+    f.kitti_dont_care.clear();
+  }
+  EXPECT_NEAR(KittiBevApR40(plain, KittiDifficulty::kNone), 100.0 * 50.0 / 60.0, kTol);
+  // A detection covering a DontCare region by less than the threshold (10 of its 50 px) is
+  // still an FP; the vans stay excused: precision 50 / 55.
+  for (EvalFrame& f : frames) f.kitti_dont_care = {{140, 95, 200, 150}};
+  EXPECT_NEAR(KittiBevApR40(frames, KittiDifficulty::kNone), 100.0 * 50.0 / 55.0, kTol);
+}
+
 TEST(Evaluation, KittiSmallGroundTruthIsIgnoredForEasyOnly) {
   // A 30 px tall ground truth, missed: easy ignores it (30 <= 40: neither TP nor FN, N = 41);
   // moderate and hard count it (30 > 25): a miss.

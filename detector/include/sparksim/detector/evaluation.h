@@ -81,6 +81,7 @@ struct EvalBox {
   double length = 0.0, width = 0.0, height = 0.0;      // m
   double rotation_y = 0.0;                             // rad, KITTI convention
   double box2d_height_px = 0.0;                        // 2D box height (difficulty filters)
+  std::array<double, 4> box2d = {0, 0, 0, 0};          // x1 y1 x2 y2 image px (DontCare test)
 };
 
 struct EvalGroundTruth {
@@ -103,6 +104,13 @@ struct EvalFrame {
   std::string name;  // frame id, for reports
   std::vector<EvalGroundTruth> ground_truth;
   std::vector<EvalDetection> detections;
+  // KITTI only, as its devkit: ground truths of the neighbouring class (a `Van` for cars), which
+  // a detection may match without being a TP or an FP and which are never missed, and the
+  // frame's `DontCare` regions (2D boxes): an unmatched detection covering one by more than the
+  // IoU threshold (intersection over the detection's 2D box) is not an FP. nuScenes AP, ATE,
+  // AOE and the bins use `ground_truth` alone.
+  std::vector<EvalGroundTruth> kitti_neighbours;
+  std::vector<std::array<double, 4>> kitti_dont_care;
 };
 
 enum class KittiDifficulty { kNone, kEasy, kModerate, kHard };

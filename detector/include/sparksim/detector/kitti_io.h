@@ -84,6 +84,10 @@ struct KittiParseError : std::invalid_argument {
 // KittiParseError naming the 1-based line and the field: a wrong column count, a value that is
 // not a finite number, a non-integer `occluded`, or a negative h, w or l on any line but
 // `DontCare` (whose dimensions KITTI writes as -1).
+// Whether a label line's type is `name`, compared case-insensitively as the KITTI devkit does
+// ("car", "Car" and "CAR" are one class).
+bool KittiTypeIs(const std::string& type, const char* name);
+
 std::vector<KittiObject> ParseKittiLabelText(const std::string& text);
 
 // Location, rotation_y and alpha of a car pose (bottom centre of the box at the car frame's
