@@ -108,4 +108,20 @@ cp "$work/negdim/000001.txt" "$work/orphan/frame_999999.txt"
 expect2 "no ground-truth frame.*frame_999999.txt" "$sparksim" eval \
   --gt "$work/ds/kitti/label_2" --det "$work/orphan" --out "$work/bad"
 [ ! -e "$work/bad/metrics.json" ] || fail "eval left metrics after bad input"
+# 6. `detect --eval` scores as `eval` on the files it wrote: the ground truth of both is the
+#    dataset's rectified KITTI camera (kitti/gt, cropped here), so every figure agrees.
+"$sparksim" dataset --random "$src/scenarios/random_default.yaml" "${asset[@]}" --frames 60 \
+  --seed 3 --format kitti --kitti-crop --labels-only --out "$work/ds_crop" 2>/dev/null \
+  || fail "dataset --kitti-crop"
+"$sparksim" detect --frames "$work/ds_crop" "${asset[@]}" --detector oracle:paper_like --eval \
+  --out "$work/det_crop" >/dev/null 2>&1 || fail "detect --eval"
+"$sparksim" eval --gt "$work/ds_crop/kitti/label_2" --det "$work/det_crop/kitti" \
+  --out "$work/eval_crop" >/dev/null || fail "eval of detect's files"
+aps() {  # the KITTI APs (overall, easy, moderate, hard) and nuScenes AP, 3 decimals
+  tr -d ' \n' <"$1/metrics.json" | sed 's/"bins".*//' |
+    grep -o '"\(kitti_bev_ap_r40\|kitti_bev_ap_r40_easy_moderate_hard\|nuscenes_ap\)":[^a-z"]*' |
+    sed 's/\([0-9]\.[0-9]\{3\}\)[0-9]*/\1/g'
+}
+[ "$(aps "$work/det_crop")" = "$(aps "$work/eval_crop")" ] ||
+  fail "detect --eval and eval disagree: $(aps "$work/det_crop" | tr '\n' ' ') vs $(aps "$work/eval_crop" | tr '\n' ' ')"
 echo "detect: all checks passed"

@@ -131,7 +131,9 @@ std::vector<EvalFrame> EvalFramesOf(const DetectRunResult& run) {
   std::vector<EvalFrame> frames;
   frames.reserve(run.labels.size());
   for (std::size_t i = 0; i < run.labels.size(); ++i) {
-    frames.push_back(EvalFrameFromLabels(run.labels[i], run.frame_results[i]));
+    const bool rectified = i < run.kitti_labels.size() && run.kitti_labels[i].has_value();
+    frames.push_back(EvalFrameFromLabels(rectified ? *run.kitti_labels[i] : run.labels[i],
+                                         run.frame_results[i]));
     frames.back().name = FrameName(run.labels[i].frame, run.frames);
   }
   return frames;
@@ -206,6 +208,7 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
   DetectRunResult result;
   if (run.keep_results) {
     result.labels.resize(frames.size());
+    result.kitti_labels.resize(frames.size());
     result.frame_results.resize(frames.size());
     result.keypoints.resize(frames.size());
   }
@@ -249,6 +252,14 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
     r.pnp_ms = pipeline->last_pnp_ms();
     r.accuracy.Add(labels, pipeline->last_keypoints());
     if (run.keep_results) {
+      // A dataset's rectified KITTI labels: kitti/gt/ beside gt/, the same file or pack line.
+      const fs::path gt_dir = fs::path(run.frames_dir) / "gt";
+      const fs::path labels_path(f.labels_path);
+      if (labels_path.parent_path() == gt_dir) {
+        FrameFiles kitti = f;
+        kitti.labels_path = (fs::path(run.frames_dir) / "kitti" / "gt" / labels_path.filename()).string();
+        if (fs::is_regular_file(kitti.labels_path)) result.kitti_labels[i] = ReadFrameLabels(kitti);
+      }
       result.labels[i] = std::move(labels);
       result.frame_results[i] = std::move(d);
       result.keypoints[i] = pipeline->last_keypoints();

@@ -103,6 +103,10 @@ struct DetectRunResult {
   double pnp_ms = 0.0;                                    // summed over frames
   KeypointAccuracy keypoint_accuracy;                     // the keypoint source against the labels
   std::vector<FrameLabels> labels;                        // keep_results only, in frame order
+  // keep_results only: the labels of the dataset's rectified KITTI camera (kitti/gt) where the
+  // frames have them, else empty; the evaluation's ground truth (EvalFramesOf), so that
+  // `detect --eval` scores as `sparksim eval` on kitti/label_2 does.
+  std::vector<std::optional<FrameLabels>> kitti_labels;
   std::vector<FrameDetections> frame_results;             // keep_results only
   std::vector<std::vector<KeypointDetection>> keypoints;  // keep_results only: PnP's input
 
@@ -115,7 +119,7 @@ struct DetectRunResult {
 };
 
 // The evaluator's frames of a run made with keep_results (EvalFrameFromLabels), named by
-// frame number (FrameName).
+// frame number (FrameName); the ground truth from kitti_labels where there are any.
 std::vector<EvalFrame> EvalFramesOf(const DetectRunResult& run);
 
 DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const DetectRunOptions& run);
