@@ -274,9 +274,10 @@ void RegisterDetectorBenchmarks(const std::string& source_dir, const std::string
       ->Unit(benchmark::kMillisecond)
       ->MinTime(2.0)
       ->UseRealTime();
-  // The committed tiny fixtures' architectures, then every model of --models (e.g. the
+  // The shipped YOLO11-pose network, the committed tiny fixtures' architectures, then every
+  // model of --models (e.g. the
   // full-size exports of `./run ultralytics-fixtures --full-size DIR`).
-  std::vector<std::string> models;
+  std::vector<std::string> models = {source_dir + "/assets/models/yolo11t_pose_spark.onnx"};
   for (const std::string& f : OnnxFiles(source_dir + "/tests/fixtures/ultralytics")) {
     if (f.find("_opset12") == std::string::npos) models.push_back(f);
   }
