@@ -222,6 +222,10 @@ add_test(NAME cli_model_check_catches_the_fusion_bug
 add_test(NAME cli_model_check_not_a_model
   COMMAND ${EXPECT} 2 "README.md.*not an ONNX model" ${SPARKSIM_EXE} model check
           ${SPARKSIM_SOURCE_DIR}/README.md --image ${SPARKSIM_SOURCE_DIR}/tests/fixtures/ultralytics/frame_0.png)
+# sparksim run --junit: JUnit XML that CI servers read, a test case per check.
+add_test(NAME cli_run_junit
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/run_junit.sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR}
+          ${CLI_OUT}/run_junit)
 # The README's and docs' relative links resolve.
 add_test(NAME doc_links COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/doc_links.sh ${SPARKSIM_SOURCE_DIR})
 add_test(NAME cli_eval_kitti_classes

@@ -1,7 +1,8 @@
 // `sparksim run S.yaml | DIR`: scenario regression (sparksim/scenario_run.h). Each scenario
 // is labelled (rendered unless --labels-only), detected, scored and checked against its
 // `expect:` block; with a directory, every scenario in it, each into OUT/<name>/, and
-// OUT/summary.md. Exit code 1 when any expectation fails.
+// OUT/summary.md; with --junit FILE, the checks as JUnit XML. Exit code 1 when any expectation
+// fails.
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -29,6 +30,7 @@ struct RunArgs {
   int threads = 0;
   DetectorArgs detector;
   bool detector_given = false;
+  std::string junit;  // --junit FILE
 };
 
 int RunCommand(const RunArgs& a) {
@@ -59,16 +61,19 @@ int RunCommand(const RunArgs& a) {
   std::string summary = "| scenario | frames | detector " + MetricColumns(kSummaryColumns) +
                         " result |\n|---|---|---|---|---|---|---|---|\n";
   int failed = 0;
+  std::vector<ScenarioReport> reports;
   for (const std::string& file : files) {
     ScenarioRunOptions one = o;
     one.out = many ? (fs::path(a.out) / fs::path(file).stem()).string() : a.out;
     const ScenarioReport r = RunScenario(file, one);
     std::cout << ScenarioReportTable(r) << std::flush;
     failed += !r.passed;
+    reports.push_back(r);
     summary += "| " + r.scenario + " | " + std::to_string(r.frames) + " | " + r.detector + " " +
                MetricCells({&r.overall, nullptr}, kSummaryColumns, /*line=*/true) + " " +
                (r.passed ? "pass" : "**FAIL**") + " |\n";
   }
+  if (!a.junit.empty()) WriteTextAtomically(a.junit, ScenarioReportsJUnit(reports));
   if (many) {
     WriteTextAtomically((fs::path(a.out) / "summary.md").string(), summary);
     std::cout << files.size() - failed << " of " << files.size() << " scenarios passed; reports in "
@@ -87,6 +92,8 @@ void RegisterRunCommand(CLI::App& app, int& exit_code) {
       "run", "Scenario regression: label/render, detect, evaluate, check the expect: block");
   cmd->add_option("scenario", a->input, "A scenario YAML, or a directory of them")->required();
   cmd->add_option("--out", a->out, "Output directory")->required();
+  cmd->add_option("--junit", a->junit,
+                  "Also write the checks as JUnit XML to this file (one test case per check)");
   cmd->add_flag("--labels-only", a->labels_only,
                 "No images (except for a network detector, which needs them)");
   cmd->add_option("--resolution-scale", a->resolution_scale, "Rendered frames: image scale")

@@ -285,4 +285,62 @@ std::string ScenarioReportTable(const ScenarioReport& r) {
   return t.str();
 }
 
+namespace {
+
+std::string XmlEscaped(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string ScenarioReportsJUnit(const std::vector<ScenarioReport>& reports) {
+  int tests = 0, failures = 0, skipped = 0;
+  std::ostringstream suites;
+  for (const ScenarioReport& r : reports) {
+    int suite_failures = 0, suite_skipped = 0;
+    std::ostringstream cases;
+    const std::string classname = XmlEscaped("sparksim." + r.scenario);
+    for (const ExpectationCheck& c : r.checks) {
+      cases << "    <testcase classname=\"" << classname << "\" name=\""
+            << XmlEscaped(c.what + " " + c.bin) << "\">";
+      if (!c.checked) {
+        cases << "<skipped message=\"no ground truth in the bin\"/>";
+        ++suite_skipped;
+      } else if (!c.passed) {
+        const std::string message = c.what + " " + c.bin + ": measured " + CheckValue(c, c.value) +
+                                    ", limit " + (c.at_least ? ">= " : "<= ") +
+                                    CheckValue(c, c.limit) + " (" + r.detector + ", " +
+                                    std::to_string(r.frames) + " frames)";
+        cases << "<failure type=\"expectation\" message=\"" << XmlEscaped(message) << "\"/>";
+        ++suite_failures;
+      }
+      cases << "</testcase>\n";
+    }
+    if (r.checks.empty()) {  // a scenario without limits still ran
+      cases << "    <testcase classname=\"" << classname << "\" name=\"runs\"></testcase>\n";
+    }
+    const int suite_tests = std::max<int>(1, static_cast<int>(r.checks.size()));
+    suites << "  <testsuite name=\"" << XmlEscaped(r.scenario) << "\" tests=\"" << suite_tests
+           << "\" failures=\"" << suite_failures << "\" skipped=\"" << suite_skipped << "\">\n"
+           << cases.str() << "  </testsuite>\n";
+    tests += suite_tests;
+    failures += suite_failures;
+    skipped += suite_skipped;
+  }
+  return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"sparksim run\" tests=\"" +
+         std::to_string(tests) + "\" failures=\"" + std::to_string(failures) + "\" skipped=\"" +
+         std::to_string(skipped) + "\">\n" + suites.str() + "</testsuites>\n";
+}
+
 }  // namespace sparksim

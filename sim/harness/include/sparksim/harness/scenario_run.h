@@ -71,6 +71,11 @@ std::string ScenarioReportJson(const ScenarioReport& report);
 std::string ScenarioReportMarkdown(const ScenarioReport& report);
 // The readable pass/fail table printed by `sparksim run`.
 std::string ScenarioReportTable(const ScenarioReport& report);
+// JUnit XML of one or more scenario runs, as CI servers (GitLab, Jenkins, GitHub) read it: a
+// testsuite per scenario, a testcase per expectation check (classname sparksim.<scenario>,
+// name "<check> <bin>"), a failure carrying the measured value and the limit, a skipped case
+// for a bin without ground truth.
+std::string ScenarioReportsJUnit(const std::vector<ScenarioReport>& reports);
 
 // One bin: its metrics plus dimension, lo and hi (null for an open end).
 nlohmann::ordered_json EvalBinJson(const EvalBin& bin);
