@@ -12,6 +12,7 @@
 #include <functional>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -577,42 +578,22 @@ class GraphRewriter {
   }
 
   int ConstantsToInitializers() {
-    int count = 0;
-    std::vector<NodeProto> keep;
-    for (const NodeProto& n : g_->node()) {
+    return NodesToInitializers([](const NodeProto& n) -> std::optional<TensorProto> {
       const AttributeProto* value = FindAttribute(n, "value");
-      if (n.op_type() == "Constant" && n.domain().empty() && value && value->has_t() &&
-          n.output_size() == 1 && !graph_outputs_.count(n.output(0))) {
-        TensorProto t = value->t();
-        t.set_name(n.output(0));
-        *g_->add_initializer() = t;
-        ++count;
-      } else {
-        keep.push_back(n);
+      if (n.op_type() != "Constant" || !n.domain().empty() || !value || !value->has_t()) {
+        return std::nullopt;
       }
-    }
-    SetNodes(keep);
-    ReadInitializers();
-    return count;
+      return value->t();
+    });
   }
 
   int IdentityOfConstants() {
-    int count = 0;
-    std::vector<NodeProto> keep;
-    for (const NodeProto& n : g_->node()) {
-      if (n.op_type() == "Identity" && n.input_size() == 1 && initializers_.count(n.input(0)) &&
-          !graph_outputs_.count(n.output(0))) {
-        TensorProto t = *initializers_.at(n.input(0));
-        t.set_name(n.output(0));
-        *g_->add_initializer() = t;
-        ++count;
-      } else {
-        keep.push_back(n);
+    return NodesToInitializers([&](const NodeProto& n) -> std::optional<TensorProto> {
+      if (n.op_type() != "Identity" || n.input_size() != 1 || !initializers_.count(n.input(0))) {
+        return std::nullopt;
       }
-    }
-    SetNodes(keep);
-    ReadInitializers();
-    return count;
+      return *initializers_.at(n.input(0));
+    });
   }
 
   // One folding pass with fresh shapes; returns the nodes folded.
@@ -835,6 +816,27 @@ class GraphRewriter {
   void ReadInitializers() {
     initializers_.clear();
     for (const TensorProto& t : g_->initializer()) initializers_[t.name()] = &t;
+  }
+  // Every single-output node (not a graph output) for which `constant_of` gives a tensor is
+  // replaced by that tensor, an initializer named after the node's output; returns how many.
+  template <typename F>
+  int NodesToInitializers(F constant_of) {
+    int count = 0;
+    std::vector<NodeProto> keep;
+    for (const NodeProto& n : g_->node()) {
+      std::optional<TensorProto> t;
+      if (n.output_size() == 1 && !graph_outputs_.count(n.output(0))) t = constant_of(n);
+      if (t) {
+        t->set_name(n.output(0));
+        *g_->add_initializer() = std::move(*t);
+        ++count;
+      } else {
+        keep.push_back(n);
+      }
+    }
+    SetNodes(keep);
+    ReadInitializers();
+    return count;
   }
   void SetNodes(const std::vector<NodeProto>& nodes) {
     g_->clear_node();
