@@ -231,6 +231,9 @@ add_test(NAME doc_links COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/doc_links.sh ${S
 add_test(NAME cli_eval_kitti_classes
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/kitti_classes.sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR}
           ${CLI_OUT}/kitti_classes)
+add_test(NAME cli_eval_gt_policy
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/gt_policy.sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR}
+          ${CLI_OUT}/gt_policy)
 add_test(NAME cli_dataset_bad_format
   COMMAND ${EXPECT} 2 "--format" ${SPARKSIM_EXE} dataset
           --random ${SPARKSIM_SOURCE_DIR}/scenarios/random_default.yaml --frames 2

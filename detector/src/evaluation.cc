@@ -733,6 +733,38 @@ std::vector<EvalFrame> SelectFrames(
   return sub;
 }
 
+void GroundTruthPolicy::Check() const {
+  if (min_visible < 0 || min_visible > 9) {
+    throw std::invalid_argument("ground-truth policy: min_visible must be in 0..9");
+  }
+}
+
+std::string GroundTruthPolicy::Describe() const {
+  if (min_visible == 0) return "all cars in view";
+  return "cars with at least " + std::to_string(min_visible) +
+         " visible keypoints (the others DontCare)";
+}
+
+std::vector<EvalFrame> ApplyGroundTruthPolicy(const std::vector<EvalFrame>& frames,
+                                              const GroundTruthPolicy& policy,
+                                              const EvalOptions& options) {
+  policy.Check();
+  if (policy.min_visible == 0) return frames;
+  const auto counted = [&](const EvalGroundTruth& g) {
+    return g.num_visible >= policy.min_visible;
+  };
+  std::vector<EvalFrame> out =
+      SelectFrames(frames, counted, [](const EvalDetection&) { return true; }, options);
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    out[f].kitti_neighbours = frames[f].kitti_neighbours;
+    out[f].kitti_dont_care = frames[f].kitti_dont_care;
+    for (const EvalGroundTruth& g : frames[f].ground_truth) {
+      if (!counted(g)) out[f].kitti_neighbours.push_back(g);
+    }
+  }
+  return out;
+}
+
 std::vector<EvalBin> EvaluateBinned(const std::vector<EvalFrame>& frames,
                                     const EvalOptions& options) {
   options.Check();

@@ -1,5 +1,8 @@
-// `sparksim asset build|info|project`.
+// `sparksim asset build|info|project|coverage`.
 #include <cmath>
+#include <filesystem>
+#include <map>
+#include <sstream>
 #include <iomanip>
 #include <iostream>
 #include <numbers>
@@ -8,8 +11,11 @@
 
 #include "commands.h"
 #include "sparksim/asset/asset.h"
+#include "sparksim/core/error.h"
+#include "sparksim/core/file_util.h"
 #include "sparksim/eav24_generator.h"
 #include "sparksim/io/camera_io.h"
+#include "sparksim/render/coverage.h"
 
 namespace sparksim {
 
@@ -106,6 +112,116 @@ void RegisterAssetCommands(CLI::App& app, int& exit_code) {
     }
     out["keypoints"] = keypoints;
     std::cout << out.dump(2) << "\n";
+    exit_code = 0;
+  });
+
+  // The keypoints a camera sees of a lone car over a grid of poses, per visibility model.
+  CLI::App* coverage = asset->add_subcommand(
+      "coverage", "Count the visible keypoints over heading x range x lateral x camera height");
+  struct CoverageArgs {
+    std::string mesh;
+    std::string camera = "assets/cameras/eav24_front_left.yaml";
+    std::string visibility = "point,feature";
+    std::string out;
+    int min_visible = 4;
+    FeatureVisibilityOptions feature;
+  };
+  auto cov = std::make_shared<CoverageArgs>();
+  coverage->add_option("MESH", cov->mesh, "Car asset")->required();
+  coverage->add_option("--camera", cov->camera, "Camera YAML (its intrinsics and pitch)")
+      ->capture_default_str();
+  coverage->add_option("--visibility", cov->visibility, "Visibility models, comma-separated")
+      ->capture_default_str();
+  coverage->add_option("--min-visible", cov->min_visible, "The claim's threshold")
+      ->capture_default_str();
+  coverage->add_option("--feature-samples", cov->feature.samples, "Feature model: samples")
+      ->capture_default_str();
+  coverage->add_option("--feature-min-fraction", cov->feature.min_fraction,
+                       "Feature model: the share of the samples to be seen")
+      ->capture_default_str();
+  coverage->add_option("--out", cov->out, "Write coverage.csv and summary.json here")
+      ->required();
+  coverage->callback([cov, &exit_code] {
+    const CarAsset car = LoadCarAsset(cov->mesh);
+    const CameraConfig cam = LoadCameraYaml(cov->camera);
+    CoverageOptions options = CoverageOptions::Default();
+    options.min_visible = cov->min_visible;
+    // The mount's pitch: the angle of the optical axis below the horizon.
+    const Eigen::Vector3d axis = cam.vehicle_from_cam.linear() * Eigen::Vector3d::UnitZ();
+    options.camera_pitch_rad = std::atan2(-axis.z(), std::hypot(axis.x(), axis.y()));
+    try {
+      options.Check();
+    } catch (const std::invalid_argument& e) {
+      throw InputError("", 0, "--min-visible", e.what());
+    }
+    std::vector<VisibilityModel> models;
+    std::stringstream list(cov->visibility);
+    for (std::string name; std::getline(list, name, ',');) {
+      try {
+        models.push_back(VisibilityModelFromName(name));
+      } catch (const std::invalid_argument& e) {
+        throw InputError("", 0, "--visibility", e.what());
+      }
+    }
+    CheckInput(!models.empty(), "", 0, "--visibility", "needs at least one model");
+    std::string csv;
+    nlohmann::ordered_json summary;
+    summary["asset"] = car.name;
+    summary["camera"] = cam.name;
+    summary["camera_pitch_deg"] = options.camera_pitch_rad * 180.0 / std::numbers::pi;
+    summary["min_visible"] = options.min_visible;
+    for (const VisibilityModel model : models) {
+      LabelOptions label_options;
+      label_options.visibility = model;
+      label_options.feature = cov->feature;
+      try {
+        label_options.Check();
+      } catch (const std::invalid_argument& e) {
+        throw InputError("", 0, "--feature-min-fraction", e.what());
+      }
+      const std::vector<CoveragePose> poses =
+          MeasureCoverage(car, cam.intrinsics, label_options, options);
+      const std::string text = CoverageCsv(poses, model);
+      csv += csv.empty() ? text : text.substr(text.find('\n') + 1);
+      // Among the poses with the whole car in view (every keypoint in the image), the share
+      // with at least min_visible visible, per camera height and overall; and where they fall
+      // short, by heading.
+      nlohmann::ordered_json m;
+      std::map<double, std::array<int, 2>> by_height;
+      std::map<double, int> short_by_heading;
+      int all = 0, ok = 0;
+      for (const CoveragePose& p : poses) {
+        if (p.in_image < kNumKeypoints) continue;
+        const bool enough = p.visible >= options.min_visible;
+        ++all;
+        ok += enough;
+        ++by_height[p.camera_height_m][0];
+        by_height[p.camera_height_m][1] += enough;
+        if (!enough) ++short_by_heading[p.heading_deg];
+      }
+      m["poses_in_view"] = all;
+      m["fraction_at_least"] = all ? double(ok) / all : 0.0;
+      nlohmann::ordered_json heights = nlohmann::ordered_json::array();
+      for (const auto& [h, n] : by_height) {
+        heights.push_back({{"camera_height_m", h},
+                           {"poses_in_view", n[0]},
+                           {"fraction_at_least", n[0] ? double(n[1]) / n[0] : 0.0}});
+      }
+      m["by_camera_height"] = heights;
+      nlohmann::ordered_json short_poses = nlohmann::ordered_json::array();
+      for (const auto& [h, n] : short_by_heading) {
+        short_poses.push_back({{"heading_deg", h}, {"poses_short", n}});
+      }
+      m["short_by_heading"] = short_poses;
+      summary[VisibilityModelName(model)] = m;
+      std::cout << VisibilityModelName(model) << ": " << ok << " of " << all
+                << " poses in view have at least " << options.min_visible
+                << " visible keypoints (" << std::fixed << std::setprecision(1)
+                << (all ? 100.0 * ok / all : 0.0) << " %)\n";
+    }
+    std::filesystem::create_directories(cov->out);
+    WriteTextAtomically(cov->out + "/coverage.csv", csv);
+    WriteTextAtomically(cov->out + "/summary.json", summary.dump(2) + "\n");
     exit_code = 0;
   });
 }

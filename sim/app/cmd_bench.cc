@@ -362,10 +362,13 @@ void BM_Render20Cars(benchmark::State& state) {
 
 // Labels-only throughput: cars labelled per second (9 projections, 9 occlusion rays, the
 // silhouette box and truncation each), 4 cars per frame at random ranges 5-120 m and headings,
-// frames labelled in parallel.
-void BM_Labels(benchmark::State& state) {
+// frames labelled in parallel; under `model` (the feature model adds a packet of rays per
+// keypoint the point ray finds hidden).
+void BM_Labels(benchmark::State& state, VisibilityModel model) {
   static RenderFixture f(4);
-  static const Labeler labeler(f.stage.car());
+  LabelOptions options;
+  options.visibility = model;
+  const Labeler labeler(f.stage.car(), options);
   constexpr int kFrames = 256;
   // Labelling only reads the world, so the frames share it; poses vary per frame by moving
   // the camera instead of the cars.
@@ -599,7 +602,12 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
         ->Unit(benchmark::kMillisecond)
         ->MinTime(3.0)
         ->UseRealTime();
-    benchmark::RegisterBenchmark("labels/car_labels", BM_Labels)
+    benchmark::RegisterBenchmark("labels/car_labels", BM_Labels, VisibilityModel::kPoint)
+        ->Unit(benchmark::kMillisecond)
+        ->MinTime(3.0)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark("labels/car_labels_feature_visibility", BM_Labels,
+                                 VisibilityModel::kFeature)
         ->Unit(benchmark::kMillisecond)
         ->MinTime(3.0)
         ->UseRealTime();

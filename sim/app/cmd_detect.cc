@@ -27,6 +27,7 @@ struct DetectArgs {
   std::optional<std::uint64_t> seed;
   bool force = false;
   bool eval = false;
+  GroundTruthPolicy ground_truth;
   int threads = 0;
   DetectorArgs detector;
 };
@@ -52,7 +53,8 @@ void RunDetect(const DetectArgs& a) {
   extra["latency"] = {{"keypoints_ms_per_frame", r.keypoint_ms_per_frame()},
                       {"pnp_us_per_detection", r.pnp_us_per_detection()}};
   extra["keypoints"] = nlohmann::ordered_json::parse(r.keypoint_accuracy.ToJson());
-  WriteEvalReport(EvalFramesOf(r), a.out, extra, r.keypoint_accuracy.ToMarkdown(), {});
+  WriteEvalReport(ApplyGroundTruthPolicy(EvalFramesOf(r), a.ground_truth, EvalOptions{}),
+                  a.ground_truth.Describe(), a.out, extra, r.keypoint_accuracy.ToMarkdown(), {});
 }
 
 }  // namespace
@@ -70,6 +72,11 @@ void RegisterDetectCommand(CLI::App& app, int& exit_code) {
   cmd->add_flag("--force", a->force, "Replace the detections of an earlier run in --out");
   cmd->add_flag("--eval", a->eval,
                 "Also score the detections against the frames' labels (OUT/metrics.json, .md)");
+  cmd->add_option("--gt-min-visible", a->ground_truth.min_visible,
+                  "With --eval: count only the cars with at least this many visible keypoints, "
+                  "the others DontCare (0: every car in view)")
+      ->check(CLI::Range(0, 9))
+      ->capture_default_str();
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
   cmd->callback([a, &exit_code] {
     RunDetect(*a);

@@ -99,7 +99,8 @@ void RunEval(const EvalArgs& a) {
     }
     frames.push_back(std::move(f));
   }
-  WriteEvalReport(frames, a.out, {{"frames_with_detection_files", detection_files}}, "",
+  WriteEvalReport(frames, "every Car line of the label files (Van and DontCare as the devkit)",
+                  a.out, {{"frames_with_detection_files", detection_files}}, "",
                   {"visible_keypoints"});  // unknown in KITTI files
 }
 

@@ -55,6 +55,7 @@ void RunRender(const RenderArgs& a) {
     ThrowAsFlag(e);
   }
   FrameSelection selection(a.frame);
+  options.labels.visibility = selection.source().visibility();
   CameraConfig rig = selection.source().camera();
   rig.intrinsics = ScaleIntrinsics(rig.intrinsics, a.resolution_scale);
   CheckImageMemory({rig.intrinsics}, 1, "--resolution-scale", rig.sensor);

@@ -10,7 +10,8 @@
 
 namespace sparksim {
 
-void WriteEvalReport(const std::vector<EvalFrame>& frames, const std::string& out,
+void WriteEvalReport(const std::vector<EvalFrame>& frames, const std::string& ground_truth_policy,
+                     const std::string& out,
                      const nlohmann::ordered_json& extra, const std::string& extra_md,
                      const std::vector<std::string>& skip_dimensions) {
   namespace fs = std::filesystem;
@@ -18,11 +19,13 @@ void WriteEvalReport(const std::vector<EvalFrame>& frames, const std::string& ou
   const EvalMetrics overall = Evaluate(frames);
   Json j;
   j["frames"] = frames.size();
+  j["ground_truth_policy"] = ground_truth_policy;
   j["overall"] = EvalMetricsJson(overall);
   Json bins = Json::array();
   constexpr std::string_view kColumns[] = {"ground_truth", "kitti_bev_ap_r40", "nuscenes_ap",
                                            "ate_m",        "aoe_rad",          "detection_rate"};
-  std::string md = "| bin " + MetricColumns(kColumns) + "\n|---|---|---|---|---|---|---|\n";
+  std::string md = "Ground truth: " + ground_truth_policy + ".\n\n| bin " + MetricColumns(kColumns) +
+                   "\n|---|---|---|---|---|---|---|\n";
   const auto row = [&md, &kColumns](const std::string& name, const EvalMetrics& m) {
     md += "| " + name + " " + MetricCells({&m, nullptr}, kColumns) + "\n";
   };
@@ -43,9 +46,9 @@ void WriteEvalReport(const std::vector<EvalFrame>& frames, const std::string& ou
   WriteTextAtomically((fs::path(out) / "metrics.md").string(), md + extra_md);
   std::printf(
       "%zu frames, %d ground truths, %d detections: KITTI BEV AP R40 %.1f %%, nuScenes AP "
-      "%.1f %%, ATE %.3f m, AOE %.4f rad -> %s/metrics.json\n",
+      "%.1f %%, ATE %.3f m, AOE %.4f rad (ground truth: %s) -> %s/metrics.json\n",
       frames.size(), overall.num_ground_truth, overall.num_detections, overall.kitti_bev_ap_r40,
-      overall.nuscenes_ap, overall.ate_m, overall.aoe_rad, out.c_str());
+      overall.nuscenes_ap, overall.ate_m, overall.aoe_rad, ground_truth_policy.c_str(), out.c_str());
 }
 
 }  // namespace sparksim

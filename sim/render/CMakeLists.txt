@@ -2,6 +2,7 @@
 # (a scene and a car made ready), the renderer, the labeler, the frame pipeline, and the glTF
 # export of a frame for Blender.
 add_library(sparksim_render
+  src/coverage.cc
   src/frame.cc
   src/labeler.cc
   src/renderer.cc

@@ -55,6 +55,7 @@ std::string ReferenceToJson(const FrameLabels& labels) {
   j["seed"] = labels.seed;
   j["scene"] = labels.scene;
   if (!labels.split.empty()) j["split"] = labels.split;
+  j["visibility"] = VisibilityModelName(labels.visibility);
   const CameraIntrinsics& c = labels.camera;
   Json k = Json::array();
   const Eigen::Matrix3d km = c.K();
@@ -342,6 +343,7 @@ TEST(LabelsJsonTest, LayoutIsNlohmannsDumpWithIndentOne) {
  "time_s": 0.6,
  "seed": 18446744073709551615,
  "scene": "oval",
+ "visibility": "point",
  "camera": {
   "width": 1920,
   "height": 1080,

@@ -98,6 +98,38 @@ TEST(LabelerTest, RearViewSeesTheRearWingAndTopCamera) {
   EXPECT_EQ(car.keypoints[static_cast<int>(Keypoint::kFrontWingLeft)].occluder, Occluder::kSelf);
 }
 
+// The top camera is the highest point of its lens dome: seen from below at close range the ray
+// to it grazes the dome and enters its flat top's rim 5-8 mm before the keypoint, beyond the
+// along-ray tolerance, yet the keypoint's pixel shows the dome within a centimetre of it.
+TEST(LabelerTest, TopCameraIsVisibleFromBelowAtCloseRange) {
+  World world(Ground(), Eav24().mesh);
+  const Labeler labeler(Eav24());
+  const Camera camera(DefaultIntrinsics());
+  const int k = static_cast<int>(Keypoint::kTopCamera);
+  for (double range : {3.0, 4.0, 5.0, 6.0, 8.0}) {
+    for (double heading_deg : {90.0, 180.0, 270.0}) {
+      // The top camera `range` ahead of the camera, the car turned by `heading_deg`.
+      const double yaw = heading_deg * kDeg;
+      const Eigen::Vector3d kp = Eav24().keypoints[k];
+      const Eigen::Vector2d offset = Eigen::Rotation2Dd(yaw) * kp.head<2>();
+      world.SetCars(std::vector<Eigen::Isometry3d>{CarPose(range - offset.x(), -offset.y(), yaw)});
+      const CarLabel car = labeler.Label(world, camera, WorldFromCam(0.66)).cars[0];
+      EXPECT_EQ(car.keypoints[k].vis, kVisible)
+          << range << " m, heading " << heading_deg << " deg, occluder "
+          << static_cast<int>(car.keypoints[k].occluder);
+    }
+  }
+  // Without the self radius the rim of the dome's flat top hides it at 3 m.
+  LabelOptions along_ray_only;
+  along_ray_only.self_radius_m = 0.0;
+  const Eigen::Vector2d offset = Eigen::Rotation2Dd(M_PI) * Eav24().keypoints[k].head<2>();
+  world.SetCars(std::vector<Eigen::Isometry3d>{CarPose(3.0 - offset.x(), -offset.y(), M_PI)});
+  const CarLabel car =
+      Labeler(Eav24(), along_ray_only).Label(world, camera, WorldFromCam(0.66)).cars[0];
+  EXPECT_EQ(car.keypoints[k].vis, kOccluded);
+  EXPECT_EQ(car.keypoints[k].occluder, Occluder::kSelf);
+}
+
 // Moves a box car sideways until keypoint `k` projects at u = target (bisection), and labels.
 CarLabel LabelAtColumn(const CarAsset& asset, int k, double target_u, const Camera& camera,
                        const World* extra = nullptr) {
@@ -379,6 +411,138 @@ TEST(LabelerTest, SkippingCoveredPartsLeavesTheBoxOfCarsAcrossTheBorderUnchanged
   EXPECT_GT(across, 400);
 }
 
+// The box of the mesh's triangles inside the image, computed independently of the labeler:
+// each triangle clipped at the near plane in 3D, its edges projected (sampled every 2 px or
+// finer under distortion: a distorted line bends by far less than 0.01 px over 2 px), the polygon
+// clipped to the image (Sutherland-Hodgman), the boxes of the clipped polygons united. Empty when
+// no triangle reaches the image; `in_model` false when a sample leaves the lens model.
+struct MeshBox {
+  Eigen::AlignedBox2d box;
+  bool in_model = true;
+};
+MeshBox MeshBoxInImage(const TriangleMesh& mesh, const Camera& camera,
+                       const Eigen::Isometry3d& cam_from_car, double near) {
+  using Polygon = std::vector<Eigen::Vector2d>;
+  const double w = camera.width() - 0.5, h = camera.height() - 0.5;
+  // Clips `poly` to the half-plane where `inside` holds; `cut` intersects an edge with its line.
+  const auto clip = [](const Polygon& poly, auto inside, auto cut) {
+    Polygon out;
+    for (std::size_t i = 0; i < poly.size(); ++i) {
+      const Eigen::Vector2d& a = poly[i];
+      const Eigen::Vector2d& b = poly[(i + 1) % poly.size()];
+      if (inside(a)) out.push_back(a);
+      if (inside(a) != inside(b)) out.push_back(cut(a, b));
+    }
+    return out;
+  };
+  const auto at_x = [](double x) {
+    return [x](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+      return Eigen::Vector2d(x, a.y() + (b.y() - a.y()) * (x - a.x()) / (b.x() - a.x()));
+    };
+  };
+  const auto at_y = [](double y) {
+    return [y](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+      return Eigen::Vector2d(a.x() + (b.x() - a.x()) * (y - a.y()) / (b.y() - a.y()), y);
+    };
+  };
+  MeshBox result;
+  std::vector<Eigen::Vector3d> cam(mesh.vertices.size());
+  std::vector<Projection> image(mesh.vertices.size());
+  for (std::size_t v = 0; v < cam.size(); ++v) {
+    cam[v] = cam_from_car * mesh.vertices[v].cast<double>();
+    image[v] = camera.Project(cam[v]);
+  }
+  const bool distorted =
+      std::any_of(camera.intrinsics().dist.begin(), camera.intrinsics().dist.end(),
+                  [](double d) { return d != 0.0; });
+  const auto project = [&](const Eigen::Vector3d& p) {
+    const Projection proj = camera.Project(p);
+    result.in_model = result.in_model && proj.in_model;
+    return proj.uv;
+  };
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    // The triangle's corners in front of the near plane, and where its edges cross it.
+    std::vector<Eigen::Vector3d> tri;
+    std::vector<Eigen::Vector2d> uv;
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      if (cam[a].z() >= near) {
+        tri.push_back(cam[a]);
+        result.in_model = result.in_model && image[a].in_model;
+        uv.push_back(image[a].uv);
+      }
+      if ((cam[a].z() >= near) != (cam[b].z() >= near)) {
+        tri.push_back(cam[a] +
+                      (cam[b] - cam[a]) * ((near - cam[a].z()) / (cam[b].z() - cam[a].z())));
+        uv.push_back(project(tri.back()));
+      }
+    }
+    if (tri.empty()) continue;
+    Polygon poly;
+    for (std::size_t k = 0; k < tri.size(); ++k) {
+      const std::size_t next = (k + 1) % tri.size();
+      const int n =
+          distorted
+              ? std::clamp(static_cast<int>(std::ceil((uv[k] - uv[next]).norm() / 2.0)), 1, 2000)
+              : 1;
+      poly.push_back(uv[k]);
+      for (int s = 1; s < n; ++s)
+        poly.push_back(project(tri[k] + (tri[next] - tri[k]) * (double(s) / n)));
+    }
+    poly = clip(
+        poly, [](const Eigen::Vector2d& p) { return p.x() >= -0.5; }, at_x(-0.5));
+    poly = clip(
+        poly, [w](const Eigen::Vector2d& p) { return p.x() <= w; }, at_x(w));
+    poly = clip(
+        poly, [](const Eigen::Vector2d& p) { return p.y() >= -0.5; }, at_y(-0.5));
+    poly = clip(
+        poly, [h](const Eigen::Vector2d& p) { return p.y() <= h; }, at_y(h));
+    for (const Eigen::Vector2d& p : poly) result.box.extend(p);
+  }
+  return result;
+}
+
+// Cars across the image border have the box of their triangles inside the image, within half a
+// pixel: the parts are not convex (the halo's open arch, the cockpit rim, the wishbones), so a
+// part's clipped convex hull would reach into empty space. Random poses crossing every border
+// at 2-40 m, through the default lens, a strong barrel and a pinhole.
+TEST(LabelerTest, BoxOfACarAcrossTheBorderIsThatOfItsTrianglesInsideTheImage) {
+  World world(Ground(), Eav24().mesh);
+  const Labeler labeler(Eav24());
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int across = 0;
+  double worst = 0.0;
+  for (const CameraIntrinsics& in :
+       {DefaultIntrinsics(), Lens({-0.3, 0.09, 0.0, 0.0, 0.0}), Lens({0.0, 0.0, 0.0, 0.0, 0.0})}) {
+    const Camera camera(in);
+    // (Sampling the distorted edges costs far more than the pinhole's straight ones.)
+    const bool pinhole = in.dist[0] == 0.0;
+    for (int i = 0; i < (pinhole ? 60 : 12); ++i) {
+      const double ahead = -1.0 + 41.0 * unit(rng);
+      const double side = (0.45 + 0.4 * unit(rng)) * std::max(std::abs(ahead), 2.0);
+      world.SetCars(std::vector<Eigen::Isometry3d>{
+          CarPose(ahead, unit(rng) < 0.5 ? side : -side, 2.0 * M_PI * unit(rng))});
+      const Eigen::Isometry3d world_from_cam = WorldFromCam(0.3 + 2.0 * unit(rng), 0.3 * unit(rng));
+      const CarLabel car = labeler.Label(world, camera, world_from_cam).cars[0];
+      const MeshBox reference =
+          MeshBoxInImage(Eav24().mesh, camera, car.cam_from_car, LabelOptions{}.near_plane_m);
+      if (!reference.in_model) continue;
+      ASSERT_EQ(car.in_view, !reference.box.isEmpty()) << i;
+      if (!car.in_view || car.truncation == 0.0) continue;
+      ++across;
+      const Eigen::Vector2d lo = reference.box.min(), hi = reference.box.max();
+      const std::array<double, 4> expected = {lo.x(), lo.y(), hi.x(), hi.y()};
+      for (int k = 0; k < 4; ++k) {
+        worst = std::max(worst, std::abs(car.box2d[k] - expected[k]));
+        EXPECT_NEAR(car.box2d[k], expected[k], 0.5) << "pose " << i << " side " << k;
+      }
+    }
+  }
+  EXPECT_GT(across, 40);
+  RecordProperty("worst_px", std::to_string(worst));
+}
+
 TEST(LabelerTest, CarBehindTheCameraIsAllZeroAndFinite) {
   World world(Ground(), Eav24().mesh);
   world.SetCars(std::vector<Eigen::Isometry3d>{CarPose(-12.0, 1.0, 0.3)});
@@ -423,6 +587,73 @@ TEST(LabelerTest, SurfaceToleranceSeparatesTheKeypointsOwnSurfaceFromAnOccluder)
   EXPECT_EQ(label_with_plate(0.030).occluder, Occluder::kTrack);
   EXPECT_EQ(label_with_plate(0.004).vis, kVisible);  // within the tolerance
   EXPECT_EQ(label_with_plate(5.0).vis, kOccluded);
+}
+
+LabelOptions FeatureModel() {
+  LabelOptions options;
+  options.visibility = VisibilityModel::kFeature;
+  return options;
+}
+
+// The feature model on a box car side-on at 20 m: a 10 cm plate 30 mm in front of the front-left
+// wheel keypoint hides the exact point but not its patch (the side face and the bottom within
+// 0.45 m: the plate's shadow covers 3 % of it); a 1.2 m plate hides the whole patch.
+TEST(LabelerTest, FeatureModelSeesAKeypointWhosePatchIsSeenAroundASmallOccluder) {
+  const CarAsset asset = BoxCar(4.0f, 1.8f, 1.0f);
+  const Labeler point(asset), feature(asset, FeatureModel());
+  const int k = static_cast<int>(Keypoint::kWheelFrontLeft);
+  const Eigen::Isometry3d world_from_car = CarPose(20.0, 0.0, 90.0 * kDeg);
+  const Eigen::Vector3d kp = world_from_car * asset.keypoints[k];
+  const Eigen::Vector3d eye(0.0, 0.0, 0.66);
+  const auto label_with_plate = [&](const Labeler& labeler, float half_size) {
+    const Eigen::Vector3d dir = (kp - eye).normalized();
+    const Eigen::Vector3f c = (kp - dir * (0.03 / dir.x())).cast<float>();
+    TriangleMesh plate;
+    AddBox(plate, {c.x() - 0.001f, c.y() - half_size, c.z() - half_size},
+           {c.x(), c.y() + half_size, c.z() + half_size});
+    World world(plate, asset.mesh);
+    world.SetCars(std::vector<Eigen::Isometry3d>{world_from_car});
+    const FrameLabels labels =
+        labeler.Label(world, Camera(DefaultIntrinsics()), WorldFromCam(0.66));
+    EXPECT_EQ(labels.visibility, labeler.options().visibility);
+    return labels.cars[0].keypoints[k];
+  };
+  EXPECT_EQ(label_with_plate(point, 0.05f).vis, kOccluded);
+  EXPECT_EQ(label_with_plate(feature, 0.05f).vis, kVisible);
+  EXPECT_EQ(label_with_plate(point, 0.6f).vis, kOccluded);
+  const KeypointLabel hidden = label_with_plate(feature, 0.6f);
+  EXPECT_EQ(hidden.vis, kOccluded);
+  EXPECT_EQ(hidden.occluder, Occluder::kTrack);
+}
+
+// Straight behind (the most common view in racing) the point model sees 3 of the EAV24's
+// keypoints at every range from 20 m: the rear wheels' hub faces are edge-on behind their own
+// sidewalls. The feature model sees the rear tyres (4 or more), and still not the far front
+// wheels of a car seen side-on, hidden behind its body.
+TEST(LabelerTest, FeatureModelSeesTheRearWheelsFromStraightBehind) {
+  World world(Ground(), Eav24().mesh);
+  const Labeler point(Eav24()), feature(Eav24(), FeatureModel());
+  const Camera camera(DefaultIntrinsics());
+  for (double range : {20.0, 40.0, 80.0, 120.0}) {
+    world.SetCars(std::vector<Eigen::Isometry3d>{CarPose(range, 0.0, 0.0)});
+    const CarLabel p = point.Label(world, camera, WorldFromCam(0.66)).cars[0];
+    const CarLabel f = feature.Label(world, camera, WorldFromCam(0.66)).cars[0];
+    EXPECT_EQ(p.num_visible, 3) << range;
+    EXPECT_GE(f.num_visible, 4) << range;
+    for (Keypoint k : {Keypoint::kWheelRearLeft, Keypoint::kWheelRearRight}) {
+      EXPECT_EQ(p.keypoints[static_cast<int>(k)].vis, kOccluded) << range;
+      EXPECT_EQ(f.keypoints[static_cast<int>(k)].vis, kVisible) << range;
+    }
+  }
+  // Side-on at 20 m, its left side to the camera: the right (far) wheels stay hidden.
+  world.SetCars(std::vector<Eigen::Isometry3d>{CarPose(20.0, 0.0, 90.0 * kDeg)});
+  const CarLabel side = feature.Label(world, camera, WorldFromCam(0.66)).cars[0];
+  for (Keypoint k : {Keypoint::kWheelFrontRight, Keypoint::kWheelRearRight}) {
+    EXPECT_EQ(side.keypoints[static_cast<int>(k)].vis, kOccluded) << kKeypointNames[int(k)];
+  }
+  for (Keypoint k : {Keypoint::kWheelFrontLeft, Keypoint::kWheelRearLeft}) {
+    EXPECT_EQ(side.keypoints[static_cast<int>(k)].vis, kVisible) << kKeypointNames[int(k)];
+  }
 }
 
 TEST(LabelsJsonTest, RoundTripsAtFullPrecision) {

@@ -344,6 +344,7 @@ DatasetRun::DatasetRun(const FrameSource& source, const std::string& source_file
   }
   FrameOptions frame_options;
   frame_options.render = o.render;
+  frame_options.labels.visibility = source.visibility();
   frame_options.images =
       !o.labels_only && std::any_of(outputs_.begin(), outputs_.end(),
                                     [](const auto& output) { return output->ReadsCameraImages(); });

@@ -152,8 +152,12 @@ ScenarioReport RunScenario(const std::string& path, const ScenarioRunOptions& op
   const DetectRunResult detections = DetectFrames(detector, run);
 
   // 3. The scores.
-  const std::vector<EvalFrame> eval = EvalFramesOf(detections);
+  GroundTruthPolicy policy;
+  policy.min_visible = scenario->ground_truth_min_visible();
+  const std::vector<EvalFrame> eval =
+      ApplyGroundTruthPolicy(EvalFramesOf(detections), policy, EvalOptions{});
   ScenarioReport report;
+  report.ground_truth_policy = policy.Describe();
   report.scenario = scenario->name();
   report.detector = detector.detector.Describe();
   report.frames = scenario->num_frames();
@@ -193,6 +197,7 @@ std::string ScenarioReportJson(const ScenarioReport& r) {
   j["scenario"] = r.scenario;
   j["detector"] = r.detector;
   j["frames"] = r.frames;
+  j["ground_truth_policy"] = r.ground_truth_policy;
   j["passed"] = r.passed;
   j["overall"] = EvalMetricsJson(r.overall);
   j["latency"] = {{"keypoints_ms_per_frame", r.keypoint_ms_per_frame},
@@ -219,7 +224,8 @@ std::string ScenarioReportJson(const ScenarioReport& r) {
 std::string ScenarioReportMarkdown(const ScenarioReport& r) {
   std::ostringstream md;
   md << "# " << r.scenario << ": " << (r.passed ? "passed" : "FAILED") << "\n\n";
-  md << r.frames << " frames, detector `" << r.detector << "`.\n\n";
+  md << r.frames << " frames, detector `" << r.detector << "`; ground truth: "
+     << r.ground_truth_policy << ".\n\n";
   md << "| Algorithm | KITTI AP% | nuScenes AP% | ATE | AOE | Latency (ms) |\n";
   md << "|---|---|---|---|---|---|\n";
   constexpr std::string_view kPaperColumns[] = {"kitti_bev_ap_r40", "nuscenes_ap", "ate_m",

@@ -320,6 +320,15 @@ bool FastFrameLabels(std::string_view text, FrameLabels& labels) {
     return false;
   }
   if (r.NextFieldIs("split") && !(r.Field("split") && r.String(split))) return false;
+  if (r.NextFieldIs("visibility")) {
+    std::string_view visibility;
+    if (!(r.Field("visibility") && r.String(visibility))) return false;
+    if (visibility == "feature") {
+      labels.visibility = VisibilityModel::kFeature;
+    } else if (visibility != "point") {
+      return false;  // the full parser names the error
+    }
+  }
   labels.scene = scene;
   labels.split = split;
   CameraIntrinsics& cam = labels.camera;
@@ -438,6 +447,16 @@ FrameLabels FrameLabelsFromNlohmann(const std::string& text) {
     labels.seed = IntegerOf<std::uint64_t>(At(j, "seed"), "seed");
     labels.scene = j.value("scene", "");
     labels.split = j.value("split", "");
+    if (j.contains("visibility")) {
+      if (!j["visibility"].is_string()) {
+        throw std::invalid_argument("labels.json: 'visibility' must be point or feature");
+      }
+      try {
+        labels.visibility = VisibilityModelFromName(j["visibility"].get<std::string>());
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(std::string("labels.json: ") + e.what());
+      }
+    }
     const Json& cam = At(j, "camera");
     labels.camera.width = IntegerOf<int>(At(cam, "width"), "width");
     labels.camera.height = IntegerOf<int>(At(cam, "height"), "height");
@@ -622,6 +641,8 @@ std::string FrameLabelsToJson(const FrameLabels& labels, JsonLayout layout) {
     w.Key("split");
     w.String(labels.split);
   }
+  w.Key("visibility");
+  w.String(VisibilityModelName(labels.visibility));
   w.Key("camera");
   w.BeginObject();
   w.Key("width");

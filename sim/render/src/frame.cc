@@ -35,6 +35,11 @@ CameraMotion CameraMotionOf(const PoseTrajectory& world_from_cam, const Shutter&
 void FrameOptions::Check() const {
   render.Check();
   if (exposure && !(*exposure > 0.0)) throw OptionError("exposure", "must be positive");
+  try {
+    labels.Check();
+  } catch (const std::invalid_argument& e) {
+    throw OptionError("visibility", e.what());
+  }
 }
 
 FrameCamera::FrameCamera(const CameraIntrinsics& intrinsics, bool images,
@@ -62,7 +67,7 @@ PhotositeOptions FrameCamera::photosites() const {
 
 FramePipeline::FramePipeline(const CarAsset& car, const CameraConfig& rig,
                              const FrameOptions& options)
-    : rig_(rig), options_(options), labeler_(car) {
+    : rig_(rig), options_(options), labeler_(car, options.labels) {
   options_.Check();
   cameras_.push_back(std::make_unique<FrameCamera>(rig_.intrinsics, options_.images, rig_.sensor));
 }

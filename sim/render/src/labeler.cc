@@ -7,9 +7,13 @@
 #include <limits>
 #include <map>
 #include <numbers>
+#include <set>
 #include <stdexcept>
+#include <string>
 
 #include <opencv2/imgproc.hpp>
+
+#include "sparksim/geometry/random.h"
 
 namespace sparksim {
 namespace {
@@ -18,6 +22,11 @@ constexpr double kTwoPi = 2.0 * std::numbers::pi;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // Widening of a hull's image bound (Labeler::BoundHullImage), px.
 constexpr double kBoundMarginPx = 0.05;
+// A part is convex when none of its vertices lies deeper than this inside its convex hull
+// (the tessellation's own flat facets stay far below it), m.
+constexpr double kConvexToleranceM = 1e-4;
+// ... and when its surface equals its hull's to this fraction.
+constexpr double kConvexAreaTolerance = 1e-4;
 
 // Projects a camera-frame point for the silhouette. Points beyond the lens model's valid
 // radius are moved onto its boundary along their own direction (the distortion is monotonic up
@@ -50,10 +59,30 @@ std::vector<std::array<double, 4>> SupersampleBoxes(const FrameLabels& labels,
   return boxes;
 }
 
+void FeatureVisibilityOptions::Check() const {
+  for (const auto& [name, r] : {std::pair{"wheel_radius_m", wheel_radius_m},
+                                std::pair{"top_camera_radius_m", top_camera_radius_m},
+                                std::pair{"wing_radius_m", wing_radius_m}}) {
+    if (!(r > 0.0 && r <= 2.0)) {
+      throw std::invalid_argument(std::string("feature visibility: ") + name +
+                                  " must be in (0, 2] m");
+    }
+  }
+  if (samples < 1 || samples > 256) {
+    throw std::invalid_argument("feature visibility: samples must be in 1..256");
+  }
+  if (!(min_fraction > 0.0 && min_fraction <= 1.0)) {
+    throw std::invalid_argument("feature visibility: min_fraction must be in (0, 1]");
+  }
+}
+
 void LabelOptions::Check() const {
+  feature.Check();
   if (!(surface_tolerance_m >= 0.0) || !(surface_tolerance_per_m >= 0.0)) {
     throw std::invalid_argument("LabelOptions: tolerances must be non-negative");
   }
+  if (!(self_radius_m >= 0.0))
+    throw std::invalid_argument("LabelOptions: self_radius_m must be >= 0");
   if (!(near_plane_m > 0.0)) throw std::invalid_argument("LabelOptions: near_plane_m must be > 0");
   if (!(edge_step_per_depth > 0.0)) {
     throw std::invalid_argument("LabelOptions: edge_step_per_depth must be > 0");
@@ -67,6 +96,7 @@ Labeler::Labeler(const CarAsset& car, const LabelOptions& options) : car_(car), 
   for (const Eigen::Vector3f& v : car.mesh.vertices) vertices.push_back(v.cast<double>());
   // The whole car's hull and each part's, in parallel (a run's set-up waits for them).
   part_hulls_.resize(car.parts.size());
+  part_triangles_.resize(car.parts.size());
   tbb::parallel_for(std::size_t{0}, car.parts.size() + 1, [&](std::size_t i) {
     if (i == car.parts.size()) {
       car_hull_ = MakeHullShape(vertices);
@@ -83,8 +113,101 @@ Labeler::Labeler(const CarAsset& car, const LabelOptions& options) : car_(car), 
       }
     }
     part_hulls_[i] = MakeHullShape(part_vertices);
+    double area = 0.0;  // the part's surface
+    for (std::uint32_t t = part.first_triangle; t < part.first_triangle + part.num_triangles; ++t) {
+      const Eigen::Vector3i& tri = car.mesh.triangles[t];
+      area +=
+          0.5 *
+          (vertices[tri[1]] - vertices[tri[0]]).cross(vertices[tri[2]] - vertices[tri[0]]).norm();
+    }
+    if (!IsConvex(part_hulls_[i], part_vertices, area)) {
+      for (std::uint32_t t = part.first_triangle; t < part.first_triangle + part.num_triangles;
+           ++t) {
+        const Eigen::Vector3i& tri = car.mesh.triangles[t];
+        part_triangles_[i].push_back({vertices[tri[0]], vertices[tri[1]], vertices[tri[2]]});
+      }
+    }
   });
+  if (options_.visibility == VisibilityModel::kFeature) {
+    const FeatureVisibilityOptions& f = options_.feature;
+    // A car symmetric about its x-z plane gets mirrored patches for the mirrored keypoints, so
+    // that left and right are judged alike (independent draws would differ near the threshold).
+    std::set<std::array<std::int64_t, 3>> grid;  // vertices on a 10 um grid
+    const auto cell = [](const Eigen::Vector3d& p) {
+      return std::array<std::int64_t, 3>{std::llround(p.x() * 1e5), std::llround(p.y() * 1e5),
+                                         std::llround(p.z() * 1e5)};
+    };
+    for (const Eigen::Vector3d& v : vertices) grid.insert(cell(v));
+    const bool symmetric =
+        std::all_of(vertices.begin(), vertices.end(), [&](const Eigen::Vector3d& v) {
+          return grid.count(cell(Eigen::Vector3d(v.x(), -v.y(), v.z()))) > 0;
+        });
+    for (int k = 0; k < kNumKeypoints; ++k) {
+      const int partner = kKeypointFlipIndex[k];
+      if (symmetric && partner < k &&
+          (car.keypoints[k] - Eigen::Vector3d(car.keypoints[partner].x(),
+                                              -car.keypoints[partner].y(),
+                                              car.keypoints[partner].z()))
+                  .norm() < 1e-6) {
+        FeaturePatch& patch = feature_patches_[k];
+        patch = feature_patches_[partner];
+        for (Eigen::Vector3d& p : patch.points) p.y() = -p.y();
+        for (Eigen::Vector3d& n : patch.normals) n.y() = -n.y();
+        patch_radius_[k] = patch_radius_[partner];
+        continue;
+      }
+      const double radius = k < 4    ? f.wheel_radius_m
+                            : k == 4 ? f.top_camera_radius_m
+                                     : f.wing_radius_m;
+      feature_patches_[k] = MakeFeaturePatch(car.mesh, car.keypoints[k], radius, f.samples,
+                                             static_cast<std::uint64_t>(k));
+      patch_radius_[k] = radius;
+    }
+  }
   car_.mesh = TriangleMesh{};  // only the keypoints and dims are needed from here on
+}
+
+Labeler::FeaturePatch Labeler::MakeFeaturePatch(const TriangleMesh& mesh,
+                                                const Eigen::Vector3d& centre, double radius,
+                                                int samples, std::uint64_t stream) {
+  // The triangles reaching into the ball, drawn by area; points outside the ball rejected.
+  std::vector<int> near;
+  std::vector<double> cumulative;
+  double total = 0.0;
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const Eigen::Vector3i& tri = mesh.triangles[t];
+    const Eigen::Vector3d a = mesh.vertices[tri[0]].cast<double>();
+    const Eigen::Vector3d b = mesh.vertices[tri[1]].cast<double>();
+    const Eigen::Vector3d c = mesh.vertices[tri[2]].cast<double>();
+    const Eigen::Vector3d mid = (a + b + c) / 3.0;
+    const double reach =
+        std::max({(a - mid).norm(), (b - mid).norm(), (c - mid).norm()});  // bounding sphere
+    if ((mid - centre).norm() > radius + reach) continue;
+    near.push_back(static_cast<int>(t));
+    total += 0.5 * (b - a).cross(c - a).norm();
+    cumulative.push_back(total);
+  }
+  FeaturePatch patch;
+  if (near.empty() || !(total > 0.0)) return patch;
+  CounterRng rng(0, stream, "feature_patch");
+  for (int attempt = 0; attempt < 1000 * samples && patch.points.size() < std::size_t(samples);
+       ++attempt) {
+    const double pick = rng.Uniform() * total;
+    const std::size_t i = std::min<std::size_t>(
+        std::upper_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin(),
+        near.size() - 1);
+    const Eigen::Vector3i& tri = mesh.triangles[near[i]];
+    const Eigen::Vector3d a = mesh.vertices[tri[0]].cast<double>();
+    const Eigen::Vector3d b = mesh.vertices[tri[1]].cast<double>();
+    const Eigen::Vector3d c = mesh.vertices[tri[2]].cast<double>();
+    const double r1 = std::sqrt(rng.Uniform()), r2 = rng.Uniform();  // uniform on the triangle
+    const Eigen::Vector3d p = a * (1.0 - r1) + b * (r1 * (1.0 - r2)) + c * (r1 * r2);
+    const Eigen::Vector3d normal = (b - a).cross(c - a);
+    if ((p - centre).norm() > radius || !(normal.norm() > 0.0)) continue;
+    patch.points.push_back(p);
+    patch.normals.push_back(normal.normalized());
+  }
+  return patch;
 }
 
 Labeler::HullShape Labeler::MakeHullShape(const std::vector<Eigen::Vector3d>& vertices) {
@@ -108,7 +231,9 @@ Labeler::HullShape Labeler::MakeHullShape(const std::vector<Eigen::Vector3d>& ve
   for (std::size_t f = 0; f < hull.faces.size(); ++f) {
     const auto& face = hull.faces[f];
     const Eigen::Vector3d a = vertices[face[0]], b = vertices[face[1]], c = vertices[face[2]];
-    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+    const Eigen::Vector3d normal = (b - a).cross(c - a);
+    shape.area += 0.5 * normal.norm();
+    const Eigen::Vector3d n = normal.normalized();
     for (int k = 0; k < 3; ++k) shape.planes[k].push_back(n[k]);
     shape.planes[3].push_back(n.dot(a));
     for (int k = 0; k < 3; ++k) {
@@ -129,6 +254,25 @@ Labeler::HullShape Labeler::MakeHullShape(const std::vector<Eigen::Vector3d>& ve
     shape.edge_faces[1].push_back(it->second[1]);
   }
   return shape;
+}
+
+bool Labeler::IsConvex(const HullShape& hull, const std::vector<Eigen::Vector3d>& vertices,
+                       double area) {
+  const std::array<std::vector<double>, 4>& planes = hull.planes;
+  if (planes[0].empty()) return false;  // no exact hull: treated as not convex
+  // A part whose vertices all lie on its hull's faces can still leave parts of them bare (a
+  // flat plate with a notch in its outline): its surface then falls short of the hull's.
+  if (!(std::abs(area - hull.area) <= kConvexAreaTolerance * hull.area)) return false;
+  for (const Eigen::Vector3d& p : vertices) {
+    // The depth of p inside the hull: its distance to the nearest face plane.
+    double depth = kInf;
+    for (std::size_t f = 0; f < planes[0].size(); ++f) {
+      depth = std::min(depth, planes[3][f] - (planes[0][f] * p.x() + planes[1][f] * p.y() +
+                                              planes[2][f] * p.z()));
+    }
+    if (depth > kConvexToleranceM) return false;
+  }
+  return true;
 }
 
 namespace {
@@ -178,15 +322,6 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
   const bool distorted =
       std::any_of(camera.intrinsics().dist.begin(), camera.intrinsics().dist.end(),
                   [](double d) { return d != 0.0; });
-  const auto sample_edge = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-    const double step = options_.edge_step_per_depth * std::min(a.z(), b.z());
-    const int pieces = static_cast<int>(std::ceil((b - a).norm() / step));
-    for (int s = 1; s < pieces; ++s) {
-      const Eigen::Vector3d p = a + (b - a) * (double(s) / pieces);
-      image_points.push_back(ProjectForSilhouette(camera, p));
-      keep(p);
-    }
-  };
 
   // The contour, when the hull's bounding sphere is in front of the near plane: the edges
   // whose faces turn opposite ways (or one edge-on) to the camera centre. Only their vertices
@@ -235,7 +370,7 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
     if (in_model && !contour.empty()) {
       if (distorted) {
         for (std::size_t i = 0; i < contour.size(); i += 2) {
-          sample_edge(cam[contour[i]], cam[contour[i + 1]]);
+          SampleEdge(cam[contour[i]], cam[contour[i + 1]], camera, image_points, points_cam);
         }
       }
       return image_points;
@@ -244,21 +379,32 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
     if (points_cam) points_cam->clear();
   }
 
-  std::vector<Eigen::Vector3d> cam(shape.points.size());
+  thread_local std::vector<Eigen::Vector3d> cam;
+  cam.resize(shape.points.size());
+  for (std::size_t i = 0; i < shape.points.size(); ++i) cam[i] = cam_from_car * shape.points[i];
+  ProjectEdges(cam, shape.edges, camera, distorted, image_points, points_cam);
+  return image_points;
+}
+
+void Labeler::ProjectEdges(const std::vector<Eigen::Vector3d>& cam,
+                           const std::vector<std::array<int, 2>>& edges, const Camera& camera,
+                           bool distorted, std::vector<Eigen::Vector2d>& image_points,
+                           std::vector<Eigen::Vector3d>* points_cam) const {
+  const double near = options_.near_plane_m;
+  const auto keep = [points_cam](const Eigen::Vector3d& p) {
+    if (points_cam) points_cam->push_back(p);
+  };
   double max_z = -std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < shape.points.size(); ++i) {
-    cam[i] = cam_from_car * shape.points[i];
-    max_z = std::max(max_z, cam[i].z());
-  }
-  if (max_z < near) return image_points;  // entirely behind the camera
-  image_points.reserve(cam.size() * 2);
+  for (const Eigen::Vector3d& p : cam) max_z = std::max(max_z, p.z());
+  if (max_z < near) return;  // entirely behind the camera
+  image_points.reserve(image_points.size() + cam.size() * 2);
   for (const Eigen::Vector3d& p : cam) {
     if (p.z() >= near) {
       image_points.push_back(ProjectForSilhouette(camera, p));
       keep(p);
     }
   }
-  for (const auto& e : shape.edges) {
+  for (const auto& e : edges) {
     Eigen::Vector3d a = cam[e[0]];
     Eigen::Vector3d b = cam[e[1]];
     if (a.z() < near && b.z() < near) continue;
@@ -268,9 +414,20 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
       keep(cut);
       (a.z() < near ? a : b) = cut;
     }
-    if (distorted) sample_edge(a, b);
+    if (distorted) SampleEdge(a, b, camera, image_points, points_cam);
   }
-  return image_points;
+}
+
+void Labeler::SampleEdge(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Camera& camera,
+                         std::vector<Eigen::Vector2d>& image_points,
+                         std::vector<Eigen::Vector3d>* points_cam) const {
+  const double step = options_.edge_step_per_depth * std::min(a.z(), b.z());
+  const int pieces = static_cast<int>(std::ceil((b - a).norm() / step));
+  for (int s = 1; s < pieces; ++s) {
+    const Eigen::Vector3d p = a + (b - a) * (double(s) / pieces);
+    image_points.push_back(ProjectForSilhouette(camera, p));
+    if (points_cam) points_cam->push_back(p);
+  }
 }
 
 std::optional<Eigen::AlignedBox2d> Labeler::BoundHullImage(
@@ -297,6 +454,7 @@ FrameLabels Labeler::Label(const World& world, const Camera& camera,
                            const Eigen::Isometry3d& world_from_cam, double time) const {
   FrameLabels labels;
   labels.camera = camera.intrinsics();
+  labels.visibility = options_.visibility;
   labels.world_from_cam = world_from_cam;
   const Eigen::Isometry3d cam_from_world = world_from_cam.inverse();
   for (int i = 0; i < world.num_cars(); ++i) {
@@ -388,6 +546,7 @@ FrameLabels Labeler::Label(const World& world, const Camera& camera,
   const int height = camera.intrinsics().height;
   FrameLabels labels;
   labels.camera = camera.intrinsics();
+  labels.visibility = options_.visibility;
   labels.world_from_cam = world_from_cam.At(0.0);
   // Where a point has no row time (behind the camera, beyond the lens model), the middle
   // row's: it is not in the image at any time near it.
@@ -398,8 +557,8 @@ FrameLabels Labeler::Label(const World& world, const Camera& camera,
     label.length = car_.dims.length;
     label.width = car_.dims.width;
     label.height = car_.dims.height;
-    const std::optional<Seen> centre = SeenAtRowTime(
-        world, camera, world_from_cam, shutter, i, Eigen::Vector3d(0, 0, 0.5 * label.height));
+    const std::optional<Seen> centre = SeenAtRowTime(world, camera, world_from_cam, shutter, i,
+                                                     Eigen::Vector3d(0, 0, 0.5 * label.height));
     const double t_car = centre ? centre->t : middle;
     label.label_time_s = t_car;
     const Eigen::Isometry3d world_from_cam_then =
@@ -413,8 +572,8 @@ FrameLabels Labeler::Label(const World& world, const Camera& camera,
     shear.offset = shutter.MidExposureOffset(height);
     shear.slope = shutter.MidExposureSlope(height);
     shear.label_time = t_car;
-    shear.cam_from_car_later = world_from_cam.At(t_car + shear.dt).inverse() *
-                               world.WorldFromCar(i, t_car + shear.dt);
+    shear.cam_from_car_later =
+        world_from_cam.At(t_car + shear.dt).inverse() * world.WorldFromCar(i, t_car + shear.dt);
     const Seen at_car{t_car, world_from_cam_then, label.world_from_car, label.cam_from_car};
     int hidden_by_others = 0;
     for (int k = 0; k < kNumKeypoints; ++k) {
@@ -422,8 +581,7 @@ FrameLabels Labeler::Label(const World& world, const Camera& camera,
       const Projection later = camera.Project(shear.cam_from_car_later * car_.keypoints[k]);
       double start = t_car;
       if (now.in_front && now.in_model && later.in_front && later.in_model) {
-        start = shear.RowTimeOf(now.uv.y(), (later.uv.y() - now.uv.y()) / shear.dt)
-                    .value_or(t_car);
+        start = shear.RowTimeOf(now.uv.y(), (later.uv.y() - now.uv.y()) / shear.dt).value_or(t_car);
       }
       std::optional<Seen> seen = SeenAtRowTime(world, camera, world_from_cam, shutter, i,
                                                car_.keypoints[k], start, &at_car);
@@ -433,7 +591,7 @@ FrameLabels Labeler::Label(const World& world, const Camera& camera,
                         seen->world_from_car, seen->t, k, label);
     }
     LabelRangeAndHeading(world_from_cam_then, label);
-    label.world_from_car = world.WorldFromCar(i, 0.0);  // where it was at the timestamp
+    label.world_from_car = world.WorldFromCar(i, 0.0);      // where it was at the timestamp
     if (!LabelSilhouette(camera, label, &shear)) continue;  // entirely behind the camera
     label.occlusion = label.num_in_image > 0 ? double(hidden_by_others) / label.num_in_image : 0.0;
     label.occlusion_from_pixels = false;
@@ -447,9 +605,8 @@ int Labeler::LabelKeypoints(const World& world, const Camera& camera,
                             CarLabel& label) const {
   int hidden_by_others = 0;
   for (int k = 0; k < kNumKeypoints; ++k) {
-    hidden_by_others +=
-        LabelKeypoint(world, camera, world_from_cam.translation(), label.cam_from_car,
-                      label.world_from_car, time, k, label);
+    hidden_by_others += LabelKeypoint(world, camera, world_from_cam.translation(),
+                                      label.cam_from_car, label.world_from_car, time, k, label);
   }
   return hidden_by_others;
 }
@@ -472,11 +629,25 @@ int Labeler::LabelKeypoint(const World& world, const Camera& camera, const Eigen
   const Eigen::Vector3d to_kp = p_world - eye;
   const double dist = to_kp.norm();
   const double reach = dist - SurfaceTolerance(dist);
-  const std::optional<RayHit> hit =
-      reach > 0.0 ? world.Intersect(eye_f, (to_kp / dist).cast<float>(), 0.0f,
-                                    static_cast<float>(reach), ray_time)
-                  : std::nullopt;
+  const std::optional<RayHit> hit = reach > 0.0
+                                        ? world.Intersect(eye_f, (to_kp / dist).cast<float>(), 0.0f,
+                                                          static_cast<float>(reach), ray_time)
+                                        : std::nullopt;
   if (!hit) {
+    kp.vis = kVisible;
+    ++label.num_visible;
+    return 0;
+  }
+  // The car's own surface within self_radius_m of the keypoint: the keypoint's pixel shows
+  // its own neighbourhood, reached at a grazing angle (the dome's top from below).
+  if (hit->car == index && (eye + (to_kp / dist) * static_cast<double>(hit->t) - p_world).norm() <=
+                               options_.self_radius_m) {
+    kp.vis = kVisible;
+    ++label.num_visible;
+    return 0;
+  }
+  if (options_.visibility == VisibilityModel::kFeature &&
+      FeatureSeen(world, camera, eye, cam_from_car, world_from_car, time, k)) {
     kp.vis = kVisible;
     ++label.num_visible;
     return 0;
@@ -493,6 +664,59 @@ int Labeler::LabelKeypoint(const World& world, const Camera& camera, const Eigen
     kp.occluder = Occluder::kTrack;
   }
   return 1;
+}
+
+bool Labeler::FeatureSeen(const World& world, const Camera& camera, const Eigen::Vector3d& eye,
+                          const Eigen::Isometry3d& cam_from_car,
+                          const Eigen::Isometry3d& world_from_car, double time, int k) const {
+  const FeaturePatch& patch = feature_patches_[k];
+  const int total = static_cast<int>(patch.points.size());
+  if (total == 0) return false;
+  const int needed =
+      std::max(1, static_cast<int>(std::ceil(options_.feature.min_fraction * total - 1e-9)));
+  // The patch lies within its radius of the keypoint: when that ball's image (a generous
+  // bound: the radius at the ball's nearest depth, magnified by 2 for the lens) is inside the
+  // image, every sample is, and none needs projecting.
+  const CameraIntrinsics& in = camera.intrinsics();
+  const Eigen::Vector3d kp_cam = cam_from_car * car_.keypoints[k];
+  const double radius = patch_radius_[k];
+  bool all_in_image = false;
+  if (kp_cam.z() - radius > options_.near_plane_m) {
+    const Projection centre = camera.Project(kp_cam);
+    const double r_px = 2.0 * std::max(in.fx, in.fy) * radius / (kp_cam.z() - radius) + 1.0;
+    all_in_image = centre.in_model && centre.uv.x() - r_px > -0.5 &&
+                   centre.uv.x() + r_px < in.width - 0.5 && centre.uv.y() - r_px > -0.5 &&
+                   centre.uv.y() + r_px < in.height - 0.5;
+  }
+  // The samples that face the camera and lie in the image, then their rays until enough are
+  // seen or too few are left.
+  thread_local std::vector<Eigen::Vector3d> candidates;
+  candidates.clear();
+  const Eigen::Matrix3d world_rotation = world_from_car.linear();
+  for (int i = 0; i < total; ++i) {
+    const Eigen::Vector3d to = world_from_car * patch.points[i] - eye;
+    if (!((world_rotation * patch.normals[i]).dot(to) < 0.0)) continue;  // faces away
+    if (!all_in_image) {
+      const Projection proj = camera.Project(cam_from_car * patch.points[i]);
+      if (!proj.in_front || !proj.in_model || !camera.InImage(proj.uv)) continue;
+    }
+    candidates.push_back(to);
+  }
+  const int n = static_cast<int>(candidates.size());
+  const Eigen::Vector3f eye_f = eye.cast<float>();
+  int seen = 0;
+  for (int i = 0; i < n; ++i) {
+    if (seen + (n - i) < needed) return false;  // cannot reach it any more
+    const Eigen::Vector3d& to = candidates[i];
+    const double dist = to.norm();
+    const double reach = dist - SurfaceTolerance(dist);
+    if (reach > 0.0 && world.Occluded(eye_f, (to / dist).cast<float>(), 0.0f,
+                                      static_cast<float>(reach), static_cast<float>(time))) {
+      continue;
+    }
+    if (++seen >= needed) return true;
+  }
+  return false;
 }
 
 void Labeler::LabelRangeAndHeading(const Eigen::Isometry3d& world_from_cam, CarLabel& label) {
@@ -514,26 +738,31 @@ void Labeler::LabelRangeAndHeading(const Eigen::Isometry3d& world_from_cam, CarL
   label.azimuth = std::atan2(to_centre.dot(left), to_centre.dot(forward));
 }
 
-std::vector<Eigen::Vector2d> Labeler::SilhouettePoints(const HullShape& shape,
-                                                       const Camera& camera,
+std::vector<Eigen::Vector2d> Labeler::SilhouettePoints(const HullShape& shape, const Camera& camera,
                                                        const CarLabel& label,
                                                        const Shear* shear) const {
   if (!shear) return ProjectHull(shape, camera, label.cam_from_car);
+  thread_local std::vector<Eigen::Vector3d> points_cam;
+  std::vector<Eigen::Vector2d> points = ProjectHull(shape, camera, label.cam_from_car, &points_cam);
+  ShearPoints(camera, label, *shear, points_cam, points);
+  return points;
+}
+
+void Labeler::ShearPoints(const Camera& camera, const CarLabel& label, const Shear& shear,
+                          const std::vector<Eigen::Vector3d>& points_cam,
+                          std::vector<Eigen::Vector2d>& points) const {
   // The silhouette's points at the label time, and the same points dt later; each point then
   // moves along its image velocity to the time of the row it lands on (Shear::RowTimeOf).
-  thread_local std::vector<Eigen::Vector3d> points_cam;
-  std::vector<Eigen::Vector2d> now = ProjectHull(shape, camera, label.cam_from_car, &points_cam);
-  const Eigen::Isometry3d later_from_now = shear->cam_from_car_later * label.cam_from_car.inverse();
-  for (std::size_t i = 0; i < now.size(); ++i) {
+  const Eigen::Isometry3d later_from_now = shear.cam_from_car_later * label.cam_from_car.inverse();
+  for (std::size_t i = 0; i < points.size(); ++i) {
     const Eigen::Vector3d p_later = later_from_now * points_cam[i];
     if (!(p_later.z() >= options_.near_plane_m)) continue;
     const Eigen::Vector2d later = ProjectForSilhouette(camera, p_later);
-    const Eigen::Vector2d velocity = (later - now[i]) / shear->dt;  // px/s
+    const Eigen::Vector2d velocity = (later - points[i]) / shear.dt;  // px/s
     if (!velocity.allFinite()) continue;
-    const std::optional<double> t = shear->RowTimeOf(now[i].y(), velocity.y());
-    if (t) now[i] += velocity * (*t - shear->label_time);
+    const std::optional<double> t = shear.RowTimeOf(points[i].y(), velocity.y());
+    if (t) points[i] += velocity * (*t - shear.label_time);
   }
-  return now;
 }
 
 bool Labeler::LabelSilhouette(const Camera& camera, CarLabel& label, const Shear* shear) const {
@@ -607,12 +836,14 @@ void Labeler::LabelAcrossBorder(const Camera& camera,
   // come first, then the others by the size of their bound, so most small ones are skipped.
   struct PartBound {
     const HullShape* part;
+    const std::vector<Triangle>* triangles;    // of a part that is not convex, else empty
     std::optional<Eigen::AlignedBox2d> bound;  // inside the image
     double area;
   };
   thread_local std::vector<PartBound> parts;
   parts.clear();
-  for (const HullShape& part : part_hulls_) {
+  for (std::size_t i = 0; i < part_hulls_.size(); ++i) {
+    const HullShape& part = part_hulls_[i];
     std::optional<Eigen::AlignedBox2d> bound;
     // (A sheared silhouette leaves the bound of one pose: every part is projected.)
     if (options_.skip_covered_parts && !shear) {
@@ -622,7 +853,7 @@ void Labeler::LabelAcrossBorder(const Camera& camera,
       *bound = bound->intersection(image);
       if (bound->isEmpty()) continue;
     }
-    parts.push_back({&part, bound, bound ? bound->volume() : kInf});
+    parts.push_back({&part, &part_triangles_[i], bound, bound ? bound->volume() : kInf});
   }
   std::stable_sort(parts.begin(), parts.end(),
                    [](const PartBound& a, const PartBound& b) { return a.area > b.area; });
@@ -638,7 +869,11 @@ void Labeler::LabelAcrossBorder(const Camera& camera,
       clipped.extend(part_box);
       continue;
     }
-    ClipToImage(part_points, rect, nullptr, clipped);
+    if (candidate.triangles->empty()) {
+      ClipToImage(part_points, rect, nullptr, clipped);
+    } else {  // not convex: its hull would bridge gaps across the border; its triangles
+      ClipTrianglesToImage(*candidate.triangles, camera, label, shear, image, rect, clipped);
+    }
   }
   clipped = clipped.intersection(image);
   label.in_view = !clipped.isEmpty() && clipped.volume() > 0.0;
@@ -646,6 +881,34 @@ void Labeler::LabelAcrossBorder(const Camera& camera,
     label.box2d = {clipped.min().x(), clipped.min().y(), clipped.max().x(), clipped.max().y()};
   } else {
     label.truncation = 1.0;
+  }
+}
+
+void Labeler::ClipTrianglesToImage(const std::vector<Triangle>& triangles, const Camera& camera,
+                                   const CarLabel& label, const Shear* shear,
+                                   const Eigen::AlignedBox2d& image,
+                                   const std::vector<cv::Point2f>& rect,
+                                   Eigen::AlignedBox2d& box_inside) const {
+  static const std::vector<std::array<int, 2>> kEdges = {{0, 1}, {1, 2}, {2, 0}};
+  const std::vector<double>& dist = camera.intrinsics().dist;
+  const bool distorted = std::any_of(dist.begin(), dist.end(), [](double d) { return d != 0.0; });
+  thread_local std::vector<Eigen::Vector3d> cam(3), points_cam;
+  thread_local std::vector<Eigen::Vector2d> points;
+  for (const Triangle& triangle : triangles) {
+    for (int k = 0; k < 3; ++k) cam[k] = label.cam_from_car * triangle[k];
+    points.clear();
+    points_cam.clear();
+    ProjectEdges(cam, kEdges, camera, distorted, points, shear ? &points_cam : nullptr);
+    if (points.empty()) continue;  // behind the camera
+    if (shear) ShearPoints(camera, label, *shear, points_cam, points);
+    Eigen::AlignedBox2d triangle_box;
+    for (const Eigen::Vector2d& p : points) triangle_box.extend(p);
+    if (box_inside.contains(triangle_box)) continue;  // adds nothing
+    if (image.contains(triangle_box)) {
+      box_inside.extend(triangle_box);
+    } else if (!triangle_box.intersection(image).isEmpty()) {
+      ClipToImage(points, rect, nullptr, box_inside);
+    }
   }
 }
 
@@ -713,7 +976,9 @@ void Labeler::AddImageMeasurements(const World& world, const RayTable& rays,
   const RowCamera camera{world_from_cam.linear().cast<float>(),
                          world_from_cam.translation().cast<float>(), static_cast<float>(time)};
   for (CarLabel& car : labels.cars) {
-    if (car.in_view) MeasureCar(world, rays, ids, [&](int) { return camera; }, car);
+    if (car.in_view)
+      MeasureCar(
+          world, rays, ids, [&](int) { return camera; }, car);
   }
 }
 

@@ -58,4 +58,13 @@ void TimeWindow::Check() const {
   }
 }
 
+VisibilityModel ParseVisibilityModel(const YamlMap& root) {
+  const std::string name = root.Get<std::string>("visibility", "point");
+  try {
+    return VisibilityModelFromName(name);
+  } catch (const std::invalid_argument& e) {
+    root.Fail("visibility", e.what());
+  }
+}
+
 }  // namespace sparksim

@@ -1097,6 +1097,7 @@ std::unique_ptr<RandomFrames> RandomFrames::FromYaml(YamlFile& file,
   const YamlMap root = file.Root();
   const std::vector<YamlMap> scene_maps = ParseSceneEntries(root, c);
   out->camera_ = ParseCameraRig(root, "camera");
+  out->visibility_ = ParseVisibilityModel(root);
   const CameraIntrinsics& in = out->camera_.intrinsics;
   const std::optional<RangeField> ego_d = ParseDistributions(root, in, c);
   root.Check(!c.sensor || !out->camera_.sensor.ideal, "sensor",
@@ -1299,6 +1300,7 @@ std::string RandomFrames::ConfigJson() const {
   }
   out["scenes"] = scenes;
   out["camera"] = CameraConfigJson(camera_);
+  out["visibility"] = VisibilityModelName(visibility_);
   out["car"] = {{"length_m", options_.car_length},
                 {"width_m", options_.car_width},
                 {"height_m", options_.car_height}};

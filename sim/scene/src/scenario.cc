@@ -285,6 +285,8 @@ std::string Scenario::ConfigJson() const {
   out["description"] = description_;
   out["scene"] = {{"path", scene_path_}, {"name", scenes_.front().name}};
   out["camera"] = CameraConfigJson(camera_);
+  out["visibility"] = VisibilityModelName(visibility_);
+  out["ground_truth_min_visible"] = ground_truth_min_visible_;
   out["rate_hz"] = rate_hz_;
   out["duration_s"] = duration_s_;
   out["num_frames"] = num_frames_;
@@ -351,6 +353,11 @@ class ScenarioParser {
       }
       throw;
     }
+
+    sc->visibility_ = ParseVisibilityModel(root);
+    sc->ground_truth_min_visible_ = root.Get<int>("ground_truth_min_visible", 0);
+    root.Check(sc->ground_truth_min_visible_ >= 0 && sc->ground_truth_min_visible_ <= 9,
+               "ground_truth_min_visible", "must be in 0..9 (0: every car in view)");
 
     // Timing.
     sc->rate_hz_ = root.Get<double>("rate_hz", 20.0);

@@ -155,6 +155,23 @@ struct EvalBin {
   EvalMetrics metrics;
 };
 
+// Which ground-truth cars an evaluation counts (docs/results.md "Ground-truth policy").
+// min_visible 0: every car in view, as the exact labels have them. min_visible N > 0: the cars
+// with at least N visible keypoints, as a human-annotated set would have them (SPARK needs 4
+// for PnP); the others count neither way, like KITTI's DontCare: a detection whose nearest
+// ground truth within nuscenes_tp_threshold_m is one of them is dropped, and for KITTI they
+// join `kitti_neighbours` (matched without a TP or an FP, never missed).
+struct GroundTruthPolicy {
+  int min_visible = 0;
+  void Check() const;  // std::invalid_argument naming the field
+  // "all cars in view" or "cars with at least N visible keypoints (the others DontCare)".
+  std::string Describe() const;
+  bool operator==(const GroundTruthPolicy&) const = default;
+};
+std::vector<EvalFrame> ApplyGroundTruthPolicy(const std::vector<EvalFrame>& frames,
+                                              const GroundTruthPolicy& policy,
+                                              const EvalOptions& options);
+
 // The frames cut to a subset, for scoring a bin like a smaller dataset: the ground truths
 // `keep_ground_truth` accepts; a detection goes with the nearest ground truth of its frame
 // within nuscenes_tp_threshold_m (BEV centre distance, the first on ties) and is kept with

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -27,6 +28,15 @@ enum Visibility : int {
   kOccluded = 1,  // inside the image, hidden (by the car itself, another car or the track)
   kVisible = 2,
 };
+
+// What makes a keypoint visible (docs/labels.md "Visibility models"), recorded in labels.json.
+enum class VisibilityModel {
+  kPoint,    // the ray to the exact keypoint reaches it
+  kFeature,  // the exact keypoint, or enough of its feature's surface around it, is seen
+};
+const char* VisibilityModelName(VisibilityModel model);  // "point", "feature"
+// std::invalid_argument naming the accepted values.
+VisibilityModel VisibilityModelFromName(std::string_view name);
 
 enum class Occluder : int { kNone = 0, kSelf = 1, kCar = 2, kTrack = 3 };
 
@@ -92,6 +102,7 @@ struct FrameLabels {
   double time_s = 0.0;
   std::string scene;  // scene name, informational
   std::string split;  // dataset split (train | val | test); "" outside datasets (not written)
+  VisibilityModel visibility = VisibilityModel::kPoint;  // "visibility"; point when absent
 };
 
 // The 8 corners of a car's box in the car frame (x forward, y left, z up, origin at the

@@ -53,6 +53,7 @@ struct ScenarioReport {
   std::string scenario;
   std::string detector;
   std::int64_t frames = 0;
+  std::string ground_truth_policy;  // GroundTruthPolicy::Describe()
   EvalMetrics overall;
   std::vector<EvalBin> bins;
   std::vector<std::pair<RangeLimits, EvalMetrics>> expect_bins;  // the expect: block's bins

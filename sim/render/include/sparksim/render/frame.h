@@ -41,6 +41,9 @@ struct FrameOptions {
   // Cameras added later choose for themselves (FramePipeline::AddCamera).
   bool images = true;
   std::optional<double> exposure;  // replaces the plan's exposure
+  // The labeler's: the visibility model (the source's, FrameSource::visibility) and its
+  // tolerances.
+  LabelOptions labels;
 
   void Check() const;  // OptionError naming the field
 };

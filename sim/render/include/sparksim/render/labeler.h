@@ -7,7 +7,10 @@
 // the camera centre towards it, against everything in the world (the car itself, the other
 // cars, the track): the keypoint is 2 (visible) when nothing is hit before
 //   distance - tolerance,  tolerance = surface_tolerance_m + surface_tolerance_per_m * distance,
-// i.e. the ray reaches the keypoint's own surface neighbourhood, and 1 (occluded) otherwise,
+// i.e. the ray reaches the keypoint's own surface neighbourhood, or when the first thing hit
+// is the car itself within self_radius_m (15 mm) of the keypoint (a grazing ray: the pixel
+// shows the keypoint's own surface, e.g. the top of the camera's dome seen from below), and
+// 1 (occluded) otherwise,
 // with the first thing hit as its occluder (`self`, `car:<id>` or `track`). Keypoints sit on
 // the surface, so the tolerance is part of the definition: it keeps the keypoint's own surface
 // from hiding it, and is far below a pixel at every range (9 mm at 20 m, 29 mm at 120 m, while a
@@ -25,7 +28,10 @@
 #pragma once
 
 #include <optional>
+#include <string_view>
 #include <vector>
+
+#include <opencv2/core/types.hpp>
 
 #include "sparksim/asset/asset.h"
 #include "sparksim/core/image.h"
@@ -38,16 +44,36 @@
 
 namespace sparksim {
 
+// The feature model, as an annotator judges a keypoint: it is visible when the exact point is,
+// or when at least `min_fraction` of its feature's surface patch (the car's surface within a
+// radius of the keypoint, sampled once per asset) faces the camera, lies in the image and is
+// reached by its own ray.
+struct FeatureVisibilityOptions {
+  double wheel_radius_m = 0.45;       // the whole tyre and rim around the hub's outer face
+  double top_camera_radius_m = 0.06;  // the lens dome and the housing's top
+  double wing_radius_m = 0.15;        // the endplate's corner and the plane's tip
+  int samples = 16;                   // surface samples per keypoint
+  double min_fraction = 0.15;         // of the samples seen
+
+  void Check() const;  // std::invalid_argument naming the field
+  bool operator==(const FeatureVisibilityOptions&) const = default;
+};
+
 struct LabelOptions {
+  VisibilityModel visibility = VisibilityModel::kPoint;
+  FeatureVisibilityOptions feature;       // with VisibilityModel::kFeature
   double surface_tolerance_m = 0.005;     // absolute part of the visibility tolerance, m
   double surface_tolerance_per_m = 2e-4;  // part proportional to the keypoint's distance
-  double near_plane_m = 0.05;             // silhouette points closer than this are clipped
-  double edge_step_per_depth = 0.05;      // hull-edge sampling step / depth (with distortion)
-  bool contour_silhouette = true;  // project the hull's contour only (false: every vertex and
-                                   // edge; the same box, slower; for tests)
-  bool skip_covered_parts = true;  // across the image border, skip the parts whose image bound
-                                   // adds nothing to the box (false: every part; the same box,
-                                   // slower; for tests)
+  // A ray whose first hit is the car itself within this distance of the keypoint reaches the
+  // keypoint's own surface at a grazing angle (visible), m.
+  double self_radius_m = 0.015;
+  double near_plane_m = 0.05;         // silhouette points closer than this are clipped
+  double edge_step_per_depth = 0.05;  // hull-edge sampling step / depth (with distortion)
+  bool contour_silhouette = true;     // project the hull's contour only (false: every vertex and
+                                      // edge; the same box, slower; for tests)
+  bool skip_covered_parts = true;     // across the image border, skip the parts whose image bound
+                                      // adds nothing to the box (false: every part; the same box,
+                                      // slower; for tests)
 
   void Check() const;
 };
@@ -77,8 +103,8 @@ class Labeler {
   // motion a camera frame sees). world_from_car stays the pose at the timestamp and
   // FrameLabels::world_from_cam the camera's then. A still shutter gives Label(world, camera,
   // world_from_cam.At(0)) exactly.
-  FrameLabels Label(const World& world, const Camera& camera,
-                    const PoseTrajectory& world_from_cam, const Shutter& shutter) const;
+  FrameLabels Label(const World& world, const Camera& camera, const PoseTrajectory& world_from_cam,
+                    const Shutter& shutter) const;
 
   // With a rendered instance-id image: visible boxes, and occlusion from pixels (visible id
   // pixels / amodal pixels, the latter traced against each car alone at `time`).
@@ -92,6 +118,7 @@ class Labeler {
                             const PoseTrajectory& world_from_cam, const Shutter& shutter,
                             const Image<std::uint16_t>& ids, FrameLabels& labels) const;
 
+  const LabelOptions& options() const { return options_; }
   // The visibility tolerance at `distance_m`.
   double SurfaceTolerance(double distance_m) const;
 
@@ -125,6 +152,11 @@ class Labeler {
   int LabelKeypoint(const World& world, const Camera& camera, const Eigen::Vector3d& eye,
                     const Eigen::Isometry3d& cam_from_car, const Eigen::Isometry3d& world_from_car,
                     double time, int k, CarLabel& label) const;
+  // Whether enough of keypoint k's feature patch is seen (VisibilityModel::kFeature), the car
+  // at `cam_from_car` / `world_from_car` at `time`, the camera centre at `eye`.
+  bool FeatureSeen(const World& world, const Camera& camera, const Eigen::Vector3d& eye,
+                   const Eigen::Isometry3d& cam_from_car, const Eigen::Isometry3d& world_from_car,
+                   double time, int k) const;
   static void LabelRangeAndHeading(const Eigen::Isometry3d& world_from_cam, CarLabel& label);
   // The car's image motion around its label time under a rolling shutter: the silhouette's
   // points are moved to their own rows' times (each of ProjectHull's points seen dt later
@@ -145,10 +177,23 @@ class Labeler {
       return offset + slope * v;
     }
   };
+  // Moves each image point of the silhouette (its camera-frame point in `points_cam`) to the
+  // time of the row it lands on.
+  void ShearPoints(const Camera& camera, const CarLabel& label, const Shear& shear,
+                   const std::vector<Eigen::Vector3d>& points_cam,
+                   std::vector<Eigen::Vector2d>& points) const;
   bool LabelSilhouette(const Camera& camera, CarLabel& label, const Shear* shear = nullptr) const;
   void LabelAcrossBorder(const Camera& camera, const std::vector<Eigen::Vector2d>& image_points,
                          const Eigen::AlignedBox2d& image, CarLabel& label,
                          const Shear* shear) const;
+
+  using Triangle = std::array<Eigen::Vector3d, 3>;  // car frame
+  // Adds to `box_inside` the box of the triangles' images clipped to `image` (`rect`: its
+  // corners), each sheared when `shear` is given.
+  void ClipTrianglesToImage(const std::vector<Triangle>& triangles, const Camera& camera,
+                            const CarLabel& label, const Shear* shear,
+                            const Eigen::AlignedBox2d& image, const std::vector<cv::Point2f>& rect,
+                            Eigen::AlignedBox2d& box_inside) const;
 
   // A convex hull's vertices and edges in the car frame.
   struct HullShape {
@@ -162,8 +207,14 @@ class Labeler {
     Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // a sphere holding every point
     double radius = 0.0;
     Eigen::AlignedBox3d bounds;  // the points' bounding box
+    double area = 0.0;           // of the faces, with an exact hull
   };
   static HullShape MakeHullShape(const std::vector<Eigen::Vector3d>& vertices);
+  // Whether the shape of `vertices` (its surface `area`) is its hull `hull`: every vertex on
+  // a hull face (within 0.1 mm) and the areas equal (within 1e-4). A clipped convex hull is then
+  // the clipped shape.
+  static bool IsConvex(const HullShape& hull, const std::vector<Eigen::Vector3d>& vertices,
+                       double area);
   // A pixel box holding every image point ProjectHull gives for `shape`, or nullopt when a
   // corner of its bounding box is behind the near plane or the box leaves the lens model.
   std::optional<Eigen::AlignedBox2d> BoundHullImage(const HullShape& shape, const Camera& camera,
@@ -177,17 +228,39 @@ class Labeler {
   // the pinhole silhouette one to one, so the boundary bounds the box and the convex hull of
   // the silhouette alike.
   // `points_cam`: the camera-frame point of each image point, when given.
-  std::vector<Eigen::Vector2d> ProjectHull(const HullShape& shape, const Camera& camera,
-                                           const Eigen::Isometry3d& cam_from_car,
-                                           std::vector<Eigen::Vector3d>* points_cam = nullptr) const;
+  std::vector<Eigen::Vector2d> ProjectHull(
+      const HullShape& shape, const Camera& camera, const Eigen::Isometry3d& cam_from_car,
+      std::vector<Eigen::Vector3d>* points_cam = nullptr) const;
+  // The image points of a polyhedron's camera-frame vertices `cam` and `edges`: the vertices
+  // in front of the near plane, the edges' crossings of it and, when `distorted`, samples
+  // along the edges (steps of edge_step_per_depth); appended, with their camera-frame points.
+  void ProjectEdges(const std::vector<Eigen::Vector3d>& cam,
+                    const std::vector<std::array<int, 2>>& edges, const Camera& camera,
+                    bool distorted, std::vector<Eigen::Vector2d>& image_points,
+                    std::vector<Eigen::Vector3d>* points_cam) const;
+  void SampleEdge(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Camera& camera,
+                  std::vector<Eigen::Vector2d>& image_points,
+                  std::vector<Eigen::Vector3d>* points_cam) const;
   // ProjectHull of the car as labelled, sheared when `shear` is given.
   std::vector<Eigen::Vector2d> SilhouettePoints(const HullShape& shape, const Camera& camera,
                                                 const CarLabel& label, const Shear* shear) const;
+
+  // A keypoint's feature patch: surface samples (car frame) and their outward normals.
+  struct FeaturePatch {
+    std::vector<Eigen::Vector3d> points, normals;
+  };
+  static FeaturePatch MakeFeaturePatch(const TriangleMesh& mesh, const Eigen::Vector3d& centre,
+                                       double radius, int samples, std::uint64_t stream);
 
   CarAsset car_;  // keypoints, dims
   LabelOptions options_;
   HullShape car_hull_;                 // the whole car: boxes inside the image, truncation
   std::vector<HullShape> part_hulls_;  // each part: boxes of cars across the image border
+  // Each part's triangles when it is not convex (empty when it is): across the border its
+  // clipped hull would reach into the gaps (the halo's arch), its clipped triangles do not.
+  std::vector<std::vector<Triangle>> part_triangles_;
+  std::array<FeaturePatch, kNumKeypoints> feature_patches_;  // with VisibilityModel::kFeature
+  std::array<double, kNumKeypoints> patch_radius_{};         // m
 };
 
 }  // namespace sparksim

@@ -19,6 +19,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "sparksim/core/yaml_reader.h"
+#include "sparksim/geometry/labels.h"
 #include "sparksim/io/camera_io.h"
 #include "sparksim/scene/track.h"
 
@@ -91,7 +93,16 @@ class FrameSource {
   // The configuration as canonical JSON text, for the manifest and to check that a resumed or
   // sharded run uses the same configuration.
   virtual std::string ConfigJson() const = 0;
+  // The visibility model its labels use (the configuration's `visibility:` key).
+  VisibilityModel visibility() const { return visibility_; }
+
+ protected:
+  VisibilityModel visibility_ = VisibilityModel::kPoint;
 };
+
+// The optional `visibility:` key of a frame source's YAML (point or feature; point when
+// absent); InputError naming the file, line and key otherwise.
+VisibilityModel ParseVisibilityModel(const YamlMap& root);
 
 // Plan-view overlap of two cars' footprints (length x width rectangles centred on the
 // vehicle-frame origin, oriented by the poses' x axes projected on the world x-y plane),

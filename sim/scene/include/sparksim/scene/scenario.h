@@ -206,6 +206,9 @@ class Scenario : public FrameSource {
   const Motion& ego() const { return ego_; }
   const std::vector<ScenarioCar>& opponents() const { return opponents_; }
   const std::optional<Expectations>& expectations() const { return expectations_; }
+  // The evaluation's ground-truth policy (`ground_truth_min_visible:`): count only the cars
+  // with at least this many visible keypoints, the others DontCare; 0 (default) every car.
+  int ground_truth_min_visible() const { return ground_truth_min_visible_; }
   // The scene's sun with the overridden direction; unset when the scenario has no `sun`.
   const std::optional<Sun>& sun() const { return sun_; }
   const std::optional<double>& exposure() const { return exposure_; }
@@ -237,6 +240,7 @@ class Scenario : public FrameSource {
   CameraConfig camera_;
   double rate_hz_ = 20.0;
   double duration_s_ = 0.0;
+  int ground_truth_min_visible_ = 0;
   std::int64_t num_frames_ = 0;
   Motion ego_;
   std::vector<ScenarioCar> opponents_;
