@@ -4,6 +4,7 @@ include(GoogleTest)
 # The unit tests mirror the libraries of sim/: tests/<library>/ tests sim/<library>/.
 add_executable(sparksim_tests
   core/file_util_test.cc
+  core/progress_test.cc
   core/shortest_double_test.cc
   core/yaml_reader_test.cc
   geometry/camera_test.cc

@@ -1,7 +1,7 @@
 # sparksim_core: what every other library of the simulator uses. Errors that name the input
 # (InputError), files written atomically, parallel loops that run to their end, strict YAML,
-# the JSON writer (with its shortest-digits doubles), the in-memory image and the memory left to
-# the process.
+# the JSON writer (with its shortest-digits doubles), the in-memory image, the memory left to
+# the process and the progress line of long runs.
 add_library(sparksim_core
   src/error.cc
   src/file_lock.cc
@@ -10,6 +10,7 @@ add_library(sparksim_core
   src/json_writer.cc
   src/memory.cc
   src/parallel.cc
+  src/progress.cc
   src/shortest_double.cc
   src/yaml_reader.cc
 )
