@@ -206,6 +206,12 @@ add_test(NAME scenario_run_network_fault_channel_order
           --inject-fault channel-order --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb
           --out ${CLI_OUT}/run_network_fault_channel_order)
 set_tests_properties(scenario_run_network_fault_channel_order PROPERTIES TIMEOUT 600)
+# The progress line: redrawn in place on a terminal (a pty), plain lines in a log, none with
+# --quiet, and the same output files whatever the display.
+add_test(NAME cli_progress
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/progress.sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR}
+          ${CLI_OUT}/progress)
+set_tests_properties(cli_progress PROPERTIES TIMEOUT 300)
 add_test(NAME cli_detect
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/detect_cli.sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR}
           ${CLI_OUT}/detect)

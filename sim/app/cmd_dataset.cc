@@ -13,6 +13,7 @@
 #include "option_flags.h"
 #include "sparksim/asset/asset.h"
 #include "sparksim/core/error.h"
+#include "sparksim/core/progress.h"
 #include "sparksim/dataset/dataset.h"
 #include "sparksim/scene/random_frames.h"
 #include "sparksim/scene/scenario.h"
@@ -43,6 +44,7 @@ struct DatasetArgs {
   std::string kitti_box = "amodal";
   int threads = 0;
   int pack = 1;
+  bool quiet = false;
   std::string merge_dir;
 };
 
@@ -103,6 +105,8 @@ void RunDatasetCommand(const DatasetArgs& a) {
   std::optional<tbb::global_control> limit;
   if (a.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, a.threads);
 
+  Progress progress(StderrProgressOptions(a.quiet), std::cerr);
+  o.progress = &progress;
   const auto start = std::chrono::steady_clock::now();
   DatasetRunStats stats;
   try {
@@ -167,6 +171,7 @@ void RegisterDatasetCommand(CLI::App& app, int& exit_code) {
                   "KITTI 2D boxes from: amodal (projected mesh), mask (instance ids), keypoints")
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
+  AddQuietFlag(*cmd, a->quiet);
 
   CLI::App* merge = cmd->add_subcommand(
       "merge", "Write the manifest and split files of a sharded run once every shard is done");

@@ -17,6 +17,7 @@
 #include "detector_args.h"
 #include "eval_report.h"
 #include "option_flags.h"
+#include "sparksim/core/progress.h"
 
 namespace sparksim {
 namespace {
@@ -28,6 +29,7 @@ struct DetectArgs {
   bool force = false;
   bool eval = false;
   int threads = 0;
+  bool quiet = false;
   DetectorArgs detector;
 };
 
@@ -40,6 +42,8 @@ void RunDetect(const DetectArgs& a) {
   run.threads = a.threads;
   run.force = a.force;
   run.keep_results = a.eval;
+  Progress progress(StderrProgressOptions(a.quiet), std::cerr);
+  run.progress = &progress;
   const DetectRunResult r = DetectFrames(options, run);
   std::cerr << "detect: " << r.frames << " frames, " << r.keypoint_detections
             << " keypoint detections -> " << r.detections << " 3D detections ("
@@ -71,6 +75,7 @@ void RegisterDetectCommand(CLI::App& app, int& exit_code) {
   cmd->add_flag("--eval", a->eval,
                 "Also score the detections against the frames' labels (OUT/metrics.json, .md)");
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
+  AddQuietFlag(*cmd, a->quiet);
   cmd->callback([a, &exit_code] {
     RunDetect(*a);
     exit_code = 0;

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 
 #include "commands.h"
 #include "frame_args.h"
@@ -11,6 +12,7 @@
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
 #include "sparksim/core/interrupt.h"
+#include "sparksim/core/progress.h"
 #include "sparksim/dataset/layout.h"
 #include "sparksim/io/camera_io.h"
 #include "sparksim/io/image_io.h"
@@ -34,6 +36,7 @@ struct RenderArgs {
   double resolution_scale = 1.0;
   std::optional<double> exposure;  // default: the frame's (scenario, random draw)
   int threads = 0;
+  bool quiet = false;
 };
 
 void RunRender(const RenderArgs& a) {
@@ -63,6 +66,9 @@ void RunRender(const RenderArgs& a) {
   const bool many = !a.frame.frames.empty();
   const std::int64_t num_frames =
       std::max<std::int64_t>(selection.source().num_frames(), selection.frames().back() + 1);
+  // A progress line for --frames; each frame's own line goes above it.
+  Progress progress(StderrProgressOptions(a.quiet || !many), std::cerr);
+  ProgressTask task(&progress, "render", static_cast<std::int64_t>(selection.frames().size()));
   Frame frame;
   for (const std::int64_t k : selection.frames()) {
     ThrowIfInterrupted();
@@ -80,9 +86,12 @@ void RunRender(const RenderArgs& a) {
     WriteImage(dir + "/ids.png", r.ids, write);
     WriteImage(dir + "/overlay" + ext, DrawOverlay(r.rgb, frame.labels), write);
     WriteTextAtomically(dir + "/labels.json", FrameLabelsToJson(frame.labels));
-    std::cerr << "frame " << k << ": " << rig.intrinsics.width << "x" << rig.intrinsics.height
-              << ", " << r.stats.primary_rays << " primary and " << r.stats.shadow_rays
-              << " shadow rays, " << r.stats.edge_pixels << " edge pixels -> " << dir << "\n";
+    std::ostringstream line;
+    line << "frame " << k << ": " << rig.intrinsics.width << "x" << rig.intrinsics.height << ", "
+         << r.stats.primary_rays << " primary and " << r.stats.shadow_rays << " shadow rays, "
+         << r.stats.edge_pixels << " edge pixels -> " << dir;
+    task.Add();
+    progress.Note(line.str());
   }
 }
 
@@ -109,6 +118,7 @@ void RegisterRenderCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--exposure", a->exposure,
                   "Multiplies the radiance before tone mapping (default: the frame's, 0.6)");
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
+  AddQuietFlag(*cmd, a->quiet);
   cmd->callback([a, &exit_code] {
     RunRender(*a);
     exit_code = 0;

@@ -11,6 +11,7 @@
 #include "detector_args.h"
 #include "option_flags.h"
 #include "sparksim/core/file_util.h"
+#include "sparksim/core/progress.h"
 #include "sparksim/harness/metrics.h"
 #include "sparksim/harness/scenario_run.h"
 
@@ -31,6 +32,7 @@ struct RunArgs {
   DetectorArgs detector;
   bool detector_given = false;
   std::string junit;  // --junit FILE
+  bool quiet = false;
 };
 
 int RunCommand(const RunArgs& a) {
@@ -62,9 +64,16 @@ int RunCommand(const RunArgs& a) {
                         " result |\n|---|---|---|---|---|---|---|---|\n";
   int failed = 0;
   std::vector<ScenarioReport> reports;
-  for (const std::string& file : files) {
+  Progress progress(StderrProgressOptions(a.quiet), std::cerr);
+  o.progress = &progress;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    const std::string& file = files[i];
     ScenarioRunOptions one = o;
-    one.out = many ? (fs::path(a.out) / fs::path(file).stem()).string() : a.out;
+    const std::string name = fs::path(file).stem().string();
+    one.out = many ? (fs::path(a.out) / name).string() : a.out;
+    progress.SetContext(many ? "run " + std::to_string(i + 1) + "/" + std::to_string(files.size()) +
+                                   " " + name
+                             : "run " + name);
     const ScenarioReport r = RunScenario(file, one);
     std::cout << ScenarioReportTable(r) << std::flush;
     failed += !r.passed;
@@ -105,6 +114,7 @@ void RegisterRunCommand(CLI::App& app, int& exit_code) {
       ->check(SeedValidator())
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
+  AddQuietFlag(*cmd, a->quiet);
   AddDetectorOptions(*cmd, a->detector);
   cmd->get_option("--detector")
       ->description(

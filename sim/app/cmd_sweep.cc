@@ -8,8 +8,10 @@
 #include <memory>
 
 #include "commands.h"
+#include "option_flags.h"
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
+#include "sparksim/core/progress.h"
 #include "sparksim/harness/ablation.h"
 #include "sparksim/harness/sweep.h"
 
@@ -25,6 +27,7 @@ struct SweepArgs {
   int threads = 0;
   bool no_plots = false;
   bool save_frames = false;
+  bool quiet = false;
 };
 
 // Single-quoted for /bin/sh.
@@ -49,8 +52,9 @@ void Plot(const std::string& csv, const std::string& plots) {
 
 void RunSweepCommand(const SweepArgs& a) {
   CheckInput(a.threads >= 0, "", 0, "--threads", "must be >= 0");
+  Progress progress(StderrProgressOptions(a.quiet), std::cerr);
   if (IsAblationFile(a.config)) {
-    const AblationResult r = RunAblation(a.config, a.out, a.asset, a.threads);
+    const AblationResult r = RunAblation(a.config, a.out, a.asset, a.threads, &progress);
     std::cout << AblationMarkdown(r) << "-> " << a.out << "/ablation.md\n";
     return;
   }
@@ -58,6 +62,7 @@ void RunSweepCommand(const SweepArgs& a) {
   SweepOptions o;
   o.asset = a.asset;
   o.threads = a.threads;
+  o.progress = &progress;
   if (a.save_frames) o.frames_dir = (fs::path(a.out) / "frames").string();
   const auto start = std::chrono::steady_clock::now();
   const SweepResult result = RunSweep(config, o);
@@ -84,6 +89,7 @@ void RegisterSweepCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--asset", a->asset, "Car asset")->capture_default_str();
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
   cmd->add_flag("--no-plots", a->no_plots, "Only sweep.csv");
+  AddQuietFlag(*cmd, a->quiet);
   cmd->add_flag("--save-frames", a->save_frames,
                 "With a network: each cell's rendered frames into OUT/frames/GGGGGG_rR/ "
                 "(rgb.jpg, labels.json)");

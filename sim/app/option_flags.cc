@@ -21,6 +21,13 @@ void ThrowAsFlag(const OptionError& e, FlagRenames renames) {
   throw InputError("", 0, FlagOf(e.key(), renames), e.message());
 }
 
+void AddQuietFlag(CLI::App& cmd, bool& quiet) {
+  cmd.add_flag("--quiet,-q", quiet,
+               "No progress line on stderr (default: redrawn in place on a terminal, else a line "
+               "every 30 s or $SPARKSIM_PROGRESS_EVERY seconds; SPARKSIM_PROGRESS=off also "
+               "silences it)");
+}
+
 CLI::Validator SeedValidator() {
   return CLI::Validator(
       [](std::string& text) -> std::string {

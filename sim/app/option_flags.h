@@ -1,5 +1,5 @@
 // Options structs report bad values as OptionError with the field's name; a command reports
-// them with the flag its user typed.
+// them with the flag its user typed. Also the flags several commands share.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -25,5 +25,9 @@ CLI::Validator SeedValidator();
 
 // The error as an InputError (exit code 2) naming the flag.
 [[noreturn]] void ThrowAsFlag(const OptionError& e, FlagRenames renames = {});
+
+// --quiet of the commands that report progress on stderr (sparksim/core/progress.h): no
+// progress line; their closing summary and their messages stay.
+void AddQuietFlag(CLI::App& cmd, bool& quiet);
 
 }  // namespace sparksim

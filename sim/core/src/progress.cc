@@ -71,9 +71,9 @@ std::string ProgressLine(const ProgressCount& c, bool finished) {
       c.label + " " + std::to_string(c.done) + "/" + std::to_string(c.total) + " " + c.unit + "s";
   if (!finished) {
     const std::int64_t percent = c.total > 0 ? c.done * 100 / c.total : 100;
-    line += " " + std::to_string(percent) + "%";
+    line += ' ' + std::to_string(percent) + '%';
   }
-  if (c.resumed > 0) line += " (" + std::to_string(c.resumed) + " resumed)";
+  if (c.resumed > 0) line += " (" + std::to_string(c.resumed).append(" resumed)");
   const double rate = ProgressRate(c);
   if (finished) {
     line += " in " + FormatProgressDuration(c.elapsed_s);

@@ -26,6 +26,7 @@
 #include "sparksim/core/hex.h"
 #include "sparksim/core/interrupt.h"
 #include "sparksim/core/parallel.h"
+#include "sparksim/core/progress.h"
 #include "sparksim/geometry/option_error.h"
 #include "sparksim/geometry/random.h"
 #include "sparksim/io/labels_json.h"
@@ -535,6 +536,8 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
   std::optional<MergeWriter> merge;
   if (o.shard.count == 1) merge.emplace(o.out);
   if (merge) run.set_merge(&*merge);
+  ProgressTask progress(o.progress, "dataset", stats.frames_written + stats.frames_skipped,
+                        stats.frames_skipped);
 
   // Units (a pack, or 64 frames unpacked) run in parallel, and the frames of a unit too, each
   // frame on its thread's workspace; a frame's own parallel work (rendering) is isolated so
@@ -565,6 +568,7 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
             run.WriteLabels(k, one);
             journal.Record(k, 1, run.UnitFiles(k, one));
           }
+          progress.Add();
         });
     const auto failed = std::find_if(errors.begin(), errors.end(),
                                      [](const std::exception_ptr& e) { return e != nullptr; });
@@ -588,6 +592,7 @@ DatasetRunStats RunDataset(const FrameSource& source, const std::string& source_
   internal::ForEachUnit(o.num_frames, UnitFrames(o.pack), make, [&](Unit& u) {
     if (merge) merge->Add(u);
   });
+  progress.End();
   stats.cars_labelled = run.cars_labelled();
   if (merge) {
     merge->Finish();

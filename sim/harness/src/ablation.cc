@@ -6,6 +6,7 @@
 #include "sparksim/asset/asset.h"
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
+#include "sparksim/core/progress.h"
 #include "sparksim/core/yaml_reader.h"
 #include "sparksim/dataset/dataset.h"
 #include "sparksim/detector/eval_input.h"
@@ -39,7 +40,7 @@ bool IsAblationFile(const std::string& path) {
 }
 
 AblationResult RunAblation(const std::string& path, const std::string& out,
-                           const std::string& asset, int threads) {
+                           const std::string& asset, int threads, Progress* progress) {
   YamlFile file = YamlFile::Load(path);
   YamlMap root = file.Root();
   AblationResult result;
@@ -103,6 +104,14 @@ AblationResult RunAblation(const std::string& path, const std::string& out,
   d.labels_only = true;
   d.existing = ExistingOutput::kForce;
   d.threads = threads;
+  d.progress = progress;
+  // Progress lines named after the ablation ("<name>: dataset ...") and its rows
+  // ("<name> <row>: detect ...").
+  const std::string context = progress ? progress->context() : "";
+  const auto set_context = [&](const std::string& name) {
+    if (progress) progress->SetContext(context.empty() ? name : context + " " + name);
+  };
+  set_context(result.name);
   RunDataset(*source, random, asset, d);
   result.frames = count;
 
@@ -113,6 +122,8 @@ AblationResult RunAblation(const std::string& path, const std::string& out,
     run.threads = threads;
     run.force = true;
     run.keep_results = true;
+    run.progress = progress;
+    set_context(result.name + " " + row.name);
     const DetectRunResult r = DetectFrames(row.options, run);
     AblationRowResult out_row;
     out_row.name = row.name;
@@ -122,6 +133,7 @@ AblationResult RunAblation(const std::string& path, const std::string& out,
     out_row.paper = row.paper;
     result.rows.push_back(out_row);
   }
+  if (progress) progress->SetContext(context);
   WriteTextAtomically((fs::path(out) / "ablation.md").string(), AblationMarkdown(result));
   WriteTextAtomically((fs::path(out) / "ablation.csv").string(), AblationCsv(result));
   return result;

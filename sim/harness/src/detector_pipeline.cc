@@ -15,6 +15,7 @@
 #include "sparksim/core/file_util.h"
 #include "sparksim/core/interrupt.h"
 #include "sparksim/core/parallel.h"
+#include "sparksim/core/progress.h"
 #include "sparksim/dataset/dataset.h"
 #include "sparksim/detector/eval_input.h"
 #include "sparksim/io/frame_dir.h"
@@ -265,7 +266,13 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
       result.keypoints[i] = pipeline->last_keypoints();
     }
   };
-  RethrowFirst(ParallelForEachIndex(frames.size(), detect_frame));
+  {
+    const ProgressTask progress(run.progress, "detect", static_cast<std::int64_t>(frames.size()));
+    RethrowFirst(ParallelForEachIndex(frames.size(), [&](std::size_t i) {
+      detect_frame(i);
+      progress.Add();
+    }));
+  }
 
   result.frames = static_cast<std::int64_t>(frames.size());
   result.keypoint_accuracy = KeypointAccuracy(accuracy_options);

@@ -140,6 +140,7 @@ ScenarioReport RunScenario(const std::string& path, const ScenarioRunOptions& op
   frames.render = options.render;
   frames.existing = ExistingOutput::kForce;
   frames.threads = options.threads;
+  frames.progress = options.progress;
   RunDataset(*scenario, path, options.asset, frames);
 
   // 2. The detections.
@@ -149,6 +150,7 @@ ScenarioReport RunScenario(const std::string& path, const ScenarioRunOptions& op
   run.threads = options.threads;
   run.force = true;
   run.keep_results = true;
+  run.progress = options.progress;
   const DetectRunResult detections = DetectFrames(detector, run);
 
   // 3. The scores.

@@ -17,6 +17,7 @@
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
 #include "sparksim/core/interrupt.h"
+#include "sparksim/core/progress.h"
 #include "sparksim/core/yaml_reader.h"
 #include "sparksim/dataset/layout.h"
 #include "sparksim/detector/keypoint_accuracy.h"
@@ -425,9 +426,12 @@ SweepResult RunSweep(const SweepConfig& c, const SweepOptions& options) {
       static_cast<std::int64_t>(result.cells.size()) * static_cast<std::int64_t>(c.repeats);
   // Each cell's own parallel work (rendering) is isolated, so that a waiting thread never takes
   // up another cell on the stage it is using.
+  const ProgressTask progress(options.progress, "sweep",
+                              static_cast<std::int64_t>(geometry.size()));
   tbb::parallel_for(std::size_t{0}, geometry.size(), [&](std::size_t g) {
     tbb::this_task_arena::isolate(
         [&] { run.RunCell(g, geometry[g], &result.cells[g * num_variants]); });
+    progress.Add();
   });
   return result;
 }

@@ -43,6 +43,8 @@
 
 namespace sparksim {
 
+class Progress;
+
 struct Shard {
   int index = 0;  // 0 .. count - 1
   int count = 1;
@@ -78,6 +80,9 @@ struct DatasetOptions {
   Shard shard;
   ExistingOutput existing = ExistingOutput::kRefuse;
   int threads = 0;  // worker threads, 0: all cores
+  // Counts this shard's frames as they are made (task "dataset"; frames an earlier run
+  // completed as resumed); null: none. Decides nothing in the files.
+  Progress* progress = nullptr;
 
   // OptionError naming the field ("num_frames", "render.edge_spp", "kitti.crop_width").
   void Check() const;

@@ -29,6 +29,8 @@
 
 namespace sparksim {
 
+class Progress;
+
 struct AblationRowResult {
   std::string name;
   std::string detector;
@@ -46,9 +48,10 @@ struct AblationResult {
 // True when the YAML file has a top-level `rows` key (an ablation, not a grid sweep).
 bool IsAblationFile(const std::string& path);
 
-// Runs the ablation into `out`. Throws InputError on bad input.
+// Runs the ablation into `out`. Throws InputError on bad input. `progress` (null: none) counts
+// the frames made ("<name>: dataset"), then each row's detections ("<name> <row>: detect").
 AblationResult RunAblation(const std::string& path, const std::string& out,
-                           const std::string& asset, int threads);
+                           const std::string& asset, int threads, Progress* progress = nullptr);
 
 std::string AblationMarkdown(const AblationResult& result);
 std::string AblationCsv(const AblationResult& result);

@@ -22,6 +22,8 @@
 
 namespace sparksim {
 
+class Progress;
+
 // Deliberate detector bugs, for regression tests that must show the scenario suite catches
 // them (`sparksim run --inject-fault`): PnP ignoring the lens distortion, a visibility filter
 // that keeps the keypoints it should drop, and left/right keypoints swapped (a wrong keypoint
@@ -92,6 +94,7 @@ struct DetectRunOptions {
   int threads = 0;                    // 0: all cores
   bool force = false;                 // replace an earlier run's detections
   bool keep_results = false;          // return every frame's labels and detections
+  Progress* progress = nullptr;       // counts the frames (task "detect"); null: none
 };
 
 struct DetectRunResult {

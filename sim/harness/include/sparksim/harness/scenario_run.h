@@ -33,6 +33,8 @@
 
 namespace sparksim {
 
+class Progress;
+
 struct ScenarioRunOptions {
   std::string out;
   std::string asset = "assets/eav24/eav24.glb";
@@ -45,6 +47,7 @@ struct ScenarioRunOptions {
   RenderOptions render;
   std::uint64_t seed = 0;
   int threads = 0;
+  Progress* progress = nullptr;  // the frames made ("dataset"), then detected ("detect")
 
   void Check() const;  // OptionError naming the field
 };

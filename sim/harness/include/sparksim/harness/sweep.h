@@ -67,6 +67,8 @@
 
 namespace sparksim {
 
+class Progress;
+
 struct SweepConfig {
   std::string name;
   std::string scene_path;
@@ -115,6 +117,8 @@ struct SweepOptions {
   // With a network: each cell's rendered frames, as DIR/GGGGGG_rR/rgb.jpg (JPEG q95, the
   // dataset's encoding) and labels.json, for cell G and repeat R. Empty: none.
   std::string frames_dir;
+  // Counts the geometry cells, one frame each (task "sweep"); null: none.
+  Progress* progress = nullptr;
 };
 
 struct SweepResult {
