@@ -8,10 +8,10 @@
 //   log       stderr is a file or a pipe (a cluster job's log): a plain line every
 //             `log_every_s` (30 s), and one when the task ends; never a carriage return.
 // The line, while running and at the end:
-//   dataset 1234/10000 frames 12%, 5.31 frames/s, 3m52s elapsed, ETA 27m33s
+//   dataset 1234/10000 frames 12%, 5.32 frames/s, 3m52s elapsed, ETA 27m28s
 //   dataset 10000/10000 frames in 31m22s, 5.31 frames/s
 // Units an earlier run completed (a resumed dataset) count as done but not towards the rate:
-//   dataset 5234/10000 frames 52% (4000 resumed), 5.31 frames/s, 3m52s elapsed, ETA 14m57s
+//   dataset 5234/10000 frames 52% (4000 resumed), 5.32 frames/s, 3m52s elapsed, ETA 14m56s
 // The rate is the units this run made over the time since the task began (set-up before
 // Begin excluded), below 1 a second shown as seconds per unit ("12.5 s/frame"); the ETA is
 // the units left over that rate. A line is drawn only when a unit completes (there is no
