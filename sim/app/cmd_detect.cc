@@ -17,6 +17,7 @@
 #include "detector_args.h"
 #include "eval_report.h"
 #include "option_flags.h"
+#include "sparksim/core/progress.h"
 
 namespace sparksim {
 namespace {
@@ -29,6 +30,7 @@ struct DetectArgs {
   bool eval = false;
   GroundTruthPolicy ground_truth;
   int threads = 0;
+  bool quiet = false;
   DetectorArgs detector;
 };
 
@@ -41,6 +43,8 @@ void RunDetect(const DetectArgs& a) {
   run.threads = a.threads;
   run.force = a.force;
   run.keep_results = a.eval;
+  Progress progress(StderrProgressOptions(a.quiet), std::cerr);
+  run.progress = &progress;
   const DetectRunResult r = DetectFrames(options, run);
   std::cerr << "detect: " << r.frames << " frames, " << r.keypoint_detections
             << " keypoint detections -> " << r.detections << " 3D detections ("
@@ -78,6 +82,7 @@ void RegisterDetectCommand(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(0, 9))
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
+  AddQuietFlag(*cmd, a->quiet);
   cmd->callback([a, &exit_code] {
     RunDetect(*a);
     exit_code = 0;
