@@ -14,8 +14,7 @@
 #include "sparksim/asset/asset.h"
 #include "sparksim/core/error.h"
 #include "sparksim/dataset/dataset.h"
-#include "sparksim/scene/random_frames.h"
-#include "sparksim/scene/scenario.h"
+#include "sparksim/scene/frame_source.h"
 
 namespace sparksim {
 namespace {
@@ -84,15 +83,10 @@ void RunDatasetCommand(const DatasetArgs& a) {
   }
 
   const CarAsset car = LoadCarAsset(a.asset);
-  std::unique_ptr<FrameSource> source;
-  std::string source_file;
-  if (!a.scenario.empty()) {
-    source = LoadScenario(a.scenario, ScenarioLoadOptions::ForCar(car.dims));
-    source_file = a.scenario;
-  } else {
-    source = LoadRandomFrames(a.random, RandomFramesLoadOptions::ForCar(car.dims));
-    source_file = a.random;
-  }
+  const bool scenario = !a.scenario.empty();
+  const std::string source_file = scenario ? a.scenario : a.random;
+  const std::unique_ptr<FrameSource> source = LoadFrameSource(
+      scenario ? FrameSourceKind::kScenario : FrameSourceKind::kRandom, source_file, car.dims);
   o.num_frames = a.frames > 0 ? a.frames : source->num_frames();
   CheckInput(o.num_frames > 0, "", 0, "--frames", "required with --random (a positive count)");
   try {

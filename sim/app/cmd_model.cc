@@ -63,7 +63,7 @@ cv::Mat FrameImage(const ModelCheckArgs& a, std::string* what) {
   FrameSelection selection(frame_args);
   const FramePipeline pipeline(selection.car(), selection.source().camera(), FrameOptions{});
   const std::int64_t k = selection.frames().front();
-  const FrameSelection::Frame f = selection.Place(k);
+  const FrameSelection::Frame f = selection.Place(k, &pipeline);
   Frame frame;
   pipeline.Shoot(*f.stage, f.plan, f.placed, a.frame.seed, 0, frame);
   const Image<std::uint8_t>& rgb = frame.image.rgb;

@@ -17,6 +17,7 @@
 #include "sparksim/io/labels_json.h"
 #include "sparksim/io/overlay.h"
 #include "sparksim/render/frame.h"
+#include "sparksim/render/frame_placer.h"
 #include "sparksim/render/stage.h"
 
 namespace sparksim {
@@ -38,8 +39,6 @@ struct RenderArgs {
 
 void RunRender(const RenderArgs& a) {
   CheckInput(a.format == "png" || a.format == "jpg", "", 0, "--format", "must be png or jpg");
-  CheckInput(a.resolution_scale > 0.0 && a.resolution_scale <= 4.0, "", 0, "--resolution-scale",
-             "must be in (0, 4]");
   std::optional<tbb::global_control> limit;
   if (a.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, a.threads);
 
@@ -49,14 +48,14 @@ void RunRender(const RenderArgs& a) {
   options.render.adaptive = !a.no_adaptive;
   options.render.shadows = !a.no_shadows;
   options.exposure = a.exposure;
+  FrameSelection selection(a.frame);
+  CameraConfig rig;
   try {
     options.Check();
+    rig = ScaledRig(selection.source().camera(), a.resolution_scale);
   } catch (const OptionError& e) {
     ThrowAsFlag(e);
   }
-  FrameSelection selection(a.frame);
-  CameraConfig rig = selection.source().camera();
-  rig.intrinsics = ScaleIntrinsics(rig.intrinsics, a.resolution_scale);
   CheckImageMemory({rig.intrinsics}, 1, "--resolution-scale", rig.sensor);
   const FramePipeline pipeline(selection.car(), rig, options);  // every stage holds this car
   // --frames writes each frame into OUT/NNNNNN/, even a range of one; --frame into OUT.
@@ -66,7 +65,7 @@ void RunRender(const RenderArgs& a) {
   Frame frame;
   for (const std::int64_t k : selection.frames()) {
     ThrowIfInterrupted();
-    const FrameSelection::Frame f = selection.Place(k);
+    const FrameSelection::Frame f = selection.Place(k, &pipeline);
     pipeline.Shoot(*f.stage, f.plan, f.placed, a.frame.seed, 0, frame);
     const RenderResult& r = frame.image;
     const std::string dir = many ? a.out + "/" + FrameName(k, num_frames) : a.out;

@@ -11,8 +11,7 @@
 
 #include "option_flags.h"
 #include "sparksim/core/error.h"
-#include "sparksim/scene/random_frames.h"
-#include "sparksim/scene/scenario.h"
+#include "sparksim/scene/frame_source.h"
 
 namespace sparksim {
 namespace {
@@ -152,22 +151,22 @@ FrameSelection::FrameSelection(const FrameArgs& args) : seed_(args.seed) {
   const int sources = !args.scenario.empty() + !args.random.empty() + !args.scene.empty();
   CheckInput(sources == 1, "", 0, "--scenario/--random/--scene", "give exactly one of them");
   car_ = LoadCarAsset(args.asset);
-  if (!args.scenario.empty()) {
-    source_ = LoadScenario(args.scenario, ScenarioLoadOptions::ForCar(car_.dims));
-    source_file_ = args.scenario;
-  } else if (!args.random.empty()) {
-    source_ = LoadRandomFrames(args.random, RandomFramesLoadOptions::ForCar(car_.dims));
-    source_file_ = args.random;
+  bool command_line = false;
+  if (!args.scenario.empty() || !args.random.empty()) {
+    const bool scenario = !args.scenario.empty();
+    source_file_ = scenario ? args.scenario : args.random;
+    source_ = LoadFrameSource(scenario ? FrameSourceKind::kScenario : FrameSourceKind::kRandom,
+                              source_file_, car_.dims);
   } else {
     CheckInput(args.frames.empty(), "", 0, "--frames", "only with --scenario or --random");
     source_ = std::make_unique<CommandLineFrame>(args);
     source_file_ = args.scene;
-    command_line_ = true;
+    command_line = true;
   }
-  CheckInput(args.scene.empty() || args.cars.empty() || command_line_, "", 0, "--car",
+  CheckInput(args.scene.empty() || args.cars.empty() || command_line, "", 0, "--car",
              "only with --scene");
   if (!args.frames.empty()) {
-    CheckInput(!command_line_, "", 0, "--frames", "only with --scenario or --random");
+    CheckInput(!command_line, "", 0, "--frames", "only with --scenario or --random");
     frames_ = ParseFrameRange(args.frames);
   } else {
     frames_ = {args.frame};
@@ -178,25 +177,9 @@ FrameSelection::FrameSelection(const FrameArgs& args) : seed_(args.seed) {
         k >= 0 && (n < 0 || k < n), source_file_, 0, args.frames.empty() ? "--frame" : "--frames",
         "frame " + std::to_string(k) + " is outside the source's " + std::to_string(n) + " frames");
   }
-  stages_.resize(source_->scenes().size());
-}
-
-FrameSelection::Frame FrameSelection::Place(std::int64_t frame) {
-  Frame f;
-  f.plan = source_->Plan(frame, seed_);
-  CheckInput(f.plan.scene >= 0 && f.plan.scene < static_cast<int>(stages_.size()), source_file_, 0,
-             "scene", "frame " + std::to_string(frame) + " names no scene");
-  std::unique_ptr<Stage>& stage = stages_[f.plan.scene];
-  if (!stage) stage = std::make_unique<Stage>(source_->scenes()[f.plan.scene], car_);
-  f.stage = stage.get();
-  try {
-    f.placed = PlaceFrame(*stage, f.plan, source_->camera());
-  } catch (const std::out_of_range& e) {
-    throw InputError(command_line_ ? "" : source_file_, 0,
-                     command_line_ ? "--ego/--car s" : "frame " + std::to_string(frame),
-                     std::string("outside the track: ") + e.what());
-  }
-  return f;
+  // A frame given on the command line names no file: its errors name the flags.
+  placer_ = std::make_unique<FramePlacer>(*source_, command_line ? "" : source_file_, car_,
+                                          command_line ? "--ego/--car s" : "");
 }
 
 }  // namespace sparksim

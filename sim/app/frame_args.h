@@ -20,7 +20,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "sparksim/render/stage.h"
+#include "sparksim/render/frame_placer.h"
 #include "sparksim/scene/frame_plan.h"
 
 namespace sparksim {
@@ -42,7 +42,8 @@ struct FrameArgs {
 // `--frames` only when `multiple_frames`.
 void AddFrameOptions(CLI::App& cmd, FrameArgs& args, bool multiple_frames);
 
-// The selected frames, with one stage per scene (built on first use).
+// The selected frames, placed by a FramePlacer (one stage per scene and thread, built on first
+// use).
 class FrameSelection {
  public:
   // Loads the source (scenario, random configuration or the command-line frame) and the
@@ -54,23 +55,20 @@ class FrameSelection {
   const std::vector<std::int64_t>& frames() const { return frames_; }
   std::uint64_t seed() const { return seed_; }
   const CarAsset& car() const { return car_; }
-  // The frame's plan, its stage with the cars set, and the placed poses. Throws InputError
-  // for a car off an open track.
-  struct Frame {
-    FramePlan plan;
-    Stage* stage = nullptr;
-    PlacedFrame placed;
-  };
-  Frame Place(std::int64_t frame);
+  // The frame's plan, its stage with the cars set, and the placed poses (FramePlacer::Place:
+  // over `pipeline`'s shutter when given). Throws InputError for a car off an open track.
+  using Frame = FramePlacer::Frame;
+  Frame Place(std::int64_t frame, const FramePipeline* pipeline = nullptr) {
+    return placer_->Place(frame, seed_, pipeline);
+  }
 
  private:
   std::unique_ptr<FrameSource> source_;
   std::string source_file_;
   CarAsset car_;
-  std::vector<std::unique_ptr<Stage>> stages_;
   std::vector<std::int64_t> frames_;
   std::uint64_t seed_ = 0;
-  bool command_line_ = false;
+  std::unique_ptr<FramePlacer> placer_;
 };
 
 }  // namespace sparksim

@@ -3,6 +3,7 @@
 # export of a frame for Blender.
 add_library(sparksim_render
   src/frame.cc
+  src/frame_placer.cc
   src/labeler.cc
   src/renderer.cc
   src/scene_export.cc

@@ -2,6 +2,7 @@
 # triangles, frame plans, scripted scenarios and random frames.
 add_library(sparksim_scene
   src/frame_plan.cc
+  src/frame_source.cc
   src/random_frames.cc
   src/scenario.cc
   src/track.cc

@@ -30,6 +30,7 @@
 #include "sparksim/geometry/random.h"
 #include "sparksim/io/labels_json.h"
 #include "sparksim/render/frame.h"
+#include "sparksim/render/frame_placer.h"
 #include "sparksim/render/stage.h"
 
 namespace sparksim {
@@ -312,15 +313,13 @@ class DatasetRun {
     std::vector<Frame> cameras;  // each output's own, in order
   };
 
-  const FrameSource& source_;
-  const std::string& source_file_;
   const DatasetOptions& o_;
   const DatasetSettings settings_;
   std::vector<std::unique_ptr<DatasetFormat>> outputs_;
   // Each output's cameras: their indices in the pipeline.
   std::vector<std::vector<int>> output_cameras_;
   std::vector<std::string> labels_dirs_;  // gt, then the outputs'
-  StagePool stages_;
+  FramePlacer placer_;
   std::optional<FramePipeline> pipeline_;
   tbb::enumerable_thread_specific<Workspace> workspaces_;
   std::atomic<std::int64_t> cars_labelled_{0};
@@ -329,19 +328,11 @@ class DatasetRun {
 
 DatasetRun::DatasetRun(const FrameSource& source, const std::string& source_file,
                        const CarAsset& car, const DatasetOptions& o)
-    : source_(source),
-      source_file_(source_file),
-      o_(o),
+    : o_(o),
       settings_(o.Settings()),
       outputs_(MakeDatasetOutputs(settings_)),
-      stages_(source.scenes(), car) {
-  CameraConfig rig = source.camera();
-  rig.intrinsics = ScaleIntrinsics(rig.intrinsics, o.resolution_scale);
-  try {
-    rig.intrinsics.Check();
-  } catch (const std::invalid_argument& e) {
-    throw OptionError("resolution_scale", e.what());
-  }
+      placer_(source, source_file, car) {
+  const CameraConfig rig = ScaledRig(source.camera(), o.resolution_scale);
   FrameOptions frame_options;
   frame_options.render = o.render;
   frame_options.images =
@@ -358,7 +349,7 @@ DatasetRun::DatasetRun(const FrameSource& source, const std::string& source_file
   // Set-up in parallel: the labeler's hulls and every scene's track and BVHs (a shard of a
   // few frames may not use them all; a run of thousands does).
   tbb::parallel_invoke([&] { pipeline_.emplace(car, rig, frame_options); },
-                       [&] { stages_.BuildAll(); });
+                       [&] { placer_.BuildAll(); });
   labels_dirs_ = {"gt"};
   for (const auto& output : outputs_) {
     std::vector<int>& cameras = output_cameras_.emplace_back();
@@ -371,17 +362,10 @@ DatasetRun::DatasetRun(const FrameSource& source, const std::string& source_file
 
 FrameTexts DatasetRun::Process(std::int64_t k, MergeFrame* merge_frame) {
   Workspace& ws = workspaces_.local();
-  const FramePlan plan = source_.Plan(k, o_.seed);
-  CheckInput(plan.scene >= 0 && plan.scene < static_cast<int>(source_.scenes().size()),
-             source_file_, 0, "scene", "frame " + std::to_string(k) + " names no scene");
-  Stage& stage = stages_.Local(plan.scene);
-  PlacedFrame placed;
-  try {
-    placed = pipeline_->Place(stage, plan);
-  } catch (const std::out_of_range& e) {
-    throw InputError(source_file_, 0, "frame " + std::to_string(k),
-                     std::string("a car is off the track: ") + e.what());
-  }
+  const FramePlacer::Frame f = placer_.Place(k, o_.seed, &*pipeline_);
+  const FramePlan& plan = f.plan;
+  const Stage& stage = *f.stage;
+  const PlacedFrame& placed = f.placed;
   pipeline_->Shoot(stage, plan, placed, o_.seed, 0, ws.camera);
   ws.camera.labels.split = plan.split;
   const JsonLayout layout = o_.pack > 1 ? JsonLayout::kOneLine : JsonLayout::kIndented;
