@@ -5,6 +5,9 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Position-independent code throughout: the Python module (python/) is a shared object that
+# links the static libraries.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -65,6 +68,13 @@ function(sparksim_check_layering)
                    sparksim_dataset)
       sparksim_forbid_links(TARGET ${target} FORBIDDEN sparksim_detector)
     endforeach()
+    # Only the Python module (python/) links Python: the libraries and the binary run without.
+    foreach(target sparksim_core sparksim_geometry sparksim_sensor sparksim_io sparksim_asset
+                   sparksim_scene sparksim_render sparksim_dataset sparksim_harness
+                   sparksim_detector sparksim_kitti sparksim)
+      sparksim_forbid_links(TARGET ${target}
+                            FORBIDDEN pybind11::module pybind11::headers Python::Module)
+    endforeach()
   endif()
 endfunction()
 
@@ -87,6 +97,13 @@ find_package(benchmark REQUIRED)
 
 add_subdirectory(assets)
 add_subdirectory(sim)
+# SPARKSIM_PYTHON builds the Python module `sparksim` (python/, docs/python.md) with Debian's
+# pybind11; not in sanitizer or fuzz builds (an instrumented module needs an instrumented
+# interpreter).
+option(SPARKSIM_PYTHON "Build the Python module sparksim (pybind11)" ON)
+if(SPARKSIM_PYTHON AND NOT SPARKSIM_SANITIZE AND NOT SPARKSIM_FUZZ)
+  add_subdirectory(python)
+endif()
 sparksim_check_layering()
 
 if(SPARKSIM_FUZZ)

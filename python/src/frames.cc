@@ -1,0 +1,52 @@
+#include "frames.h"
+
+#include <tbb/task_arena.h>
+
+#include "sparksim/core/error.h"
+#include "sparksim/geometry/option_error.h"
+#include "sparksim/scene/frame_source.h"
+
+namespace sparksim::python {
+
+void FramesOptions::Check() const {
+  if (random.empty() == scenario.empty()) {
+    throw OptionError("random", "give exactly one of random and scenario");
+  }
+  if (!(resolution_scale > 0.0 && resolution_scale <= 4.0)) {
+    throw OptionError("resolution_scale", "must be in (0, 4]");
+  }
+  frame.Check();
+}
+
+Frames::Frames(const FramesOptions& options) {
+  options.Check();
+  car_ = LoadCarAsset(options.asset);
+  const bool scenario = !options.scenario.empty();
+  source_file_ = scenario ? options.scenario : options.random;
+  source_ = LoadFrameSource(scenario ? FrameSourceKind::kScenario : FrameSourceKind::kRandom,
+                            source_file_, car_.dims);
+  const CameraConfig rig = ScaledRig(source_->camera(), options.resolution_scale);
+  if (options.frame.images) CheckImageMemory({rig.intrinsics}, 1, "resolution_scale", rig.sensor);
+  pipeline_ = std::make_unique<FramePipeline>(car_, rig, options.frame);
+  placer_ = std::make_unique<FramePlacer>(*source_, source_file_, car_);
+}
+
+Frame Frames::Make(std::int64_t frame, std::uint64_t seed, int threads) {
+  Frame out;
+  const auto make = [&] {
+    tbb::this_task_arena::isolate([&] {
+      const FramePlacer::Frame f = placer_->Place(frame, seed, pipeline_.get());
+      pipeline_->Shoot(*f.stage, f.plan, f.placed, seed, 0, out);
+      out.labels.split = f.plan.split;
+    });
+  };
+  if (threads > 0) {
+    tbb::task_arena arena(threads);
+    arena.execute(make);
+  } else {
+    make();
+  }
+  return out;
+}
+
+}  // namespace sparksim::python
