@@ -341,3 +341,19 @@ if(SPARKSIM_SANITIZE)
     set_tests_properties(${test} PROPERTIES TIMEOUT ${timeout})
   endforeach()
 endif()
+
+# The Python module's pytest suite (tests/python/, docs/python.md), the module on PYTHONPATH.
+# python_threads times two threads against one, so it runs alone.
+if(TARGET sparksim_python)
+  set(PYTEST_ENV "PYTHONPATH=$<TARGET_FILE_DIR:sparksim_python>" "PYTHONDONTWRITEBYTECODE=1"
+                 "SPARKSIM_BINARY=$<TARGET_FILE:sparksim>" "SPARKSIM_SOURCE_DIR=${SPARKSIM_SOURCE_DIR}")
+  foreach(suite frames detector dataloader threads)
+    add_test(NAME python_${suite}
+      COMMAND ${SPARKSIM_PYTHON_EXECUTABLE} -m pytest -q -s -p no:cacheprovider
+              ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${suite}.py)
+    set_tests_properties(python_${suite} PROPERTIES ENVIRONMENT "${PYTEST_ENV}")
+  endforeach()
+  # Reported as skipped, not passed, when the machine has no second core free to time.
+  set_tests_properties(python_threads PROPERTIES RUN_SERIAL TRUE
+                                                 SKIP_REGULAR_EXPRESSION "[0-9]+ skipped")
+endif()
