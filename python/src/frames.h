@@ -3,11 +3,14 @@
 // frame k drawn with seed S is the frame `sparksim dataset --random R.yaml --seed S` writes as
 // frame k (its gt/NNNNNN.json and images/{split}/NNNNNN.jpg), and, less the split, the frame
 // `sparksim render --random R.yaml --seed S --frame k` writes, given the same render options.
+// Or one frame given by hand (PlannedFrames): a scene, a camera, the ego and the cars, as
+// `sparksim render --scene S.yaml --camera C.yaml --ego ... --car ...` renders it.
 #pragma once
 
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "sparksim/asset/asset.h"
 #include "sparksim/render/frame.h"
@@ -18,7 +21,11 @@ namespace sparksim::python {
 
 struct FramesOptions {
   std::string random;    // a random dataset configuration (scenarios/random_default.yaml), or
-  std::string scenario;  // a scripted scenario: exactly one of the two
+  std::string scenario;  // a scripted scenario, or
+  std::string scene;     // a scene with the ego and cars below: exactly one of the three
+  std::string camera = "assets/cameras/eav24_front_left.yaml";  // with scene
+  std::string ego = "s=0,d=0";    // with scene, in the command line's words (planned_frames.h)
+  std::vector<std::string> cars;  // with scene, one each
   std::string asset = "assets/eav24/eav24.glb";
   double resolution_scale = 1.0;  // scales the camera's image size and intrinsics
   FrameOptions frame;             // render options, images or labels only, exposure
@@ -32,9 +39,9 @@ class Frames {
   // (file, line, key) on bad input, OptionError on bad options.
   explicit Frames(const FramesOptions& options);
 
-  // Frame `frame` drawn with `seed`, with its dataset split in the labels, on `threads`
-  // threads (0: all cores); its parallel work is isolated, so calls from several threads run
-  // side by side. Thread-safe.
+  // Frame `frame` drawn with `seed` (with its dataset split in the labels unless it is a frame
+  // given by hand), on `threads` threads (0: all cores); its parallel work is isolated, so
+  // calls from several threads run side by side. Thread-safe.
   Frame Make(std::int64_t frame, std::uint64_t seed, int threads);
 
   const FrameSource& source() const { return *source_; }
@@ -48,6 +55,7 @@ class Frames {
   std::string source_file_;
   std::unique_ptr<FramePipeline> pipeline_;
   std::unique_ptr<FramePlacer> placer_;
+  bool dataset_frames_ = true;  // a random or scripted source: the labels carry the split
 };
 
 }  // namespace sparksim::python

@@ -150,15 +150,36 @@ PyFrame ToPython(Frame&& frame) {
   return f;
 }
 
+// A car or the ego in the command line's words: "s=115,d=1.5" as it is, or a dict
+// {"s": 115, "d": 1.5} written so (str() of a float is its shortest exact form).
+std::string KeyValues(const py::handle& value) {
+  if (py::isinstance<py::str>(value)) return value.cast<std::string>();
+  if (!py::isinstance<py::dict>(value)) {
+    throw py::type_error("ego and cars take \"s=M,d=M,...\" strings or dicts");
+  }
+  std::string text;
+  for (const auto& [key, v] : value.cast<py::dict>()) {
+    text += (text.empty() ? "" : ",") + py::str(key).cast<std::string>() + "=" +
+            py::str(v).cast<std::string>();
+  }
+  return text;
+}
+
 std::unique_ptr<Frames> MakeFrames(const std::optional<std::string>& random,
                                    const std::optional<std::string>& scenario,
-                                   const std::string& asset, double resolution_scale, int spp,
-                                   int edge_spp, bool adaptive, float edge_luminance,
-                                   float edge_depth, bool shadows, bool images,
-                                   std::optional<double> exposure) {
+                                   const std::optional<std::string>& scene,
+                                   const std::string& camera, const py::object& ego,
+                                   const py::list& cars, const std::string& asset,
+                                   double resolution_scale, int spp, int edge_spp, bool adaptive,
+                                   float edge_luminance, float edge_depth, bool shadows,
+                                   bool images, std::optional<double> exposure) {
   FramesOptions o;
   o.random = random.value_or("");
   o.scenario = scenario.value_or("");
+  o.scene = scene.value_or("");
+  o.camera = camera;
+  o.ego = KeyValues(ego);
+  for (const py::handle& car : cars) o.cars.push_back(KeyValues(car));
   o.asset = asset;
   o.resolution_scale = resolution_scale;
   o.frame.render.spp = spp;
@@ -465,10 +486,13 @@ PYBIND11_MODULE(sparksim, m) {
   py::class_<Frames>(m, "Frames",
                      "The frames of a random dataset configuration (random=) or a scripted "
                      "scenario (scenario=): frame(k, seed) is the frame `sparksim dataset "
-                     "--random R --seed S` writes as frame k.")
+                     "--random R --seed S` writes as frame k; or one frame given by hand "
+                     "(scene=, camera=, ego=, cars=: `sparksim render --scene`).")
       .def(py::init(&MakeFrames), py::kw_only(), "random"_a = py::none(), "scenario"_a = py::none(),
-           "asset"_a = frames_options.asset, "resolution_scale"_a = frames_options.resolution_scale,
-           "spp"_a = render.spp, "edge_spp"_a = render.edge_spp, "adaptive"_a = render.adaptive,
+           "scene"_a = py::none(), "camera"_a = frames_options.camera, "ego"_a = frames_options.ego,
+           "cars"_a = py::list(), "asset"_a = frames_options.asset,
+           "resolution_scale"_a = frames_options.resolution_scale, "spp"_a = render.spp,
+           "edge_spp"_a = render.edge_spp, "adaptive"_a = render.adaptive,
            "edge_luminance"_a = render.edge_luminance, "edge_depth"_a = render.edge_depth,
            "shadows"_a = render.shadows, "images"_a = frame_options.images,
            "exposure"_a = py::none())

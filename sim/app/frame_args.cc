@@ -1,104 +1,15 @@
 #include "frame_args.h"
 
-#include <algorithm>
-#include <cmath>
-#include <map>
-#include <numbers>
-#include <sstream>
 #include <stdexcept>
-
-#include <nlohmann/json.hpp>
+#include <utility>
 
 #include "option_flags.h"
 #include "sparksim/core/error.h"
 #include "sparksim/scene/frame_source.h"
+#include "sparksim/scene/planned_frames.h"
 
 namespace sparksim {
 namespace {
-
-constexpr double kDegToRad = std::numbers::pi / 180.0;
-
-// "s=80,d=-2,yaw_deg=5" -> {s: 80, d: -2, yaw_deg: 5}; every key must be one of `allowed`.
-std::map<std::string, std::string> ParseKeyValues(const std::string& text,
-                                                  const std::string& option,
-                                                  const std::vector<std::string>& allowed) {
-  std::map<std::string, std::string> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    const auto eq = item.find('=');
-    CheckInput(eq != std::string::npos, "", 0, option, "expected key=value in '" + item + "'");
-    const std::string key = item.substr(0, eq);
-    std::string names;
-    for (const std::string& a : allowed) names += (names.empty() ? "" : ", ") + a;
-    CheckInput(std::find(allowed.begin(), allowed.end(), key) != allowed.end(), "", 0,
-               option + " " + key, "unknown key (expected one of " + names + ")");
-    out[key] = item.substr(eq + 1);
-  }
-  return out;
-}
-
-double NumberOf(const std::map<std::string, std::string>& kv, const std::string& key,
-                double fallback, const std::string& option) {
-  const auto it = kv.find(key);
-  if (it == kv.end()) return fallback;
-  try {
-    std::size_t used = 0;
-    const double v = std::stod(it->second, &used);
-    if (used == it->second.size() && std::isfinite(v)) return v;
-  } catch (const std::exception&) {
-  }
-  throw InputError("", 0, option + " " + key, "expected a number, got '" + it->second + "'");
-}
-
-// One frame given on the command line (--scene, --camera, --ego, --car).
-class CommandLineFrame : public FrameSource {
- public:
-  CommandLineFrame(const FrameArgs& args)
-      : scenes_{LoadScene(args.scene)}, camera_(LoadCameraYaml(args.camera)) {
-    const auto ego =
-        ParseKeyValues(args.ego, "--ego", {"s", "d", "yaw_deg", "speed_mps", "yaw_rate_deg_s"});
-    plan_.ego = {NumberOf(ego, "s", 0.0, "--ego"), NumberOf(ego, "d", 0.0, "--ego"),
-                 NumberOf(ego, "yaw_deg", 0.0, "--ego") * kDegToRad};
-    plan_.ego_rate = {NumberOf(ego, "speed_mps", 0.0, "--ego"), 0.0,
-                      NumberOf(ego, "yaw_rate_deg_s", 0.0, "--ego") * kDegToRad};
-    for (const std::string& text : args.cars) {
-      const auto kv = ParseKeyValues(
-          text, "--car",
-          {"s", "d", "yaw_deg", "livery", "speed_mps", "lateral_mps", "yaw_rate_deg_s"});
-      CheckInput(kv.count("s") == 1, "", 0, "--car s", "required");
-      PlannedCar car;
-      car.pose = {NumberOf(kv, "s", 0.0, "--car"), NumberOf(kv, "d", 0.0, "--car"),
-                  NumberOf(kv, "yaw_deg", 0.0, "--car") * kDegToRad};
-      car.rate = {NumberOf(kv, "speed_mps", 0.0, "--car"), NumberOf(kv, "lateral_mps", 0.0, "--car"),
-                  NumberOf(kv, "yaw_rate_deg_s", 0.0, "--car") * kDegToRad};
-      if (kv.count("livery")) {
-        try {
-          car.livery = ParseColor(kv.at("livery"));
-        } catch (const std::invalid_argument& e) {
-          throw InputError("", 0, "--car livery", e.what());
-        }
-      }
-      plan_.cars.push_back(car);
-    }
-  }
-  const std::vector<Scene>& scenes() const override { return scenes_; }
-  const CameraConfig& camera() const override { return camera_; }
-  // Every index names the same poses; the index is the frame's number (labels.frame) and, with
-  // the seed, picks the anti-aliasing jitter (FrameRenderSeed).
-  std::int64_t num_frames() const override { return -1; }
-  FramePlan Plan(std::int64_t frame, std::uint64_t) const override {
-    FramePlan plan = plan_;
-    plan.frame = frame;
-    return plan;
-  }
-  std::string ConfigJson() const override { return "{}"; }
-
- private:
-  std::vector<Scene> scenes_;
-  CameraConfig camera_;
-  FramePlan plan_;
-};
 
 // "A:B" -> frames A .. B-1.
 std::vector<std::int64_t> ParseFrameRange(const std::string& text) {
@@ -159,7 +70,11 @@ FrameSelection::FrameSelection(const FrameArgs& args) : seed_(args.seed) {
                               source_file_, car_.dims);
   } else {
     CheckInput(args.frames.empty(), "", 0, "--frames", "only with --scenario or --random");
-    source_ = std::make_unique<CommandLineFrame>(args);
+    Scene scene = LoadScene(args.scene);
+    CameraConfig camera = LoadCameraYaml(args.camera);
+    source_ = std::make_unique<PlannedFrames>(
+        std::move(scene), std::move(camera),
+        ParsePlannedFrame(args.ego, args.cars, "--ego", "--car"));
     source_file_ = args.scene;
     command_line = true;
   }

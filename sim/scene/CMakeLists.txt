@@ -3,6 +3,7 @@
 add_library(sparksim_scene
   src/frame_plan.cc
   src/frame_source.cc
+  src/planned_frames.cc
   src/random_frames.cc
   src/scenario.cc
   src/track.cc

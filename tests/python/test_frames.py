@@ -205,3 +205,29 @@ def test_bad_options_name_the_keyword(sparksim):
     with pytest.raises(sparksim.Error) as caught:
         sparksim.Frames(random=RANDOM, asset="/nonexistent/car.glb")
     assert caught.value.file == "/nonexistent/car.glb"
+
+
+def test_scene_frame_by_hand_is_the_cli_render(sparksim, tmp_path):
+    """A scene with cars placed in track coordinates: dicts or the command line's strings."""
+    scene = str(SOURCE / "scenes/yas_marina_straight.yaml")
+    camera = str(SOURCE / "assets/cameras/eav24_front_left.yaml")
+    cars = [{"s": 115.6, "d": 1.5}, "s=145.6,d=-2,yaw_deg=25,livery=blue"]
+    frames = sparksim.Frames(scene=scene, camera=camera, ego={"s": 100, "d": 0.25}, cars=cars,
+                             asset=ASSET, resolution_scale=SCALE)
+    f = frames.frame(2, seed=5)
+    sparksim_cli("render", "--scene", scene, "--camera", camera, "--ego", "s=100,d=0.25",
+                 "--car", "s=115.6,d=1.5", "--car", "s=145.6,d=-2,yaw_deg=25,livery=blue",
+                 "--frame", 2, "--seed", 5, "--asset", ASSET, "--resolution-scale", SCALE,
+                 "--out", tmp_path)
+    assert np.array_equal(np.asarray(Image.open(tmp_path / "rgb.png").convert("RGB")), f.rgb)
+    # A frame by hand is in no dataset: no split, render's labels.json as it is.
+    assert "split" not in f.labels
+    assert (tmp_path / "labels.json").read_text() == f.labels_json
+    assert [car["id"] for car in f.labels["cars"]] == [1, 2]
+    assert abs(f.labels["cars"][1]["heading_deg"] - 25) < 1.0
+    with pytest.raises(sparksim.Error) as caught:
+        sparksim.Frames(scene=scene, camera=camera, cars=[{"d": 1.0}], asset=ASSET)
+    assert caught.value.key == "cars s"
+    with pytest.raises(sparksim.Error) as caught:
+        sparksim.Frames(scene=scene, camera=camera, cars=["s=120,speed=3"], asset=ASSET)
+    assert caught.value.key == "cars speed"
