@@ -72,9 +72,9 @@ FrameSelection::FrameSelection(const FrameArgs& args) : seed_(args.seed) {
     CheckInput(args.frames.empty(), "", 0, "--frames", "only with --scenario or --random");
     Scene scene = LoadScene(args.scene);
     CameraConfig camera = LoadCameraYaml(args.camera);
-    source_ = std::make_unique<PlannedFrames>(
-        std::move(scene), std::move(camera),
-        ParsePlannedFrame(args.ego, args.cars, "--ego", "--car"));
+    source_ =
+        std::make_unique<PlannedFrames>(std::move(scene), std::move(camera),
+                                        ParsePlannedFrame(args.ego, args.cars, "--ego", "--car"));
     source_file_ = args.scene;
     command_line = true;
   }
