@@ -36,33 +36,23 @@ def test_python_runs_while_a_frame_renders(sparksim):
 
 
 def two_threads_ratio(work):
-    """Time of `work(0)` and `work(1)` on two threads over their time one after the other,
-    the better of two rounds."""
-    serial_s, parallel_s = [], []
-    for _ in range(2):
-        start = time.perf_counter()
-        work(0)
-        work(1)
-        serial_s.append(time.perf_counter() - start)
-        threads = [threading.Thread(target=work, args=(i,)) for i in (0, 1)]
-        start = time.perf_counter()
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-        parallel_s.append(time.perf_counter() - start)
-    return min(parallel_s) / min(serial_s), min(serial_s), min(parallel_s)
+    """(ratio, one thread s, two threads s): `work(0)` and `work(1)` on two threads against
+    one after the other."""
+    start = time.perf_counter()
+    work(0)
+    work(1)
+    serial_s = time.perf_counter() - start
+    threads = [threading.Thread(target=work, args=(i,)) for i in (0, 1)]
+    start = time.perf_counter()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    parallel_s = time.perf_counter() - start
+    return parallel_s / serial_s, serial_s, parallel_s
 
 
 def test_two_threads_render_faster_than_one(sparksim):
-    # What the machine gives this process now: two threads of a work that releases the GIL
-    # (hashlib over 64 MB) against one. Near 0.5 on two free cores; near 1 when other work
-    # holds them, and then no render can show a speed-up.
-    data = b"\x5a" * (64 << 20)
-    reference, _, _ = two_threads_ratio(lambda i: hashlib.sha256(data).digest())
-    if reference > 0.7:
-        pytest.skip(f"two threads of hashlib take {reference:.2f} of one thread's time here: "
-                    f"the machine has no second core free now")
     frames = sparksim.Frames(random=RANDOM, asset=ASSET, resolution_scale=0.5)
     for k in FRAMES:  # every scene's stage built
         frames.frame(k, seed=9, threads=1)
@@ -72,9 +62,22 @@ def test_two_threads_render_faster_than_one(sparksim):
         for k in FRAMES[i::2]:
             made[k] = frames.frame(k, seed=9, threads=1)
 
-    ratio, serial_s, parallel_s = two_threads_ratio(render)
+    # Each round next to a reference that releases the GIL (hashlib over 64 MB on two threads
+    # against one): near 0.5 when the machine gives this process two cores, near 1 when other
+    # work holds them; only rounds with two cores free count (the machine may be shared).
+    data = b"\x5a" * (64 << 20)
+    rounds = []
+    for _ in range(5):
+        reference, _, _ = two_threads_ratio(lambda i: hashlib.sha256(data).digest())
+        rounds.append((reference, *two_threads_ratio(render)))
+    free = [r for r in rounds if r[0] < 0.7]
+    if not free:
+        pytest.skip("no second core free in any round: hashlib on two threads took "
+                    + ", ".join(f"{r[0]:.2f}" for r in rounds) + " of one thread's time")
+    reference, ratio, serial_s, parallel_s = min(free, key=lambda r: r[1])
     print(f"4 frames of 960 x 540: one thread {serial_s:.2f} s, two threads {parallel_s:.2f} s, "
-          f"ratio {ratio:.2f} (hashlib's {reference:.2f})")
+          f"ratio {ratio:.2f} (hashlib's {reference:.2f}; {len(free)} of 5 rounds with two "
+          f"cores free)")
     for k in FRAMES:  # the frames made side by side are the frames made alone
         alone = frames.frame(k, seed=9, threads=1)
         assert made[k].labels_json == alone.labels_json and np.array_equal(made[k].rgb, alone.rgb)
