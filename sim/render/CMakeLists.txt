@@ -4,6 +4,7 @@
 add_library(sparksim_render
   src/coverage.cc
   src/frame.cc
+  src/frame_placer.cc
   src/labeler.cc
   src/renderer.cc
   src/scene_export.cc

@@ -2,6 +2,8 @@
 # triangles, frame plans, scripted scenarios and random frames.
 add_library(sparksim_scene
   src/frame_plan.cc
+  src/frame_source.cc
+  src/planned_frames.cc
   src/random_frames.cc
   src/scenario.cc
   src/track.cc
