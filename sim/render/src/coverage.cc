@@ -60,8 +60,7 @@ std::vector<CoveragePose> MeasureCoverage(const CarAsset& car, const CameraIntri
   const Labeler labeler(car, label_options);
   const Camera camera(intrinsics);
   const std::size_t n_heading = options.heading_deg.size(), n_range = options.range_m.size(),
-                    n_lateral = options.lateral_m.size(),
-                    n_height = options.camera_height_m.size();
+                    n_lateral = options.lateral_m.size(), n_height = options.camera_height_m.size();
   std::vector<CoveragePose> poses(n_heading * n_range * n_lateral * n_height);
   tbb::parallel_for(std::size_t{0}, n_height * n_lateral, [&](std::size_t block) {
     World world(shared, World::ShareGeometry{});
@@ -79,11 +78,10 @@ std::vector<CoveragePose> MeasureCoverage(const CarAsset& car, const CameraIntri
         world_from_car.translation() = Eigen::Vector3d(options.range_m[r], lateral, 0.0);
         world.SetCars(std::vector<Eigen::Isometry3d>{world_from_car});
         const CarLabel label = labeler.Label(world, camera, world_from_cam).cars[0];
-        CoveragePose& pose =
-            poses[((block / n_lateral * n_lateral + block % n_lateral) * n_range + r) * n_heading +
-                  h];
-        pose = {options.heading_deg[h], options.range_m[r], lateral, height, label.num_in_image,
-                label.num_visible, 0};
+        // block = height * n_lateral + lateral: the order of the header.
+        CoveragePose& pose = poses[(block * n_range + r) * n_heading + h];
+        pose = {options.heading_deg[h], options.range_m[r], lateral, height,
+                label.num_in_image,     label.num_visible,  0};
         for (int k = 0; k < kNumKeypoints; ++k) {
           if (label.keypoints[k].vis == kVisible) pose.visible_mask |= std::uint16_t(1u << k);
         }
@@ -99,9 +97,8 @@ std::string CoverageCsv(const std::vector<CoveragePose>& poses, VisibilityModel 
   for (int k = 0; k < kNumKeypoints; ++k) out << "," << kKeypointNames[k];
   out << "\n";
   for (const CoveragePose& p : poses) {
-    out << VisibilityModelName(model) << "," << p.camera_height_m << ","
-        << p.range_m << "," << p.lateral_m << ","
-        << p.heading_deg << "," << p.in_image << "," << p.visible;
+    out << VisibilityModelName(model) << "," << p.camera_height_m << "," << p.range_m << ","
+        << p.lateral_m << "," << p.heading_deg << "," << p.in_image << "," << p.visible;
     for (int k = 0; k < kNumKeypoints; ++k) out << "," << ((p.visible_mask >> k) & 1);
     out << "\n";
   }
