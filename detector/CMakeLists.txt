@@ -10,6 +10,7 @@ target_link_libraries(sparksim_kitti PUBLIC Eigen3::Eigen)
 # geometry of sparksim_geometry and the KITTI text formats only, so it can be lifted into a car's stack: no Embree, assimp, OpenImageIO,
 # yaml-cpp or TBB (sparksim_check_layering in the top CMakeLists.txt checks it).
 add_library(sparksim_detector
+  src/annotation_noise.cc
   src/detection3d.cc
   src/evaluation.cc
   src/eval_input.cc

@@ -238,6 +238,9 @@ add_test(NAME doc_links COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/doc_links.sh ${S
 add_test(NAME cli_eval_kitti_classes
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/kitti_classes.sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR}
           ${CLI_OUT}/kitti_classes)
+add_test(NAME cli_detect_annotation
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/annotation.sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR}
+          ${CLI_OUT}/annotation)
 add_test(NAME cli_eval_gt_policy
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/gt_policy.sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR}
           ${CLI_OUT}/gt_policy)

@@ -599,8 +599,6 @@ class GraphRewriter {
   // One folding pass with fresh shapes; returns the nodes folded.
   int FoldOnce() {
     const auto shapes = InferStaticShapes(model_);
-    int count = 0;
-    std::vector<NodeProto> keep;
     std::unordered_map<std::string, Const> values;
     auto constant = [&](const std::string& name) -> const Const* {
       if (auto it = values.find(name); it != values.end()) return &it->second;
@@ -610,60 +608,53 @@ class GraphRewriter {
       if (!ReadTensor(*init->second, &c)) return nullptr;
       return &values.emplace(name, std::move(c)).first->second;
     };
-    for (const NodeProto& n : g_->node()) {
+    return NodesToInitializers([&](const NodeProto& n) -> std::optional<TensorProto> {
+      if (!n.domain().empty()) return std::nullopt;
       std::optional<Const> folded;
-      if (n.output_size() == 1 && !graph_outputs_.count(n.output(0)) && n.domain().empty()) {
-        if (n.op_type() == "Shape" && n.input_size() == 1) {
-          auto it = shapes.find(n.input(0));
-          if (it != shapes.end() && IsStatic(it->second)) {
-            const std::int64_t rank = it->second.size();
-            std::int64_t start = IntAttribute(n, "start", 0), end = IntAttribute(n, "end", rank);
-            if (start < 0) start += rank;
-            if (end < 0) end += rank;
-            start = std::clamp<std::int64_t>(start, 0, rank);
-            end = std::clamp<std::int64_t>(end, start, rank);
-            Const c;
-            c.type = TensorProto::INT64;
-            c.shape = {end - start};
-            for (std::int64_t d = start; d < end; ++d) c.v.push_back(it->second[d]);
-            folded = c;
+      if (n.op_type() == "Shape" && n.input_size() == 1) {
+        auto it = shapes.find(n.input(0));
+        if (it != shapes.end() && IsStatic(it->second)) {
+          const std::int64_t rank = it->second.size();
+          std::int64_t start = IntAttribute(n, "start", 0), end = IntAttribute(n, "end", rank);
+          if (start < 0) start += rank;
+          if (end < 0) end += rank;
+          start = std::clamp<std::int64_t>(start, 0, rank);
+          end = std::clamp<std::int64_t>(end, start, rank);
+          Const c;
+          c.type = TensorProto::INT64;
+          c.shape = {end - start};
+          for (std::int64_t d = start; d < end; ++d) c.v.push_back(it->second[d]);
+          folded = c;
+        }
+      } else if (kFoldedOps.count(n.op_type()) && n.input_size() > 0) {
+        std::vector<const Const*> in;
+        bool all = true;
+        for (const std::string& name : n.input()) {
+          if (name.empty()) {
+            in.push_back(nullptr);
+            continue;
           }
-        } else if (kFoldedOps.count(n.op_type()) && n.input_size() > 0) {
-          std::vector<const Const*> in;
-          bool all = true;
-          for (const std::string& name : n.input()) {
-            if (name.empty()) {
-              in.push_back(nullptr);
-              continue;
-            }
-            const Const* c = constant(name);
-            if (!c) {
-              all = false;
-              break;
-            }
-            in.push_back(c);
+          const Const* c = constant(name);
+          if (!c) {
+            all = false;
+            break;
           }
-          while (!in.empty() && !in.back()) in.pop_back();
-          if (all && !in.empty() && in[0]) {
-            try {
-              folded = Evaluate(n, in);
-            } catch (const std::exception&) {
-              folded.reset();  // out-of-range axis and the like: left to the runtime
-            }
+          in.push_back(c);
+        }
+        while (!in.empty() && !in.back()) in.pop_back();
+        if (all && !in.empty() && in[0]) {
+          try {
+            folded = Evaluate(n, in);
+          } catch (const std::exception&) {
+            folded.reset();  // out-of-range axis and the like: left to the runtime
           }
         }
       }
-      if (folded) {
-        *g_->add_initializer() = WriteTensor(*folded, n.output(0));
-        values[n.output(0)] = std::move(*folded);
-        ++count;
-      } else {
-        keep.push_back(n);
-      }
-    }
-    SetNodes(keep);
-    ReadInitializers();
-    return count;
+      if (!folded) return std::nullopt;
+      TensorProto t = WriteTensor(*folded, n.output(0));
+      values[n.output(0)] = std::move(*folded);  // later nodes fold on it
+      return t;
+    });
   }
 
   int SplitSizesToAttribute() {

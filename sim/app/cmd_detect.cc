@@ -29,10 +29,18 @@ struct DetectArgs {
   bool force = false;
   bool eval = false;
   GroundTruthPolicy ground_truth;
+  std::string annotation = "exact";
   int threads = 0;
   bool quiet = false;
   DetectorArgs detector;
 };
+
+nlohmann::ordered_json AnnotationJson(const AnnotationOptions& o) {
+  nlohmann::ordered_json j;
+  j["name"] = o.name;
+  for (const AnnotationField& f : AnnotationFields()) j[f.key] = o.*f.value;
+  return j;
+}
 
 void RunDetect(const DetectArgs& a) {
   const DetectorPipelineOptions options = DetectorOptionsFromArgs(a.detector);
@@ -43,6 +51,7 @@ void RunDetect(const DetectArgs& a) {
   run.threads = a.threads;
   run.force = a.force;
   run.keep_results = a.eval;
+  run.annotation = LoadAnnotationOptions(a.annotation);
   Progress progress(StderrProgressOptions(a.quiet), std::cerr);
   run.progress = &progress;
   const DetectRunResult r = DetectFrames(options, run);
@@ -57,8 +66,13 @@ void RunDetect(const DetectArgs& a) {
   extra["latency"] = {{"keypoints_ms_per_frame", r.keypoint_ms_per_frame()},
                       {"pnp_us_per_detection", r.pnp_us_per_detection()}};
   extra["keypoints"] = nlohmann::ordered_json::parse(r.keypoint_accuracy.ToJson());
-  WriteEvalReport(ApplyGroundTruthPolicy(EvalFramesOf(r), a.ground_truth, EvalOptions{}),
-                  a.ground_truth.Describe(), a.out, extra, r.keypoint_accuracy.ToMarkdown(), {});
+  std::string policy = a.ground_truth.Describe();
+  if (!run.annotation.exact()) {
+    policy += "; the labels annotated as `" + run.annotation.name + "` (annotation noise)";
+    extra["annotation"] = AnnotationJson(run.annotation);
+  }
+  WriteEvalReport(ApplyGroundTruthPolicy(EvalFramesOf(r), a.ground_truth, EvalOptions{}), policy,
+                  a.out, extra, r.keypoint_accuracy.ToMarkdown(), {});
 }
 
 }  // namespace
@@ -80,6 +94,11 @@ void RegisterDetectCommand(CLI::App& app, int& exit_code) {
                   "With --eval: count only the cars with at least this many visible keypoints, "
                   "the others DontCare (0: every car in view)")
       ->check(CLI::Range(0, 9))
+      ->capture_default_str();
+  cmd->add_option("--annotation", a->annotation,
+                  "The labels as a real dataset's annotators would have made them, before the "
+                  "detector and --eval see them: exact (as labelled), paper (SPARK's dataset) or "
+                  "an annotation YAML")
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
   AddQuietFlag(*cmd, a->quiet);

@@ -12,24 +12,29 @@ add_library(sparksim_harness
 target_include_directories(sparksim_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                             PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
-# The oracle presets (detector/presets/*.yaml) compiled into the binary, so that
-# `--detector oracle:paper_like` works from any directory; the files stay the one source.
-set(ORACLE_PRESETS exact paper_like harsh)
-list(LENGTH ORACLE_PRESETS _num_presets)
-set(_presets "// Generated from detector/presets/*.yaml by sim/harness/CMakeLists.txt. Do not edit.\n")
-string(APPEND _presets "#pragma once\n#include <array>\n#include <string_view>\n#include <utility>\n")
-string(APPEND _presets "namespace sparksim {\ninline constexpr std::array<std::pair<std::string_view, ")
-string(APPEND _presets "std::string_view>, ${_num_presets}> kOraclePresets = {{\n")
-foreach(_preset ${ORACLE_PRESETS})
-  set(_file ${SPARKSIM_SOURCE_DIR}/detector/presets/${_preset}.yaml)
-  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_file})
-  file(READ ${_file} _yaml)
-  string(APPEND _presets "    {\"${_preset}\", R\"sparksim_yaml(${_yaml})sparksim_yaml\"},\n")
-endforeach()
-string(APPEND _presets "}};\n}  // namespace sparksim\n")
-file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/generated/oracle_presets.h.new "${_presets}")
-configure_file(${CMAKE_CURRENT_BINARY_DIR}/generated/oracle_presets.h.new
-               ${CMAKE_CURRENT_BINARY_DIR}/generated/oracle_presets.h COPYONLY)
+# YAML presets compiled into the binary, so that `--detector oracle:paper_like` and
+# `--annotation paper` work from any directory; the files stay the one source.
+#   sparksim_embed_yaml(HEADER VARIABLE DIR NAME...) writes generated/HEADER with
+#   `kVARIABLE`, an array of {name, text} of DIR/NAME.yaml in the order given.
+function(sparksim_embed_yaml header variable dir)
+  list(LENGTH ARGN _count)
+  set(_out "// Generated from ${dir}/*.yaml by sim/harness/CMakeLists.txt. Do not edit.\n")
+  string(APPEND _out "#pragma once\n#include <array>\n#include <string_view>\n#include <utility>\n")
+  string(APPEND _out "namespace sparksim {\ninline constexpr std::array<std::pair<std::string_view, ")
+  string(APPEND _out "std::string_view>, ${_count}> ${variable} = {{\n")
+  foreach(_name ${ARGN})
+    set(_file ${SPARKSIM_SOURCE_DIR}/${dir}/${_name}.yaml)
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_file})
+    file(READ ${_file} _yaml)
+    string(APPEND _out "    {\"${_name}\", R\"sparksim_yaml(${_yaml})sparksim_yaml\"},\n")
+  endforeach()
+  string(APPEND _out "}};\n}  // namespace sparksim\n")
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/generated/${header}.new "${_out}")
+  configure_file(${CMAKE_CURRENT_BINARY_DIR}/generated/${header}.new
+                 ${CMAKE_CURRENT_BINARY_DIR}/generated/${header} COPYONLY)
+endfunction()
+sparksim_embed_yaml(oracle_presets.h kOraclePresets detector/presets exact paper_like harsh)
+sparksim_embed_yaml(annotation_presets.h kAnnotationPresets detector/annotation paper)
 
 target_link_libraries(sparksim_harness PUBLIC sparksim_dataset sparksim_detector
                                        PRIVATE TBB::tbb OpenImageIO::OpenImageIO)

@@ -1,6 +1,7 @@
 # Unit tests of the detector library alone (they link neither the simulator nor Embree).
 include(GoogleTest)
 add_executable(sparksim_detector_tests
+  annotation_noise_test.cc
   evaluation_test.cc
   keypoint_accuracy_test.cc
   onnx_import_test.cc

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "annotation_presets.h"  // generated from detector/annotation/*.yaml (kAnnotationPresets)
 #include "oracle_presets.h"  // generated from detector/presets/*.yaml (kOraclePresets)
 #include "sparksim/io/camera_io.h"
 #include "sparksim/core/error.h"
@@ -149,6 +150,20 @@ std::vector<std::string> OraclePresetNames() {
   return names;
 }
 
+namespace {
+
+// options.Check(), its error raised at the line of the field's key in `map`.
+template <typename Options>
+void CheckAtLine(const Options& options, const YamlMap& map) {
+  try {
+    options.Check();
+  } catch (const OptionError& e) {
+    map.Fail(e.key(), e.message());
+  }
+}
+
+}  // namespace
+
 OracleOptions ParseOracleYaml(const std::string& text, const std::string& name) {
   YamlFile file = YamlFile::FromString(text, name);
   YamlMap map = file.Root();
@@ -179,26 +194,56 @@ OracleOptions ParseOracleYaml(const std::string& text, const std::string& name) 
   };
   for (const Field& f : kFields) o.*f.value = map.Get<double>(f.key, o.*f.value);
   file.Finish();
-  try {
-    o.Check();
-  } catch (const OptionError& e) {
-    map.Fail(e.key(), e.message());  // at the field's line
-  }
+  CheckAtLine(o, map);
   return o;
 }
 
 namespace {
 
-bool IsOracleFile(const std::string& preset_or_path) {
+bool IsConfigFile(const std::string& preset_or_path) {
   return preset_or_path.find('/') != std::string::npos ||
          preset_or_path.find(".yaml") != std::string::npos;
 }
 
 }  // namespace
 
+AnnotationOptions ParseAnnotationYaml(const std::string& text, const std::string& name) {
+  YamlFile file = YamlFile::FromString(text, name);
+  YamlMap block = file.Root().Map("annotation");
+  AnnotationOptions o;
+  o.name = block.Get<std::string>("name", std::filesystem::path(name).stem().string());
+  for (const AnnotationField& f : AnnotationFields()) o.*f.value = block.Get<double>(f.key, o.*f.value);
+  file.Finish();
+  CheckAtLine(o, block);
+  return o;
+}
+
+std::vector<std::string> AnnotationPresetNames() {
+  std::vector<std::string> names = {"exact"};
+  for (const auto& [name, text] : kAnnotationPresets) names.emplace_back(name);
+  return names;
+}
+
+AnnotationOptions LoadAnnotationOptions(const std::string& preset_or_path) {
+  if (preset_or_path == "exact" || preset_or_path.empty()) return {};
+  for (const auto& [name, text] : kAnnotationPresets) {
+    if (preset_or_path == name)
+      return ParseAnnotationYaml(std::string(text), std::string(name) + ".yaml");
+  }
+  if (!IsConfigFile(preset_or_path)) {
+    std::string names;
+    for (const std::string& n : AnnotationPresetNames()) names += (names.empty() ? "" : ", ") + n;
+    throw InputError("", 0, "--annotation",
+                     "unknown annotation preset '" + preset_or_path + "' (presets: " + names +
+                         "; or a YAML file)");
+  }
+  return ParseAnnotationYaml(ReadFile(preset_or_path), preset_or_path);
+}
+
+
 std::string ResolveOraclePreset(const std::string& preset_or_path,
                                 const std::string& referring_file) {
-  return IsOracleFile(preset_or_path) ? ResolveRelativeTo(referring_file, preset_or_path)
+  return IsConfigFile(preset_or_path) ? ResolveRelativeTo(referring_file, preset_or_path)
                                       : preset_or_path;
 }
 
@@ -207,7 +252,7 @@ OracleOptions LoadOracleOptions(const std::string& preset_or_path) {
     if (preset_or_path == name)
       return ParseOracleYaml(std::string(text), std::string(name) + ".yaml");
   }
-  if (!IsOracleFile(preset_or_path)) {
+  if (!IsConfigFile(preset_or_path)) {
     std::string names;
     for (const std::string& n : OraclePresetNames()) names += (names.empty() ? "" : ", ") + n;
     throw InputError(

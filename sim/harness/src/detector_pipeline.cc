@@ -221,7 +221,12 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
     std::unique_ptr<DetectorPipeline>& pipeline = pipelines.local();
     if (!pipeline) pipeline = first ? std::move(first) : MakePipeline(options);
     FrameFiles& f = frames[i];
-    FrameLabels labels = ReadFrameLabels(f);
+    const auto read_labels = [&](const FrameFiles& files) {
+      FrameLabels l = ReadFrameLabels(files);
+      return run.annotation.exact() ? l
+                                    : AnnotateLabels(l, run.annotation, run.seed ? *run.seed : l.seed);
+    };
+    FrameLabels labels = read_labels(f);
     if (f.image_path.empty() && !labels.split.empty()) {
       f.image_path = DatasetImagePath(run.frames_dir, labels.split, f.name);
     }
@@ -259,7 +264,7 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
       if (labels_path.parent_path() == gt_dir) {
         FrameFiles kitti = f;
         kitti.labels_path = (fs::path(run.frames_dir) / "kitti" / "gt" / labels_path.filename()).string();
-        if (fs::is_regular_file(kitti.labels_path)) result.kitti_labels[i] = ReadFrameLabels(kitti);
+        if (fs::is_regular_file(kitti.labels_path)) result.kitti_labels[i] = read_labels(kitti);
       }
       result.labels[i] = std::move(labels);
       result.frame_results[i] = std::move(d);
@@ -287,6 +292,7 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
   nlohmann::ordered_json s;
   s["frames"] = result.frames;
   s["detector"] = options.detector.Describe();
+  if (!run.annotation.exact()) s["annotation"] = run.annotation.name;
   s["pnp"] = {{"method", PnpMethodName(options.pnp.method)},
               {"t_vis", options.pnp.t_vis},
               {"subset", options.pnp.subset},

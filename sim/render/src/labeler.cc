@@ -28,6 +28,12 @@ constexpr double kConvexToleranceM = 1e-4;
 // ... and when its surface equals its hull's to this fraction.
 constexpr double kConvexAreaTolerance = 1e-4;
 
+// The lens bends straight lines (some distortion coefficient is not zero).
+bool Distorts(const Camera& camera) {
+  const std::vector<double>& dist = camera.intrinsics().dist;
+  return std::any_of(dist.begin(), dist.end(), [](double d) { return d != 0.0; });
+}
+
 // Projects a camera-frame point for the silhouette. Points beyond the lens model's valid
 // radius are moved onto its boundary along their own direction (the distortion is monotonic up
 // to there), so a folding polynomial can never bring them back into the image.
@@ -319,9 +325,7 @@ std::vector<Eigen::Vector2d> Labeler::ProjectHull(const HullShape& shape, const 
   const auto keep = [points_cam](const Eigen::Vector3d& p) {
     if (points_cam) points_cam->push_back(p);
   };
-  const bool distorted =
-      std::any_of(camera.intrinsics().dist.begin(), camera.intrinsics().dist.end(),
-                  [](double d) { return d != 0.0; });
+  const bool distorted = Distorts(camera);
 
   // The contour, when the hull's bounding sphere is in front of the near plane: the edges
   // whose faces turn opposite ways (or one edge-on) to the camera centre. Only their vertices
@@ -890,8 +894,7 @@ void Labeler::ClipTrianglesToImage(const std::vector<Triangle>& triangles, const
                                    const std::vector<cv::Point2f>& rect,
                                    Eigen::AlignedBox2d& box_inside) const {
   static const std::vector<std::array<int, 2>> kEdges = {{0, 1}, {1, 2}, {2, 0}};
-  const std::vector<double>& dist = camera.intrinsics().dist;
-  const bool distorted = std::any_of(dist.begin(), dist.end(), [](double d) { return d != 0.0; });
+  const bool distorted = Distorts(camera);
   thread_local std::vector<Eigen::Vector3d> cam(3), points_cam;
   thread_local std::vector<Eigen::Vector2d> points;
   for (const Triangle& triangle : triangles) {

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "sparksim/asset/asset.h"
+#include "sparksim/detector/annotation_noise.h"
 #include "sparksim/detector/car_model.h"
 #include "sparksim/detector/onnx_yolo_pose.h"
 #include "sparksim/detector/oracle_keypoints.h"
@@ -54,6 +55,15 @@ std::string ResolveOraclePreset(const std::string& preset_or_path,
                                 const std::string& referring_file);
 // Parses oracle YAML text; `name` stands for the file in messages.
 OracleOptions ParseOracleYaml(const std::string& text, const std::string& name);
+
+// Annotation-noise YAML (sparksim/detector/annotation_noise.h): an `annotation:` block with
+// `name` (default the file's stem) and every field of AnnotationOptions under its own name, all
+// numbers, default 0. Unknown keys are errors naming file, line and key.
+//   --annotation PRESET | FILE.yaml   PRESET: exact (none) or paper (fitted to SPARK's
+//                                     ground-truth row, detector/annotation/paper.yaml)
+std::vector<std::string> AnnotationPresetNames();
+AnnotationOptions LoadAnnotationOptions(const std::string& preset_or_path);
+AnnotationOptions ParseAnnotationYaml(const std::string& text, const std::string& name);
 
 // The network of `model_path`, loaded; InputError naming the model file when it is missing or
 // OpenCV cannot run it (exit code 2, not an internal error).

@@ -11,6 +11,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "sparksim/detector/annotation_noise.h"
 #include "sparksim/detector/detection3d.h"
 #include "sparksim/detector/evaluation.h"
 #include "sparksim/detector/keypoint_accuracy.h"
@@ -95,6 +96,9 @@ struct DetectRunOptions {
   bool force = false;                 // replace an earlier run's detections
   bool keep_results = false;          // return every frame's labels and detections
   Progress* progress = nullptr;       // counts the frames (task "detect"); null: none
+  // The frames' labels as annotated (sparksim/detector/annotation_noise.h) before the
+  // detector and the evaluation see them; exact (the default): as read. Seeded as the oracle.
+  AnnotationOptions annotation;
 };
 
 struct DetectRunResult {
