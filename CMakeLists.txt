@@ -50,6 +50,15 @@ find_package(GTest REQUIRED)
 
 set(SPARKSIM_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
+# `cmake --install build --prefix DIR`: DIR/bin/sparksim, the Python module in
+# DIR/${SPARKSIM_INSTALL_PYTHONDIR}/ and the shipped data in DIR/share/sparksim/, in the source
+# tree's layout (the data's install rules are at the end, the binary's in sim/app/, the module's
+# in python/).
+include(GNUInstallDirs)
+set(SPARKSIM_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/sparksim)
+set(SPARKSIM_INSTALL_PYTHONDIR lib/python3/dist-packages CACHE STRING
+    "Where cmake --install puts the Python module, relative to the prefix")
+
 add_subdirectory(sim/geometry)
 add_subdirectory(detector)
 
@@ -110,6 +119,18 @@ if(SPARKSIM_FUZZ)
   add_subdirectory(fuzz)
   return()
 endif()
+
+# The shipped data, in the source tree's layout under share/sparksim/: what the binary's and the
+# module's defaults and the YAML files' references name.
+install(DIRECTORY detector/presets DESTINATION ${SPARKSIM_INSTALL_DATADIR}/detector
+        FILES_MATCHING PATTERN "*.yaml")
+install(DIRECTORY scenes scenarios DESTINATION ${SPARKSIM_INSTALL_DATADIR}
+        FILES_MATCHING PATTERN "*.yaml")
+install(DIRECTORY assets/cameras assets/models DESTINATION ${SPARKSIM_INSTALL_DATADIR}/assets
+        FILES_MATCHING PATTERN "*.yaml" PATTERN "*.onnx" PATTERN "*.md" PATTERN "*.json")
+install(FILES assets/eav24/eav24.glb DESTINATION ${SPARKSIM_INSTALL_DATADIR}/assets/eav24)
+install(PROGRAMS tools/plot_sweep.py tools/plot_coverage.py
+        DESTINATION ${SPARKSIM_INSTALL_DATADIR}/tools)
 
 include(CTest)
 if(BUILD_TESTING)

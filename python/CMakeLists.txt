@@ -19,5 +19,6 @@ target_link_libraries(sparksim_python PRIVATE sparksim_harness TBB::tbb)
 target_compile_definitions(sparksim_python PRIVATE SPARKSIM_VERSION="${PROJECT_VERSION}")
 set_target_properties(sparksim_python PROPERTIES OUTPUT_NAME sparksim
                                                  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
+install(TARGETS sparksim_python LIBRARY DESTINATION ${SPARKSIM_INSTALL_PYTHONDIR})
 # The interpreter the module is for: the tests run it (tests/CMakeLists.txt).
 set(SPARKSIM_PYTHON_EXECUTABLE ${Python_EXECUTABLE} CACHE INTERNAL "")

@@ -23,3 +23,4 @@ target_link_libraries(sparksim PRIVATE sparksim_harness sparksim_eav24_generator
                                        benchmark::benchmark)
 # build/sim/sparksim, where scripts and docs find it.
 set_target_properties(sparksim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/sim)
+install(TARGETS sparksim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
