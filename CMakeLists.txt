@@ -53,7 +53,8 @@ set(SPARKSIM_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 # `cmake --install build --prefix DIR`: DIR/bin/sparksim, the Python module in
 # DIR/${SPARKSIM_INSTALL_PYTHONDIR}/ and the shipped data in DIR/share/sparksim/, in the source
 # tree's layout (the data's install rules are at the end, the binary's in sim/app/, the module's
-# in python/).
+# in python/). The binary and the module find the data relative to themselves
+# (sim/core/include/sparksim/core/data_dir.h).
 include(GNUInstallDirs)
 set(SPARKSIM_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/sparksim)
 set(SPARKSIM_INSTALL_PYTHONDIR lib/python3/dist-packages CACHE STRING

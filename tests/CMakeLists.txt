@@ -3,6 +3,7 @@ include(GoogleTest)
 
 # The unit tests mirror the libraries of sim/: tests/<library>/ tests sim/<library>/.
 add_executable(sparksim_tests
+  core/data_dir_test.cc
   core/file_util_test.cc
   core/progress_test.cc
   core/shortest_double_test.cc
