@@ -4,6 +4,7 @@
 
 #include <utility>
 
+#include "sparksim/core/data_dir.h"
 #include "sparksim/core/error.h"
 #include "sparksim/geometry/option_error.h"
 #include "sparksim/io/camera_io.h"
@@ -26,11 +27,11 @@ void FramesOptions::Check() const {
 
 Frames::Frames(const FramesOptions& options) {
   options.Check();
-  car_ = LoadCarAsset(options.asset);
+  car_ = LoadCarAsset(FindData(options.asset));
   std::string off_track_key;
   if (!options.scene.empty()) {
     Scene scene = LoadScene(options.scene);
-    CameraConfig camera = LoadCameraYaml(options.camera);
+    CameraConfig camera = LoadCameraYaml(FindData(options.camera));
     source_ = std::make_unique<PlannedFrames>(
         std::move(scene), std::move(camera),
         ParsePlannedFrame(options.ego, options.cars, "ego", "cars"));

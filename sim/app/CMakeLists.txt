@@ -18,7 +18,6 @@ add_executable(sparksim
   frame_args.cc
   option_flags.cc
 )
-target_compile_definitions(sparksim PRIVATE SPARKSIM_TOOLS_DIR="${SPARKSIM_SOURCE_DIR}/tools")
 target_link_libraries(sparksim PRIVATE sparksim_harness sparksim_eav24_generator CLI11::CLI11 TBB::tbb
                                        benchmark::benchmark)
 # build/sim/sparksim, where scripts and docs find it.

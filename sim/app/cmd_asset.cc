@@ -11,6 +11,7 @@
 
 #include "commands.h"
 #include "sparksim/asset/asset.h"
+#include "sparksim/core/data_dir.h"
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
 #include "sparksim/eav24_generator.h"
@@ -82,7 +83,7 @@ void RegisterAssetCommands(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   project->callback([args, &exit_code] {
     const CarAsset car = LoadCarAsset(args->mesh);
-    const CameraConfig cam = LoadCameraYaml(args->camera);
+    const CameraConfig cam = LoadCameraYaml(FindData(args->camera));
     CheckInput(std::isfinite(args->distance_m) && args->distance_m > 0.0, "", 0, "--distance-m",
                "must be positive");
     const Camera camera(cam.intrinsics);
@@ -143,7 +144,7 @@ void RegisterAssetCommands(CLI::App& app, int& exit_code) {
       ->required();
   coverage->callback([cov, &exit_code] {
     const CarAsset car = LoadCarAsset(cov->mesh);
-    const CameraConfig cam = LoadCameraYaml(cov->camera);
+    const CameraConfig cam = LoadCameraYaml(FindData(cov->camera));
     CoverageOptions options = CoverageOptions::Default();
     options.min_visible = cov->min_visible;
     // The mount's pitch: the angle of the optical axis below the horizon.

@@ -12,6 +12,7 @@
 #include "commands.h"
 #include "option_flags.h"
 #include "sparksim/asset/asset.h"
+#include "sparksim/core/data_dir.h"
 #include "sparksim/core/error.h"
 #include "sparksim/core/progress.h"
 #include "sparksim/dataset/dataset.h"
@@ -84,7 +85,8 @@ void RunDatasetCommand(const DatasetArgs& a) {
     throw InputError("", 0, "--shard", e.what());
   }
 
-  const CarAsset car = LoadCarAsset(a.asset);
+  const std::string asset = FindData(a.asset);
+  const CarAsset car = LoadCarAsset(asset);
   const bool scenario = !a.scenario.empty();
   const std::string source_file = scenario ? a.scenario : a.random;
   const std::unique_ptr<FrameSource> source = LoadFrameSource(
@@ -104,7 +106,7 @@ void RunDatasetCommand(const DatasetArgs& a) {
   const auto start = std::chrono::steady_clock::now();
   DatasetRunStats stats;
   try {
-    stats = RunDataset(*source, source_file, a.asset, o);
+    stats = RunDataset(*source, source_file, asset, o);
   } catch (const OptionError& e) {
     ThrowAsFlag(e, kDatasetFlags);
   }

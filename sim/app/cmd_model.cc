@@ -18,6 +18,7 @@
 
 #include "commands.h"
 #include "frame_args.h"
+#include "sparksim/core/data_dir.h"
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
 #include "sparksim/detector/onnx_import.h"
@@ -58,7 +59,7 @@ cv::Mat FrameImage(const ModelCheckArgs& a, std::string* what) {
   }
   FrameArgs frame_args = a.frame;
   if (frame_args.scenario.empty() && frame_args.random.empty() && frame_args.scene.empty()) {
-    frame_args.scenario = "scenarios/network_near.yaml";
+    frame_args.scenario = FindData("scenarios/network_near.yaml");
   }
   FrameSelection selection(frame_args);
   const FramePipeline pipeline(selection.car(), selection.source().camera(), FrameOptions{});

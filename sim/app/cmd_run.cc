@@ -10,6 +10,7 @@
 #include "commands.h"
 #include "detector_args.h"
 #include "option_flags.h"
+#include "sparksim/core/data_dir.h"
 #include "sparksim/core/file_util.h"
 #include "sparksim/core/progress.h"
 #include "sparksim/harness/metrics.h"
@@ -37,7 +38,7 @@ struct RunArgs {
 
 int RunCommand(const RunArgs& a) {
   ScenarioRunOptions o;
-  o.asset = a.detector.asset;
+  o.asset = FindData(a.detector.asset);
   DetectorArgs detector = a.detector;
   if (!a.detector_given) detector.detector = "oracle:paper_like";  // unless the scenario says
   o.detector = DetectorOptionsFromArgs(detector);

@@ -9,6 +9,7 @@
 
 #include "commands.h"
 #include "option_flags.h"
+#include "sparksim/core/data_dir.h"
 #include "sparksim/core/error.h"
 #include "sparksim/core/file_util.h"
 #include "sparksim/core/progress.h"
@@ -38,8 +39,7 @@ std::string Quote(const std::string& s) {
 }
 
 void Plot(const std::string& csv, const std::string& plots) {
-  std::string script = std::string(SPARKSIM_TOOLS_DIR) + "/plot_sweep.py";
-  if (!fs::exists(script)) script = "tools/plot_sweep.py";
+  const std::string script = FindData("tools/plot_sweep.py");
   if (!fs::exists(script) || !fs::exists("/usr/bin/python3") ||
       std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") != 0) {
     std::cerr << "sweep: no plots (needs /usr/bin/python3 with matplotlib and " << script << ")\n";
@@ -53,14 +53,15 @@ void Plot(const std::string& csv, const std::string& plots) {
 void RunSweepCommand(const SweepArgs& a) {
   CheckInput(a.threads >= 0, "", 0, "--threads", "must be >= 0");
   Progress progress(StderrProgressOptions(a.quiet), std::cerr);
+  const std::string asset = FindData(a.asset);
   if (IsAblationFile(a.config)) {
-    const AblationResult r = RunAblation(a.config, a.out, a.asset, a.threads, &progress);
+    const AblationResult r = RunAblation(a.config, a.out, asset, a.threads, &progress);
     std::cout << AblationMarkdown(r) << "-> " << a.out << "/ablation.md\n";
     return;
   }
   const SweepConfig config = LoadSweep(a.config);
   SweepOptions o;
-  o.asset = a.asset;
+  o.asset = asset;
   o.threads = a.threads;
   o.progress = &progress;
   if (a.save_frames) o.frames_dir = (fs::path(a.out) / "frames").string();

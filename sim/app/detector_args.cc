@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "sparksim/asset/asset.h"
+#include "sparksim/core/data_dir.h"
 #include "sparksim/core/error.h"
 
 namespace sparksim {
@@ -89,7 +90,7 @@ DetectorPipelineOptions DetectorOptionsFromArgs(const DetectorArgs& a) {
              "'" + a.fault +
                  "' is not one of none, distortion, visibility, keypoint-order, channel-order");
   o.fault = *fault;
-  o.car = CarModelFromAsset(LoadCarAsset(a.asset));
+  o.car = CarModelFromAsset(LoadCarAsset(FindData(a.asset)));
   return o;
 }
 

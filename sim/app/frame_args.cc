@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "option_flags.h"
+#include "sparksim/core/data_dir.h"
 #include "sparksim/core/error.h"
 #include "sparksim/scene/frame_source.h"
 #include "sparksim/scene/planned_frames.h"
@@ -61,7 +62,7 @@ void AddFrameOptions(CLI::App& cmd, FrameArgs& args, bool multiple_frames) {
 FrameSelection::FrameSelection(const FrameArgs& args) : seed_(args.seed) {
   const int sources = !args.scenario.empty() + !args.random.empty() + !args.scene.empty();
   CheckInput(sources == 1, "", 0, "--scenario/--random/--scene", "give exactly one of them");
-  car_ = LoadCarAsset(args.asset);
+  car_ = LoadCarAsset(FindData(args.asset));
   bool command_line = false;
   if (!args.scenario.empty() || !args.random.empty()) {
     const bool scenario = !args.scenario.empty();
@@ -71,7 +72,7 @@ FrameSelection::FrameSelection(const FrameArgs& args) : seed_(args.seed) {
   } else {
     CheckInput(args.frames.empty(), "", 0, "--frames", "only with --scenario or --random");
     Scene scene = LoadScene(args.scene);
-    CameraConfig camera = LoadCameraYaml(args.camera);
+    CameraConfig camera = LoadCameraYaml(FindData(args.camera));
     source_ =
         std::make_unique<PlannedFrames>(std::move(scene), std::move(camera),
                                         ParsePlannedFrame(args.ego, args.cars, "--ego", "--car"));
