@@ -234,6 +234,16 @@ add_test(NAME cli_model_check_not_a_model
 add_test(NAME cli_run_junit
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/run_junit.sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR}
           ${CLI_OUT}/run_junit)
+# `cmake --install` into a prefix that is then moved: the installed binary (and the Python
+# module, when it is built) find the installed data relative to themselves.
+set(INSTALLED_PYTHON)
+if(TARGET sparksim_python)
+  set(INSTALLED_PYTHON ${SPARKSIM_PYTHON_EXECUTABLE} ${SPARKSIM_INSTALL_PYTHONDIR})
+endif()
+add_test(NAME cli_install_moved_prefix
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/install.sh ${SPARKSIM_EXE} ${SPARKSIM_SOURCE_DIR}
+          ${CLI_OUT}/install ${CMAKE_COMMAND} ${CMAKE_BINARY_DIR} ${INSTALLED_PYTHON})
+set_tests_properties(cli_install_moved_prefix PROPERTIES TIMEOUT 300)
 # The README's and docs' relative links resolve.
 add_test(NAME doc_links COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/doc_links.sh ${SPARKSIM_SOURCE_DIR})
 add_test(NAME cli_eval_kitti_classes
