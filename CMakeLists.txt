@@ -46,7 +46,6 @@ find_package(OpenCV REQUIRED COMPONENTS core calib3d imgproc imgcodecs dnn)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Protobuf REQUIRED)  # libonnx's ModelProto
 find_package(ONNX REQUIRED)
-find_package(GTest REQUIRED)
 
 set(SPARKSIM_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
@@ -91,6 +90,7 @@ endfunction()
 if(SPARKSIM_DETECTOR_ONLY)
   include(CTest)
   if(BUILD_TESTING)
+    find_package(GTest REQUIRED)
     add_subdirectory(tests/detector)
   endif()
   sparksim_check_layering()
@@ -135,6 +135,7 @@ install(PROGRAMS tools/plot_sweep.py tools/plot_coverage.py
 
 include(CTest)
 if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
   add_subdirectory(tests/detector)
   add_subdirectory(tests)
 endif()
