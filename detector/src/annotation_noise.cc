@@ -64,13 +64,12 @@ Eigen::Isometry3d CarFromAnnotated(const AnnotationOptions& o, std::uint64_t see
   return car_from_annotated;
 }
 
-FrameLabels AnnotateLabels(const FrameLabels& labels, const AnnotationOptions& options,
+FrameLabels AnnotateLabels(FrameLabels labels, const AnnotationOptions& options,
                            std::uint64_t seed) {
   options.Check();
   if (options.exact()) return labels;
-  FrameLabels out = labels;
   std::optional<Camera> camera;  // built on the first occluded keypoint
-  for (CarLabel& car : out.cars) {
+  for (CarLabel& car : labels.cars) {
     if (!car.in_view) continue;
     const Eigen::Isometry3d car_from_annotated = CarFromAnnotated(options, seed, labels.frame, car.id, car.distance_m);
     const Eigen::Isometry3d cam_from_exact = car.cam_from_car;
@@ -105,7 +104,7 @@ FrameLabels AnnotateLabels(const FrameLabels& labels, const AnnotationOptions& o
       }
     }
   }
-  return out;
+  return labels;
 }
 
 }  // namespace sparksim

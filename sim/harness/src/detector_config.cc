@@ -205,6 +205,25 @@ bool IsConfigFile(const std::string& preset_or_path) {
          preset_or_path.find(".yaml") != std::string::npos;
 }
 
+// A built-in preset of `presets` by name (parsed as NAME.yaml), else a YAML file; anything else
+// is an InputError naming `key` and listing `names`.
+template <typename Presets, typename Parse>
+auto LoadPresetOrFile(const std::string& preset_or_path, const Presets& presets,
+                      const std::vector<std::string>& names, const std::string& what,
+                      const std::string& key, Parse parse) {
+  for (const auto& [name, text] : presets) {
+    if (preset_or_path == name) return parse(std::string(text), std::string(name) + ".yaml");
+  }
+  if (!IsConfigFile(preset_or_path)) {
+    std::string list;
+    for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+    throw InputError("", 0, key,
+                     "unknown " + what + " preset '" + preset_or_path + "' (presets: " + list +
+                         "; or a YAML file)");
+  }
+  return parse(ReadFile(preset_or_path), preset_or_path);
+}
+
 }  // namespace
 
 AnnotationOptions ParseAnnotationYaml(const std::string& text, const std::string& name) {
@@ -226,20 +245,9 @@ std::vector<std::string> AnnotationPresetNames() {
 
 AnnotationOptions LoadAnnotationOptions(const std::string& preset_or_path) {
   if (preset_or_path == "exact" || preset_or_path.empty()) return {};
-  for (const auto& [name, text] : kAnnotationPresets) {
-    if (preset_or_path == name)
-      return ParseAnnotationYaml(std::string(text), std::string(name) + ".yaml");
-  }
-  if (!IsConfigFile(preset_or_path)) {
-    std::string names;
-    for (const std::string& n : AnnotationPresetNames()) names += (names.empty() ? "" : ", ") + n;
-    throw InputError("", 0, "--annotation",
-                     "unknown annotation preset '" + preset_or_path + "' (presets: " + names +
-                         "; or a YAML file)");
-  }
-  return ParseAnnotationYaml(ReadFile(preset_or_path), preset_or_path);
+  return LoadPresetOrFile(preset_or_path, kAnnotationPresets, AnnotationPresetNames(),
+                          "annotation", "--annotation", ParseAnnotationYaml);
 }
-
 
 std::string ResolveOraclePreset(const std::string& preset_or_path,
                                 const std::string& referring_file) {
@@ -248,18 +256,8 @@ std::string ResolveOraclePreset(const std::string& preset_or_path,
 }
 
 OracleOptions LoadOracleOptions(const std::string& preset_or_path) {
-  for (const auto& [name, text] : kOraclePresets) {
-    if (preset_or_path == name)
-      return ParseOracleYaml(std::string(text), std::string(name) + ".yaml");
-  }
-  if (!IsConfigFile(preset_or_path)) {
-    std::string names;
-    for (const std::string& n : OraclePresetNames()) names += (names.empty() ? "" : ", ") + n;
-    throw InputError(
-        "", 0, "--detector",
-        "unknown oracle preset '" + preset_or_path + "' (presets: " + names + "; or a YAML file)");
-  }
-  return ParseOracleYaml(ReadFile(preset_or_path), preset_or_path);
+  return LoadPresetOrFile(preset_or_path, kOraclePresets, OraclePresetNames(), "oracle",
+                          "--detector", ParseOracleYaml);
 }
 
 CarModel CarModelFromAsset(const CarAsset& asset) {

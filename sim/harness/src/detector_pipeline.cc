@@ -223,8 +223,8 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
     FrameFiles& f = frames[i];
     const auto read_labels = [&](const FrameFiles& files) {
       FrameLabels l = ReadFrameLabels(files);
-      return run.annotation.exact() ? l
-                                    : AnnotateLabels(l, run.annotation, run.seed ? *run.seed : l.seed);
+      const std::uint64_t seed = run.seed.value_or(l.seed);
+      return AnnotateLabels(std::move(l), run.annotation, seed);  // as read when exact
     };
     FrameLabels labels = read_labels(f);
     if (f.image_path.empty() && !labels.split.empty()) {
@@ -236,7 +236,7 @@ DetectRunResult DetectFrames(const DetectorPipelineOptions& options, const Detec
                  "the ONNX detector needs the frame's image and there is none (labels only?)");
       rgb = ReadRgb(f.image_path);
     }
-    const std::uint64_t seed = run.seed ? *run.seed : labels.seed;
+    const std::uint64_t seed = run.seed.value_or(labels.seed);
     FrameDetections d;
     try {
       d = pipeline->Detect(labels, rgb.empty() ? nullptr : &rgb, seed);

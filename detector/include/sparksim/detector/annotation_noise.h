@@ -77,8 +77,9 @@ std::span<const AnnotationField> AnnotationFields();
 Eigen::Isometry3d CarFromAnnotated(const AnnotationOptions& options, std::uint64_t seed,
                                    std::int64_t frame, int car_id, double range_m);
 
-// The labels as annotated (above). `seed` is the run's seed; labels.frame the frame index.
-FrameLabels AnnotateLabels(const FrameLabels& labels, const AnnotationOptions& options,
+// The labels as annotated (above), changed in place and returned. `seed` is the run's seed;
+// labels.frame the frame index.
+FrameLabels AnnotateLabels(FrameLabels labels, const AnnotationOptions& options,
                            std::uint64_t seed);
 
 }  // namespace sparksim
