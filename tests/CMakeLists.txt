@@ -18,6 +18,7 @@ add_executable(sparksim_tests
   io/yolo_format_test.cc
   asset/asset_test.cc
   asset/eav24_generator_test.cc
+  asset/wheels_test.cc
   scene/random_frames_test.cc
   scene/scenario_test.cc
   scene/track_test.cc

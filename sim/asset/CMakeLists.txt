@@ -5,6 +5,7 @@ add_library(sparksim_asset
   src/asset_assimp.cc
   src/asset_gltf.cc
   src/gltf_util.cc
+  src/wheels.cc
 )
 target_include_directories(sparksim_asset PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # tinygltf decodes no images here: textures are not part of the car asset, and every image

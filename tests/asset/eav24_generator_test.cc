@@ -217,11 +217,13 @@ TEST(Eav24GeneratorTest, TyresHaveTheRequestedSegmentsAndRimsAreRecessed) {
 
   // The hub nut's face is flush with the tyre's outer face; the disc's edge is recessed.
   double y_max = -1e9, y_disc_edge = -1e9;
-  for (int v : PartVertices(car, *FindPart(car, "rim_front_left"))) {
-    const Eigen::Vector3d p = Vertex(car, v);
-    y_max = std::max(y_max, p.y());
-    if (std::hypot(p.x() - x_axle, p.z() - radius) > 0.195)
-      y_disc_edge = std::max(y_disc_edge, p.y());
+  for (const char* part : {"rim_front_left", "spokes_front_left", "hub_front_left"}) {
+    for (int v : PartVertices(car, *FindPart(car, part))) {
+      const Eigen::Vector3d p = Vertex(car, v);
+      y_max = std::max(y_max, p.y());
+      if (std::hypot(p.x() - x_axle, p.z() - radius) > 0.195)
+        y_disc_edge = std::max(y_disc_edge, p.y());
+    }
   }
   EXPECT_NEAR(y_max, y_outer, 1e-6);
   EXPECT_NEAR(y_outer - y_disc_edge, 0.015, 0.007);  // a spoke end may stand a little proud
@@ -284,6 +286,10 @@ TEST(Eav24GeneratorTest, HasTheOpenWheelPartsAndMaterials) {
       {"rim_front_right", "rim"},
       {"rim_rear_left", "rim"},
       {"rim_rear_right", "rim"},
+      {"spokes_front_left", "spoke"},
+      {"spokes_rear_right", "spoke"},
+      {"hub_front_left", "rim"},
+      {"hub_rear_right", "rim"},
   };
   for (const auto& [name, material] : expected) {
     const MeshPart* part = FindPart(car, name);
@@ -369,7 +375,7 @@ TEST(Eav24GeneratorTest, KeypointsLieOnTheirParts) {
     ASSERT_NE(part, nullptr) << parts[i];
     EXPECT_LT(DistanceToPart(car, *part, car.keypoints[i]), 0.005);
   }
-  EXPECT_EQ(parts[0], "rim_front_left");
+  EXPECT_EQ(parts[0], "hub_front_left");
   EXPECT_EQ(parts[4], "top_camera_housing");
   EXPECT_EQ(parts[5], "front_wing_endplate_left");
   EXPECT_EQ(parts[8], "rear_wing_endplate_right");

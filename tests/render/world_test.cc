@@ -7,6 +7,7 @@
 #include <limits>
 #include <memory>
 #include <random>
+#include <stdexcept>
 #include <utility>
 
 #include <gtest/gtest.h>
@@ -371,6 +372,121 @@ TEST(WorldTest, MovingCarsMustShareEquallySpacedSamples) {
   HitPacket16 hits;
   world.Intersect16(p, hits);
   for (int i = 0; i < 16; ++i) EXPECT_NEAR(hits.t[i], 9.0f, 1e-5f) << i;
+}
+
+// A car's wheel turns as the car rolls: a single spoke beside a box body, the car driving along
+// x at 10 m/s with a 0.3 m wheel (33.3 rad/s). Rays meet the spoke where the turn of the ray's
+// time puts it, by single rays and packets alike, with the wheel's normals and the car mesh's
+// triangle numbers; at rest the wheel does not turn.
+TEST(WorldTest, WheelsTurnAsTheCarRolls) {
+  TriangleMesh car;
+  const Eigen::Vector3d hub(0.5, 0.95, 0.3);
+  AddBox(car, {0.48f, 0.9f, 0.3f}, {0.52f, 1.0f, 0.6f});  // the spoke, up: triangles 0-11
+  AddBox(car, {-1, -0.5f, 0}, {1, 0.5f, 1});              // the body: triangles 12-23
+  Wheel wheel;
+  wheel.name = "w";
+  for (std::uint32_t t = 0; t < 12; ++t) wheel.triangles.push_back(t);
+  wheel.hub = hub;
+  wheel.radius = 0.3;
+  World world(TriangleMesh{}, car, {}, std::vector<Wheel>{wheel});
+  EXPECT_EQ(world.num_wheels(), 1);
+  const double v = 10.0;
+  std::vector<double> times;
+  std::vector<Eigen::Isometry3d> poses;
+  for (int k = 0; k < 9; ++k) {
+    times.push_back(-0.01 + 0.04 * k / 8.0);
+    poses.push_back(Eigen::Isometry3d(Eigen::Translation3d(v * times.back(), 0.0, 0.0)));
+  }
+  world.SetCars(std::vector<PoseTrajectory>{PoseTrajectory(times, poses)});
+  // Point s along the spoke and `across` its width (+x when upright) at turn theta, in the world
+  // at time t.
+  const auto on_spoke = [&](double t, double theta, double s, double across) -> Eigen::Vector3d {
+    const Eigen::Vector3d radial(std::sin(theta), 0.0, std::cos(theta));
+    const Eigen::Vector3d side(std::cos(theta), 0.0, -std::sin(theta));
+    return Eigen::Vector3d(v * t, 0.0, 0.0) + hub + s * radial + across * side;
+  };
+  RayPacket16 packet;
+  int lanes = 0;
+  const auto add_lane = [&](const Eigen::Vector3f& o, const Eigen::Vector3f& d, float time) {
+    if (lanes == 16) throw std::logic_error("the test has more rays than a packet");
+    packet.ox[lanes] = o.x(), packet.oy[lanes] = o.y(), packet.oz[lanes] = o.z();
+    packet.dx[lanes] = d.x(), packet.dy[lanes] = d.y(), packet.dz[lanes] = d.z();
+    packet.tnear[lanes] = 0.0f, packet.tfar[lanes] = 1e9f, packet.valid[lanes] = -1;
+    packet.time[lanes] = time;
+    return lanes++;
+  };
+  struct Expect {
+    int lane;
+    bool spoke;
+    float t;
+    Eigen::Vector3f normal;
+  };
+  std::vector<Expect> expects;
+  for (double t : {-0.01, 0.0, 0.009, 0.015, 0.0291}) {  // 3 lanes each
+    SCOPED_TRACE(t);
+    const double theta = v * t / wheel.radius;
+    EXPECT_TRUE(world.WorldFromWheel(0, 0, t).isApprox(
+        Eigen::Translation3d(v * t, 0.0, 0.0) * Eigen::Translation3d(hub) *
+            Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitY()),
+        1e-9));
+    const float time = static_cast<float>(t);
+    // From the side (-y) at the spoke's middle: its outer face at y = 1, 4 m away.
+    const Eigen::Vector3f down_y(0.0f, -1.0f, 0.0f);
+    const Eigen::Vector3d aim = on_spoke(t, theta, 0.15, 0.0);
+    const Eigen::Vector3f side_origin(aim.x(), 5.0f, aim.z());
+    const std::optional<RayHit> hit = world.Intersect(side_origin, down_y, 0.0f, 1e9f, time);
+    ASSERT_TRUE(hit.has_value());
+    EXPECT_EQ(hit->car, 0);
+    EXPECT_LT(hit->primitive, 12u);
+    EXPECT_NEAR(hit->t, 4.0f, 1e-5f);
+    EXPECT_TRUE(world.HitsCarAlone(0, side_origin, down_y, 0.0f, 1e9f, time));
+    expects.push_back({add_lane(side_origin, down_y, time), true, 4.0f, {0, 1, 0}});
+    // Where the spoke stood a quarter turn ago: past it onto the body's side (y = 0.5).
+    const Eigen::Vector3d before = on_spoke(t, theta - 0.5, 0.15, 0.0);
+    const Eigen::Vector3f past(before.x(), 5.0f, before.z());
+    const std::optional<RayHit> body = world.Intersect(past, down_y, 0.0f, 1e9f, time);
+    ASSERT_TRUE(body.has_value());
+    EXPECT_GE(body->primitive, 12u);
+    EXPECT_NEAR(body->t, 4.5f, 1e-5f);
+    expects.push_back({add_lane(past, down_y, time), false, 4.5f, {0, 1, 0}});
+    // Along -x onto the spoke's leading face: its normal turned with the wheel.
+    const Eigen::Vector3d face = on_spoke(t, theta, 0.2, 0.02);
+    const Eigen::Vector3f along(-1.0f, 0.0f, 0.0f);
+    const Eigen::Vector3f front(face.x() + 3.0f, face.y(), face.z());
+    const std::optional<RayHit> lead = world.Intersect(front, along, 0.0f, 1e9f, time);
+    ASSERT_TRUE(lead.has_value());
+    EXPECT_LT(lead->primitive, 12u);
+    const Eigen::Vector3f normal(std::cos(theta), 0.0f, -std::sin(theta));
+    EXPECT_LT((lead->normal - normal).norm(), 1e-5f);
+    EXPECT_NEAR(lead->t, 3.0f, 2e-5f);
+    expects.push_back({add_lane(front, along, time), true, 3.0f, normal});
+  }
+  for (int i = lanes; i < 16; ++i) packet.valid[i] = 0;
+  HitPacket16 hits;
+  world.Intersect16(packet, hits);
+  bool occluded[16];
+  world.Occluded16(packet, occluded);
+  for (const Expect& e : expects) {
+    SCOPED_TRACE(e.lane);
+    EXPECT_EQ(hits.car[e.lane], 0);
+    EXPECT_EQ(hits.primitive[e.lane] < 12u, e.spoke);
+    EXPECT_NEAR(hits.t[e.lane], e.t, 1e-4f);
+    EXPECT_LT(
+        (Eigen::Vector3f(hits.nx[e.lane], hits.ny[e.lane], hits.nz[e.lane]) - e.normal).norm(),
+        1e-4f);
+    EXPECT_TRUE(occluded[e.lane]);
+  }
+  // At rest the spoke stands up at every time, the triangles numbered as in the mesh.
+  world.SetCars(std::vector<Eigen::Isometry3d>{Eigen::Isometry3d::Identity()});
+  for (float time : {-0.01f, 0.015f}) {
+    const Eigen::Vector3d up = on_spoke(0.0, 0.0, 0.15, 0.0);
+    const std::optional<RayHit> hit =
+        world.Intersect(Eigen::Vector3f(up.x(), 5.0f, up.z()), {0, -1, 0}, 0.0f, 1e9f, time);
+    ASSERT_TRUE(hit.has_value());
+    EXPECT_LT(hit->primitive, 12u);
+    EXPECT_TRUE(world.WorldFromWheel(0, 0, time)
+                    .isApprox(Eigen::Isometry3d(Eigen::Translation3d(hub)), 1e-15));
+  }
 }
 
 }  // namespace

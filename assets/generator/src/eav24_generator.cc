@@ -81,6 +81,7 @@ enum MaterialId : int {
   kCockpitBlack,
   kCameraHousing,
   kRainLight,
+  kSpokePaint,
 };
 
 std::vector<Material> MakeMaterials(const Eav24Options& options) {
@@ -102,6 +103,8 @@ std::vector<Material> MakeMaterials(const Eav24Options& options) {
       make("cockpit", Eigen::Vector3f::Constant(0.01f), 0.0f, 0.8f),
       make("camera_housing", Eigen::Vector3f::Constant(0.08f), 0.0f, 0.5f),
       make("rain_light", Eigen::Vector3f(0.8f, 0.02f, 0.02f), 0.0f, 0.3f),
+      // Dark spokes on the bright rim: the wheel's turn shows (and blurs) in the image.
+      make("spoke", Eigen::Vector3f::Constant(0.04f), 0.0f, 0.5f),
   };
 }
 
@@ -485,6 +488,7 @@ void AddLeftWheel(MeshBuilder& builder, const Corner& corner, int segments) {
   const double rim_face = y_outer - kRimRecess;
   AddAxleCylinder(builder, corner.x_axle, radius, y_center - half_width + kRimRecess, rim_face,
                   inner_radius + kRimOverlap, segments);
+  builder.BeginPart(std::string("spokes_") + corner.name + "_left", kSpokePaint);
   for (int j = 0; j < kNumSpokes; ++j) {
     const double psi = 2.0 * std::numbers::pi * (j + 0.5) / kNumSpokes;
     const Vector3d radial(std::sin(psi), 0.0, -std::cos(psi));
@@ -497,6 +501,7 @@ void AddLeftWheel(MeshBuilder& builder, const Corner& corner, int segments) {
         Vector3d(corner.x_axle, rim_face, radius) + 0.5 * (r0 + r1) * radial;
     builder.AddBox(spoke_center, axes, Vector3d(0.5 * (r1 - r0), kSpokeHalfWidth, kSpokeProud));
   }
+  builder.BeginPart(std::string("hub_") + corner.name + "_left", kRimMetal);
   AddAxleCylinder(builder, corner.x_axle, radius, y_outer - kHubNutDepth, y_outer, kHubNutRadius,
                   std::max(16, segments / 4));
 }
@@ -555,10 +560,10 @@ void AddWheelsAndSuspension(MeshBuilder& builder, const Layout& layout, int segm
   }
   for (const Corner* corner : {&front, &rear}) {
     AddLeftWheel(builder, *corner, segments);
-    const std::string tyre = std::string("tyre_") + corner->name;
-    const std::string rim = std::string("rim_") + corner->name;
-    builder.MirrorPartY(tyre + "_left", tyre + "_right");
-    builder.MirrorPartY(rim + "_left", rim + "_right");
+    for (const char* part : {"tyre_", "rim_", "spokes_", "hub_"}) {
+      const std::string name = std::string(part) + corner->name;
+      builder.MirrorPartY(name + "_left", name + "_right");
+    }
   }
 }
 
@@ -982,10 +987,10 @@ CarAsset BuildEav24(const Eav24Options& options) {
 }
 
 const std::array<std::string, kNumKeypoints>& Eav24KeypointParts() {
-  static const std::array<std::string, kNumKeypoints> kParts = {"rim_front_left",
-                                                                "rim_front_right",
-                                                                "rim_rear_left",
-                                                                "rim_rear_right",
+  static const std::array<std::string, kNumKeypoints> kParts = {"hub_front_left",
+                                                                "hub_front_right",
+                                                                "hub_rear_left",
+                                                                "hub_rear_right",
                                                                 "top_camera_housing",
                                                                 "front_wing_endplate_left",
                                                                 "front_wing_endplate_right",

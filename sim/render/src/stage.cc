@@ -34,7 +34,7 @@ Stage::Stage(Scene scene, CarAsset car, const StageOptions& options)
       car_(std::move(car)),
       geometry_(
           std::make_shared<const StaticGeometry>(BuildTrackGeometry(scene_, options.geometry))),
-      world_(geometry_->mesh, car_.mesh, options.world),
+      world_(geometry_->mesh, car_.mesh, options.world, FindWheels(car_)),
       lighting_(LightingFromScene(scene_)) {
   options.Check();
   for (const SceneMaterial& m : geometry_->materials) {

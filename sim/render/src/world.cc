@@ -88,6 +88,31 @@ SceneHandle BuildMeshScene(RTCDevice device, const TriangleMesh& mesh) {
   return scene;
 }
 
+// The triangles `triangles` of `mesh` as a mesh of their own, moved by -origin.
+TriangleMesh SubMesh(const TriangleMesh& mesh, std::span<const std::uint32_t> triangles,
+                     const Eigen::Vector3d& origin) {
+  TriangleMesh sub;
+  std::vector<int> index(mesh.vertices.size(), -1);
+  for (std::uint32_t t : triangles) {
+    Eigen::Vector3i& out = sub.triangles.emplace_back();
+    for (int k = 0; k < 3; ++k) {
+      int& i = index[static_cast<std::size_t>(mesh.triangles[t][k])];
+      if (i < 0) {
+        i = static_cast<int>(sub.vertices.size());
+        sub.vertices.push_back(
+            (mesh.vertices[static_cast<std::size_t>(mesh.triangles[t][k])].cast<double>() - origin)
+                .cast<float>());
+      }
+      out[k] = i;
+    }
+  }
+  return sub;
+}
+
+std::size_t MeshBytes(const TriangleMesh& mesh) {
+  return mesh.vertices.size() * 3 * sizeof(float) + mesh.triangles.size() * 3 * sizeof(unsigned);
+}
+
 void SetInstanceTransform(RTCGeometry inst, const Eigen::Isometry3d& world_from_object) {
   float xfm[12];  // 3x4 column-major
   const Eigen::Matrix<double, 3, 4> m = world_from_object.matrix().topRows<3>();
@@ -133,6 +158,30 @@ RTCRay MakeRay(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float 
   ray.id = 0;
   ray.flags = 0;
   return ray;
+}
+
+// A ray (origin, direction) in the frame of an object at `world_from_object`.
+std::pair<Eigen::Vector3f, Eigen::Vector3f> RayInFrame(const Eigen::Isometry3d& world_from_object,
+                                                       const Eigen::Vector3f& origin,
+                                                       const Eigen::Vector3f& dir) {
+  const Eigen::Isometry3d from_world = world_from_object.inverse();
+  return {(from_world * origin.cast<double>()).cast<float>(),
+          (from_world.linear() * dir.cast<double>()).cast<float>()};
+}
+
+// False when the segment [tnear, tfar] of the ray certainly misses the sphere (a margin for
+// Embree's conservative float traversal included).
+bool SegmentNearSphere(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
+                       float tfar, const Eigen::Vector3d& centre, double radius) {
+  const Eigen::Vector3d o = origin.cast<double>(), d = dir.cast<double>();
+  const double dd = d.squaredNorm();
+  if (!(dd > 0.0)) return true;
+  const double r = radius * (1.0 + 1e-6) + 1e-4;
+  // The point of the segment nearest the centre.
+  const Eigen::Vector3d to_centre = centre - o;
+  const double t =
+      std::clamp(to_centre.dot(d) / dd, static_cast<double>(tnear), static_cast<double>(tfar));
+  return (to_centre - t * d).squaredNorm() <= r * r;
 }
 
 // `window` maps a ray's time (s) to Embree's [0, 1] over the moving cars' sample times.
@@ -187,7 +236,17 @@ struct World::Geometry {
   SceneHandle static_scene;
   SceneHandle car_scene;
   Eigen::Vector3d car_centre = Eigen::Vector3d::Zero();  // a sphere holding the car mesh
-  double car_radius = 0.0;
+  double car_radius = 0.0;                               // (with its wheels turned any way)
+  // With wheels: the car without them (moving cars), and each wheel in its hub frame. Each
+  // maps its triangles back to the car mesh's.
+  SceneHandle body_scene;
+  std::vector<std::uint32_t> body_triangles;
+  struct WheelScene {
+    Wheel wheel;
+    SceneHandle scene;
+    double reach = 0.0;  // a sphere about the hub holding the wheel
+  };
+  std::vector<WheelScene> wheels;
   std::size_t bytes = 0;
 };
 
@@ -199,6 +258,10 @@ struct World::Impl {
   // ID i + 1 is car i).
   std::vector<GeometryHandle> car_instances;
   std::vector<unsigned> instance_steps;  // each pooled instance's motion-blur time steps
+  std::vector<bool> instance_body;       // each pooled instance instances the body, not the car
+  // Per pooled car, one instance per wheel (car i's wheel w at i * wheels + w).
+  std::vector<GeometryHandle> wheel_instances;
+  std::vector<bool> attached_ids;  // by geometry ID in `top`
   std::size_t attached = 0;
   std::vector<Eigen::Matrix3f> car_rotation;  // world_from_car rotations, for normals
   // Each car's frame for single rays: car_from_world, and its bounding sphere's centre in the
@@ -206,14 +269,44 @@ struct World::Impl {
   std::vector<Eigen::Isometry3d> car_from_world;
   std::vector<Eigen::Vector3d> car_centre;
   // The moving cars' poses over time; motion_of[i] indexes car i's, -1 when it is at rest.
+  // With wheels, moving car m's wheel w turns along wheel_motion[m * wheels + w].
   std::vector<PoseTrajectory> car_motion;
+  std::vector<PoseTrajectory> wheel_motion;
   std::vector<int> motion_of;
+  // Moving car m's bounding-sphere centre at its sample times; between two samples it is within
+  // `margin` of the straight line between them (the rotation's arc against its chord), so
+  // single rays test the sphere without the car's pose at their time.
+  struct CentrePath {
+    double start = 0.0, inverse_step = 0.0;
+    std::vector<Eigen::Vector3d> centres;
+    double margin = 0.0;
+
+    Eigen::Vector3d At(double t) const {
+      const double x =
+          std::clamp((t - start) * inverse_step, 0.0, static_cast<double>(centres.size() - 1));
+      const std::size_t i = std::min(static_cast<std::size_t>(x), centres.size() - 2);
+      const double f = x - static_cast<double>(i);
+      return centres[i] + f * (centres[i + 1] - centres[i]);
+    }
+  };
+  std::vector<CentrePath> centre_path;
   TimeMap time_map;
+
+  std::size_t num_wheels() const { return geometry->wheels.size(); }
+  // Geometry IDs in `top`: 0 the static scene, then per car its body and its wheels.
+  unsigned stride() const { return 1 + static_cast<unsigned>(num_wheels()); }
+  unsigned BodyId(std::size_t car) const { return 1 + static_cast<unsigned>(car) * stride(); }
 
   // Car `car`'s pose at `time`, when it moves (nullptr when at rest).
   const PoseTrajectory* Motion(std::size_t car) const {
     const int m = motion_of[car];
     return m < 0 ? nullptr : &car_motion[static_cast<std::size_t>(m)];
+  }
+  // Wheel w of car `car` over time, when the car moves with its wheels (nullptr otherwise).
+  const PoseTrajectory* WheelMotion(std::size_t car, std::size_t w) const {
+    const int m = motion_of[car];
+    if (m < 0 || num_wheels() == 0) return nullptr;
+    return &wheel_motion[static_cast<std::size_t>(m) * num_wheels() + w];
   }
   // The top-level BVH is built on the first packet query after SetCars (single rays do without
   // it), under the mutex when several threads render at once.
@@ -240,11 +333,8 @@ struct World::Impl {
                                                        const Eigen::Vector3f& origin,
                                                        const Eigen::Vector3f& dir,
                                                        float time) const {
-    if (const PoseTrajectory* motion = Motion(car)) {
-      const Eigen::Isometry3d from_world = motion->At(time).inverse();
-      return {(from_world * origin.cast<double>()).cast<float>(),
-              (from_world.linear() * dir.cast<double>()).cast<float>()};
-    }
+    if (const PoseTrajectory* motion = Motion(car))
+      return RayInFrame(motion->At(time), origin, dir);
     const Eigen::Isometry3d& from_world = car_from_world[car];
     return {(from_world * origin.cast<double>()).cast<float>(),
             (from_world.linear() * dir.cast<double>()).cast<float>()};
@@ -254,13 +344,52 @@ struct World::Impl {
     const PoseTrajectory* motion = Motion(car);
     return motion ? motion->At(time).linear().cast<float>() : car_rotation[car];
   }
+
+  // The scenes of car `car` a single ray along [tnear, tfar] may meet at `time`: the whole car,
+  // or for a moving car with wheels its body and the wheels the ray passes near. Calls
+  // visit(scene, origin, dir, rotation, triangles) with the ray in the scene's frame, the
+  // frame's world rotation (for normals) and the map of the scene's triangles to the car
+  // mesh's (nullptr: the same); a visit returning true stops, and so returns true.
+  template <class Visit>
+  bool VisitCarScenes(std::size_t car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
+                      float tnear, float tfar, float time, Visit&& visit) const {
+    const Geometry& g = *geometry;
+    const PoseTrajectory* motion = Motion(car);
+    if (!motion || g.wheels.empty()) {
+      const auto [o, d] = RayInCar(car, origin, dir, time);
+      return visit(g.car_scene.get(), o, d, Rotation(car, time), nullptr);
+    }
+    const Eigen::Isometry3d world_from_car = motion->At(time);
+    {
+      const auto [o, d] = RayInFrame(world_from_car, origin, dir);
+      if (visit(g.body_scene.get(), o, d, world_from_car.linear().cast<float>(),
+                &g.body_triangles)) {
+        return true;
+      }
+    }
+    for (std::size_t w = 0; w < g.wheels.size(); ++w) {
+      const Geometry::WheelScene& wheel = g.wheels[w];
+      if (!SegmentNearSphere(origin, dir, tnear, tfar, world_from_car * wheel.wheel.hub,
+                             wheel.reach)) {
+        continue;
+      }
+      const Eigen::Isometry3d world_from_wheel = WheelMotion(car, w)->At(time);
+      const auto [o, d] = RayInFrame(world_from_wheel, origin, dir);
+      if (visit(wheel.scene.get(), o, d, world_from_wheel.linear().cast<float>(),
+                &wheel.wheel.triangles)) {
+        return true;
+      }
+    }
+    return false;
+  }
 };
 
-// Geometry IDs in the top-level scene: 0 is the static scene's instance, 1 + i is car i.
+// Geometry IDs in the top-level scene: 0 is the static scene's instance, then each car's body
+// and its wheels (Impl::BodyId; without wheels 1 + i is car i).
 constexpr unsigned kStaticInstanceId = 0;
 
 World::World(const TriangleMesh& static_mesh, const TriangleMesh& car_mesh,
-             const WorldOptions& options)
+             const WorldOptions& options, std::span<const Wheel> wheels)
     : impl_(std::make_unique<Impl>()) {
   options.Check();
   auto geometry = std::make_shared<Geometry>();
@@ -281,9 +410,36 @@ World::World(const TriangleMesh& static_mesh, const TriangleMesh& car_mesh,
           std::max(geometry->car_radius, (v.cast<double>() - geometry->car_centre).norm());
     }
   }
-  geometry->bytes =
-      (static_mesh.vertices.size() + car_mesh.vertices.size()) * 3 * sizeof(float) +
-      (static_mesh.triangles.size() + car_mesh.triangles.size()) * 3 * sizeof(unsigned);
+  geometry->bytes = MeshBytes(static_mesh) + MeshBytes(car_mesh);
+  if (!wheels.empty()) {
+    std::vector<bool> on_wheel(car_mesh.triangles.size(), false);
+    for (const Wheel& wheel : wheels) {
+      for (std::uint32_t t : wheel.triangles) {
+        if (t >= car_mesh.triangles.size() || on_wheel[t]) {
+          throw std::invalid_argument("World: wheel " + wheel.name +
+                                      " has a triangle out of range or of another wheel");
+        }
+        on_wheel[t] = true;
+      }
+      const TriangleMesh mesh = SubMesh(car_mesh, wheel.triangles, wheel.hub);
+      Geometry::WheelScene& scene = geometry->wheels.emplace_back();
+      scene.wheel = wheel;
+      scene.scene = BuildMeshScene(device, mesh);
+      for (const Eigen::Vector3f& v : mesh.vertices) {
+        scene.reach = std::max(scene.reach, v.cast<double>().norm());
+      }
+      // However the wheel is turned, it stays within the hub's sphere.
+      geometry->car_radius =
+          std::max(geometry->car_radius, (wheel.hub - geometry->car_centre).norm() + scene.reach);
+      geometry->bytes += MeshBytes(mesh);
+    }
+    for (std::uint32_t t = 0; t < car_mesh.triangles.size(); ++t) {
+      if (!on_wheel[t]) geometry->body_triangles.push_back(t);
+    }
+    const TriangleMesh body = SubMesh(car_mesh, geometry->body_triangles, Eigen::Vector3d::Zero());
+    geometry->body_scene = BuildMeshScene(device, body);
+    geometry->bytes += MeshBytes(body);
+  }
   impl_->geometry = std::move(geometry);
   MakeTopScene();
 }
@@ -340,45 +496,100 @@ void World::PlaceCars(std::size_t n, const Eigen::Isometry3d* poses,
   }
   RTCDevice device = impl_->device();
   RTCScene top = impl_->top.get();
+  Impl& im = *impl_;
+  const Geometry& geometry = *im.geometry;
+  const std::size_t num_wheels = im.num_wheels();
   world_from_car_.resize(n);
   for (std::size_t i = 0; i < n; ++i) world_from_car_[i] = poses ? poses[i] : motions[i].At(0.0);
-  std::vector<GeometryHandle>& pool = impl_->car_instances;
+  std::vector<GeometryHandle>& pool = im.car_instances;
   for (std::size_t i = pool.size(); i < n; ++i) {
     pool.emplace_back(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE));
-    rtcSetGeometryInstancedScene(pool.back().get(), impl_->geometry->car_scene.get());
-    impl_->instance_steps.push_back(1);
+    rtcSetGeometryInstancedScene(pool.back().get(), geometry.car_scene.get());
+    im.instance_steps.push_back(1);
+    im.instance_body.push_back(false);
+    for (std::size_t w = 0; w < num_wheels; ++w) {
+      im.wheel_instances.emplace_back(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE));
+      rtcSetGeometryInstancedScene(im.wheel_instances.back().get(), geometry.wheels[w].scene.get());
+    }
   }
-  for (std::size_t i = n; i < impl_->attached; ++i) {
-    rtcDetachGeometry(top, static_cast<unsigned>(i + 1));
-  }
-  impl_->car_rotation.clear();
-  impl_->car_from_world.clear();
-  impl_->car_centre.clear();
-  impl_->car_motion.clear();
-  impl_->motion_of.assign(n, -1);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (motions && motions[i].moving()) {
-      impl_->motion_of[i] = static_cast<int>(impl_->car_motion.size());
-      impl_->car_motion.push_back(motions[i]);
-      SetInstanceMotion(pool[i].get(), motions[i]);
-      impl_->instance_steps[i] = static_cast<unsigned>(motions[i].poses().size());
+  const auto attach = [&](unsigned id, RTCGeometry instance, bool on) {
+    if (im.attached_ids.size() <= id) im.attached_ids.resize(id + 1, false);
+    if (on == im.attached_ids[id]) return;
+    if (on) {
+      rtcAttachGeometryByID(top, instance, id);
     } else {
-      if (impl_->instance_steps[i] != 1) {
+      rtcDetachGeometry(top, id);
+    }
+    im.attached_ids[id] = on;
+  };
+  for (std::size_t i = n; i < im.attached; ++i) {
+    attach(im.BodyId(i), pool[i].get(), false);
+    for (std::size_t w = 0; w < num_wheels; ++w) {
+      attach(im.BodyId(i) + 1 + static_cast<unsigned>(w),
+             im.wheel_instances[i * num_wheels + w].get(), false);
+    }
+  }
+  im.car_rotation.clear();
+  im.car_from_world.clear();
+  im.car_centre.clear();
+  im.car_motion.clear();
+  im.wheel_motion.clear();
+  im.centre_path.clear();
+  im.motion_of.assign(n, -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool moving = motions && motions[i].moving();
+    // A moving car with wheels is its body and its turning wheels; otherwise the whole car.
+    const bool body = moving && num_wheels > 0;
+    if (im.instance_body[i] != body) {
+      rtcSetGeometryInstancedScene(pool[i].get(),
+                                   body ? geometry.body_scene.get() : geometry.car_scene.get());
+      im.instance_body[i] = body;
+    }
+    if (moving) {
+      im.motion_of[i] = static_cast<int>(im.car_motion.size());
+      im.car_motion.push_back(motions[i]);
+      Impl::CentrePath& path = im.centre_path.emplace_back();
+      const std::vector<double>& times = motions[i].times();
+      const std::vector<Eigen::Isometry3d>& samples = motions[i].poses();
+      path.start = times.front();
+      path.inverse_step = static_cast<double>(times.size() - 1) / (times.back() - times.front());
+      double largest_turn = 0.0;
+      for (std::size_t k = 0; k < samples.size(); ++k) {
+        path.centres.push_back(samples[k] * geometry.car_centre);
+        if (k > 0) {
+          largest_turn = std::max(
+              largest_turn,
+              Eigen::AngleAxisd(samples[k - 1].linear().transpose() * samples[k].linear()).angle());
+        }
+      }
+      // A point at distance r from the rotation's axis leaves the chord by r (1 - cos(a / 2)),
+      // at most r a^2 / 8.
+      path.margin = geometry.car_centre.norm() * largest_turn * largest_turn / 8.0 * 1.01 + 1e-6;
+      SetInstanceMotion(pool[i].get(), motions[i]);
+      im.instance_steps[i] = static_cast<unsigned>(motions[i].poses().size());
+    } else {
+      if (im.instance_steps[i] != 1) {
         rtcSetGeometryTimeStepCount(pool[i].get(), 1);
-        impl_->instance_steps[i] = 1;
+        im.instance_steps[i] = 1;
       }
       SetInstanceTransform(pool[i].get(), world_from_car_[i]);
     }
-    if (i >= impl_->attached) {
-      rtcAttachGeometryByID(top, pool[i].get(), static_cast<unsigned>(i + 1));
+    attach(im.BodyId(i), pool[i].get(), true);
+    for (std::size_t w = 0; w < num_wheels; ++w) {
+      RTCGeometry instance = im.wheel_instances[i * num_wheels + w].get();
+      if (body) {
+        im.wheel_motion.push_back(sparksim::WorldFromWheel(motions[i], geometry.wheels[w].wheel));
+        SetInstanceMotion(instance, im.wheel_motion.back());
+      }
+      attach(im.BodyId(i) + 1 + static_cast<unsigned>(w), instance, body);
     }
-    impl_->car_rotation.push_back(world_from_car_[i].linear().cast<float>());
-    impl_->car_from_world.push_back(world_from_car_[i].inverse());
-    impl_->car_centre.push_back(world_from_car_[i] * impl_->geometry->car_centre);
+    im.car_rotation.push_back(world_from_car_[i].linear().cast<float>());
+    im.car_from_world.push_back(world_from_car_[i].inverse());
+    im.car_centre.push_back(world_from_car_[i] * geometry.car_centre);
   }
-  impl_->attached = n;
-  impl_->top_committed.store(false, std::memory_order_release);
-  CheckDevice(device, "placing the cars", impl_->errors());
+  im.attached = n;
+  im.top_committed.store(false, std::memory_order_release);
+  CheckDevice(device, "placing the cars", im.errors());
 }
 
 Eigen::Isometry3d World::WorldFromCar(int i, double time) const {
@@ -386,32 +597,28 @@ Eigen::Isometry3d World::WorldFromCar(int i, double time) const {
   return motion ? motion->At(time) : world_from_car_.at(static_cast<std::size_t>(i));
 }
 
-namespace {
+int World::num_wheels() const { return static_cast<int>(impl_->num_wheels()); }
 
-// Car index from the instance ID Embree reports (-1: static scene).
-int CarFromInstance(unsigned inst_id) {
-  return inst_id == kStaticInstanceId ? -1 : static_cast<int>(inst_id) - 1;
+Eigen::Isometry3d World::WorldFromWheel(int i, int w, double time) const {
+  const std::size_t wheel = static_cast<std::size_t>(w);
+  if (const PoseTrajectory* motion = impl_->WheelMotion(static_cast<std::size_t>(i), wheel)) {
+    return motion->At(time);
+  }
+  return WorldFromCar(i, time) * Eigen::Translation3d(impl_->geometry->wheels.at(wheel).wheel.hub);
 }
-
-}  // namespace
 
 // Single rays are traced against the static scene and, in their own frames, against the cars
 // their segment passes near (a bounding-sphere test), without the top-level BVH.
 bool World::MayHitCar(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
                       float tnear, float tfar, float time) const {
-  const Eigen::Vector3d o = origin.cast<double>(), d = dir.cast<double>();
-  const double dd = d.squaredNorm();
-  if (!(dd > 0.0)) return true;
-  // A margin for Embree's conservative float traversal.
-  const double r = impl_->geometry->car_radius * (1.0 + 1e-6) + 1e-4;
-  // The point of the segment nearest the centre.
-  const PoseTrajectory* motion = impl_->Motion(static_cast<std::size_t>(car));
-  const Eigen::Vector3d centre =
-      motion ? motion->At(time) * impl_->geometry->car_centre : impl_->car_centre[car];
-  const Eigen::Vector3d to_centre = centre - o;
-  const double t =
-      std::clamp(to_centre.dot(d) / dd, static_cast<double>(tnear), static_cast<double>(tfar));
-  return (to_centre - t * d).squaredNorm() <= r * r;
+  const int m = impl_->motion_of[static_cast<std::size_t>(car)];
+  if (m < 0) {
+    return SegmentNearSphere(origin, dir, tnear, tfar, impl_->car_centre[car],
+                             impl_->geometry->car_radius);
+  }
+  const Impl::CentrePath& path = impl_->centre_path[static_cast<std::size_t>(m)];
+  return SegmentNearSphere(origin, dir, tnear, tfar, path.At(time),
+                           impl_->geometry->car_radius + path.margin);
 }
 
 namespace {
@@ -433,11 +640,12 @@ bool IntersectScene(RTCScene scene, const Eigen::Vector3f& origin, const Eigen::
 std::optional<RayHit> World::Intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
                                        float tnear, float tfar, float time) const {
   std::optional<RayHit> best;
-  const auto take = [&](const RTCRayHit& rh, int car, const Eigen::Vector3f& n) {
+  const auto take = [&](const RTCRayHit& rh, int car, std::uint32_t primitive,
+                        const Eigen::Vector3f& n) {
     RayHit& hit = best.emplace();
     hit.t = rh.ray.tfar;
     hit.car = car;
-    hit.primitive = rh.hit.primID;
+    hit.primitive = primitive;
     hit.u = rh.hit.u;
     hit.v = rh.hit.v;
     hit.normal = n.normalized();
@@ -447,16 +655,20 @@ std::optional<RayHit> World::Intersect(const Eigen::Vector3f& origin, const Eige
   // The cars first: a hit on one shortens the ray through the static scene.
   for (int car = 0; car < num_cars(); ++car) {
     if (!MayHitCar(car, origin, dir, tnear, tfar, time)) continue;
-    const std::size_t c = static_cast<std::size_t>(car);
-    const auto [o, d] = impl_->RayInCar(c, origin, dir, time);
-    if (IntersectScene(impl_->geometry->car_scene.get(), o, d, tnear, tfar, rh)) {
-      // Embree reports the normal in the car's frame.
-      take(rh, car,
-           impl_->Rotation(c, time) * Eigen::Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
-    }
+    impl_->VisitCarScenes(
+        static_cast<std::size_t>(car), origin, dir, tnear, tfar, time,
+        [&](RTCScene scene, const Eigen::Vector3f& o, const Eigen::Vector3f& d,
+            const Eigen::Matrix3f& rotation, const std::vector<std::uint32_t>* triangles) {
+          if (IntersectScene(scene, o, d, tnear, tfar, rh)) {
+            // Embree reports the normal in the scene's frame.
+            take(rh, car, triangles ? (*triangles)[rh.hit.primID] : rh.hit.primID,
+                 rotation * Eigen::Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+          }
+          return false;
+        });
   }
   if (IntersectScene(impl_->geometry->static_scene.get(), origin, dir, tnear, tfar, rh)) {
-    take(rh, -1, Eigen::Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+    take(rh, -1, rh.hit.primID, Eigen::Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
   }
   return best;
 }
@@ -491,13 +703,28 @@ void World::Intersect16(const RayPacket16& rays, HitPacket16& hits) const {
       hits.nx[i] = hits.ny[i] = hits.nz[i] = 0.0f;
       continue;
     }
-    const int car = CarFromInstance(rh.hit.instID[0][i]);
+    const unsigned id = rh.hit.instID[0][i];
+    int car = -1;
+    std::uint32_t primitive = rh.hit.primID[i];
     Eigen::Vector3f n(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]);
-    if (car >= 0) n = impl_->Rotation(static_cast<std::size_t>(car), rays.time[i]) * n;
+    if (id != kStaticInstanceId) {
+      // Embree reports the normal in the instance's frame: the car's, or a wheel's.
+      const std::size_t c = (id - 1) / impl_->stride();
+      const std::size_t slot = (id - 1) % impl_->stride();
+      const Geometry& g = *impl_->geometry;
+      car = static_cast<int>(c);
+      if (slot == 0) {
+        if (impl_->instance_body[c]) primitive = g.body_triangles[primitive];
+        n = impl_->Rotation(c, rays.time[i]) * n;
+      } else {
+        primitive = g.wheels[slot - 1].wheel.triangles[primitive];
+        n = impl_->WheelMotion(c, slot - 1)->At(rays.time[i]).linear().cast<float>() * n;
+      }
+    }
     n.normalize();
     hits.t[i] = rh.ray.tfar[i];
     hits.car[i] = car;
-    hits.primitive[i] = rh.hit.primID[i];
+    hits.primitive[i] = primitive;
     hits.nx[i] = n.x();
     hits.ny[i] = n.y();
     hits.nz[i] = n.z();
@@ -517,9 +744,13 @@ void World::Occluded16(const RayPacket16& rays, bool occluded[16]) const {
 
 bool World::HitsCarAlone(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
                          float tnear, float tfar, float time) const {
-  // The ray in the car's frame, traced against the car's own scene.
-  const auto [o, d] = impl_->RayInCar(static_cast<std::size_t>(car), origin, dir, time);
-  return AnyHit(impl_->geometry->car_scene.get(), o, d, tnear, tfar);
+  // The ray in the frames of the car's own scenes.
+  return impl_->VisitCarScenes(
+      static_cast<std::size_t>(car), origin, dir, tnear, tfar, time,
+      [&](RTCScene scene, const Eigen::Vector3f& o, const Eigen::Vector3f& d,
+          const Eigen::Matrix3f& /*rotation*/, const std::vector<std::uint32_t>* /*triangles*/) {
+        return AnyHit(scene, o, d, tnear, tfar);
+      });
 }
 
 std::size_t World::geometry_bytes() const { return impl_->geometry->bytes; }

@@ -9,6 +9,12 @@
 // translation, slerp rotation) by packets, and at the exact PoseTrajectory::At pose by single
 // rays; the two agree to float precision.
 //
+// Wheels. A world may be given the car's wheels (sparksim/asset/wheels.h). A moving car is then
+// traced as its body plus one instance per wheel, each wheel turning about its axle as the car
+// rolls (WorldFromWheel: its own, finer time steps over the same window), so that rims and
+// spokes turn and blur with the car's speed. A car at rest is the whole mesh, as without wheels.
+// Hits report the car and the triangle's index in the whole car mesh either way.
+//
 // Every Embree call of the project lives in world.cc, behind this interface: no Embree type
 // appears in a header. Embree device errors become std::runtime_error.
 #pragma once
@@ -23,6 +29,7 @@
 #include <Eigen/Geometry>
 
 #include "sparksim/asset/asset.h"
+#include "sparksim/asset/wheels.h"
 #include "sparksim/geometry/trajectory.h"
 
 namespace sparksim {
@@ -75,8 +82,9 @@ const char* EmbreeVersion();
 
 class World {
  public:
+  // `wheels` (optional) index triangles of `car_mesh`; they turn on moving cars.
   World(const TriangleMesh& static_mesh, const TriangleMesh& car_mesh,
-        const WorldOptions& options = {});
+        const WorldOptions& options = {}, std::span<const Wheel> wheels = {});
   ~World();
   // A world with the meshes of `other` (the same device and BVHs, built once), and cars of its
   // own: one world per thread, each placing its own cars. The shared part lives as long as
@@ -98,6 +106,11 @@ class World {
   const Eigen::Isometry3d& world_from_car(int i) const { return world_from_car_[i]; }
   // Car i's pose at `time`.
   Eigen::Isometry3d WorldFromCar(int i, double time) const;
+  // The wheels given to the constructor.
+  int num_wheels() const;
+  // Wheel w of car i at `time`: its hub frame, turned as the car has rolled since the frame's
+  // timestamp (a car at rest: not turned); the wheel's vertices in it are vertex - hub.
+  Eigen::Isometry3d WorldFromWheel(int i, int w, double time) const;
 
   // Closest hit along origin + t * dir for t in [tnear, tfar], at `time`.
   std::optional<RayHit> Intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
