@@ -79,8 +79,8 @@ function(sparksim_check_layering)
     endforeach()
     # Only the Python module (python/) links Python: the libraries and the binary run without.
     foreach(target sparksim_core sparksim_geometry sparksim_sensor sparksim_io sparksim_asset
-                   sparksim_scene sparksim_render sparksim_dataset sparksim_harness
-                   sparksim_detector sparksim_kitti sparksim)
+                   sparksim_scene sparksim_shading sparksim_render sparksim_dataset
+                   sparksim_harness sparksim_detector sparksim_kitti sparksim)
       sparksim_forbid_links(TARGET ${target}
                             FORBIDDEN pybind11::module pybind11::headers Python::Module)
     endforeach()

@@ -7,6 +7,7 @@
 #   io        labels.json, camera YAML, image files, YOLO/KITTI/COCO text, overlays, frame dirs
 #   asset     the car asset: glTF (tinygltf) and assimp loading, glTF writing
 #   scene     tracks and their geometry, frame plans, scenarios, random frames
+#   shading   physically based shading maths: the glTF BRDF and its sampling, the daylight sky
 #   render    the Embree world, stages, the renderer, the labeler, the frame pipeline, export
 #   dataset   dataset runs, shards, resume, merge, the dataset formats
 #   harness   the detector on frames, scenario runs, sweeps, the ablation (links the detector)
@@ -16,6 +17,7 @@ add_subdirectory(sensor)
 add_subdirectory(io)
 add_subdirectory(asset)
 add_subdirectory(scene)
+add_subdirectory(shading)
 add_subdirectory(render)
 add_subdirectory(dataset)
 add_subdirectory(harness)

@@ -30,6 +30,7 @@ add_executable(sparksim_tests
   render/shutter_test.cc
   render/world_test.cc
   sensor/sensor_test.cc
+  shading/bsdf_test.cc
   dataset/dataset_format_test.cc
   dataset/dataset_test.cc
   harness/detector_pipeline_test.cc
@@ -38,7 +39,8 @@ add_executable(sparksim_tests
   harness/sweep_test.cc
 )
 target_include_directories(sparksim_tests PRIVATE support)
-target_link_libraries(sparksim_tests PRIVATE sparksim_harness sparksim_eav24_generator
+target_link_libraries(sparksim_tests PRIVATE sparksim_harness sparksim_shading
+                                             sparksim_eav24_generator
                                              GTest::gtest_main GTest::gmock assimp::assimp
                                              opencv_imgproc TBB::tbb)
 target_compile_definitions(sparksim_tests PRIVATE
