@@ -31,6 +31,7 @@ add_executable(sparksim_tests
   render/world_test.cc
   sensor/sensor_test.cc
   shading/bsdf_test.cc
+  shading/sky_test.cc
   dataset/dataset_format_test.cc
   dataset/dataset_test.cc
   harness/detector_pipeline_test.cc
