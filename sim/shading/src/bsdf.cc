@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -113,12 +114,12 @@ struct AlbedoTables {
     };
     std::vector<DiskPoint> disk;
     for (int a = 0; a < kRadial; ++a) {
-      const double s = 1.0 - (a + 0.5) / kRadial;  // 1 - s
-      const double r = std::sqrt(1.0 - s * s * s);
+      const double t = 1.0 - (a + 0.5) / kRadial;  // 1 - s
+      const double r = std::sqrt(1.0 - t * t * t);
       for (int b = 0; b < kAzimuth; ++b) {
         const double phi = 2.0 * std::numbers::pi * (b + 0.5) / kAzimuth;
         disk.push_back({r * std::cos(phi), r * std::sin(phi),
-                        3.0 * s * s / (static_cast<double>(kRadial) * kAzimuth)});
+                        3.0 * t * t / (static_cast<double>(kRadial) * kAzimuth)});
       }
     }
     for (int j = 0; j < kRoughness; ++j) {
