@@ -31,7 +31,8 @@ Eigen::Vector3f Spherical(double theta, double phi) {
 Eigen::Vector3f View(double deg, double phi = 0.0) { return Spherical(deg * kPi / 180.0, phi); }
 
 // The integral of g(w) over the hemisphere (or the sphere) by the midpoint rule in (theta,
-// phi): deterministic, independent of the sampling code.
+// phi): deterministic, independent of the sampling code. g returns an Eigen::Vector3d by value
+// (an Eigen expression of a temporary would dangle).
 template <typename G>
 Eigen::Vector3d Quadrature(G g, int n_theta = 200, int n_phi = 400, bool sphere = false) {
   const double theta_max = sphere ? kPi : 0.5 * kPi;
@@ -47,7 +48,9 @@ Eigen::Vector3d Quadrature(G g, int n_theta = 200, int n_phi = 400, bool sphere 
 }
 
 Eigen::Vector3d QuadratureAlbedo(const PbrBsdf& bsdf, const Eigen::Vector3f& wo) {
-  return Quadrature([&](const Eigen::Vector3f& wi) { return bsdf.Eval(wo, wi).cast<double>(); });
+  return Quadrature([&](const Eigen::Vector3f& wi) -> Eigen::Vector3d {
+    return bsdf.Eval(wo, wi).cast<double>();
+  });
 }
 
 // The mean of Eval / pdf over n Sample draws: (u1, u2) jittered on a sqrt(n) x sqrt(n) grid,
@@ -93,7 +96,7 @@ TEST(BsdfGgx, DistributionIntegratesToOne) {
   for (const auto& [ax, ay] : std::vector<std::pair<float, float>>{
            {0.1f, 0.1f}, {0.5f, 0.5f}, {1.0f, 1.0f}, {0.1f, 0.5f}, {0.8f, 0.15f}}) {
     const double integral = Quadrature(
-                                [&](const Eigen::Vector3f& h) {
+                                [&](const Eigen::Vector3f& h) -> Eigen::Vector3d {
                                   return Eigen::Vector3d::Constant(GgxD(h, ax, ay) * h.z());
                                 },
                                 4000, 256)
@@ -112,7 +115,7 @@ TEST(BsdfGgx, VisibleNormalsIntegrateToOne) {
         const Eigen::Vector3f wo = View(deg, phi);
         const double integral =
             Quadrature(
-                [&](const Eigen::Vector3f& h) {
+                [&](const Eigen::Vector3f& h) -> Eigen::Vector3d {
                   return Eigen::Vector3d::Constant(SmithG1(wo, ax, ay) * std::max(0.0f, wo.dot(h)) *
                                                    GgxD(h, ax, ay) / wo.z());
                 },
