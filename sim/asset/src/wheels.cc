@@ -23,6 +23,16 @@ std::string WheelOfPart(std::string_view part) {
 constexpr double kRoundTolerance = 0.1;
 constexpr double kGroundTolerance = 0.05;
 
+// The distance rolled at time t, linear between samples (as the translation is).
+double RolledAt(const std::vector<double>& times, const std::vector<double>& rolled, double t) {
+  if (!(t > times.front())) return rolled.front();
+  if (!(t < times.back())) return rolled.back();
+  const std::size_t i =
+      static_cast<std::size_t>(std::upper_bound(times.begin(), times.end(), t) - times.begin()) - 1;
+  const double f = (t - times[i]) / (times[i + 1] - times[i]);
+  return rolled[i] + f * (rolled[i + 1] - rolled[i]);
+}
+
 }  // namespace
 
 std::vector<Wheel> FindWheels(const CarAsset& asset) {
@@ -60,34 +70,32 @@ std::vector<Wheel> FindWheels(const CarAsset& asset) {
   return wheels;
 }
 
+std::vector<double> DistanceRolled(const PoseTrajectory& world_from_car) {
+  const std::vector<double>& times = world_from_car.times();
+  const std::vector<Eigen::Isometry3d>& poses = world_from_car.poses();
+  const std::size_t n = times.size();
+  std::vector<double> rolled(n, 0.0);
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    const Eigen::Vector3d heading =
+        (poses[k].linear().col(0) + poses[k + 1].linear().col(0)).normalized();
+    rolled[k + 1] = rolled[k] + (poses[k + 1].translation() - poses[k].translation()).dot(heading);
+  }
+  const double at_timestamp = RolledAt(times, rolled, 0.0);
+  for (double& r : rolled) r -= at_timestamp;
+  return rolled;
+}
+
 PoseTrajectory WorldFromWheel(const PoseTrajectory& world_from_car, const Wheel& wheel,
                               double max_step_rad) {
   const Eigen::Isometry3d car_from_hub(Eigen::Translation3d(wheel.hub));
   if (!world_from_car.moving()) return PoseTrajectory(world_from_car.At(0.0) * car_from_hub);
   const std::vector<double>& times = world_from_car.times();
-  const std::vector<Eigen::Isometry3d>& poses = world_from_car.poses();
   const std::size_t n = times.size();
-  // Distance rolled at each sample: each interval's displacement along the car's mean heading.
-  std::vector<double> rolled(n, 0.0);
+  const std::vector<double> rolled = DistanceRolled(world_from_car);
   double largest_step = 0.0;
   for (std::size_t k = 0; k + 1 < n; ++k) {
-    const Eigen::Vector3d heading =
-        (poses[k].linear().col(0) + poses[k + 1].linear().col(0)).normalized();
-    const double step = (poses[k + 1].translation() - poses[k].translation()).dot(heading);
-    rolled[k + 1] = rolled[k] + step;
-    largest_step = std::max(largest_step, std::abs(step));
+    largest_step = std::max(largest_step, std::abs(rolled[k + 1] - rolled[k]));
   }
-  // The distance rolled at time t, linear between samples (as the translation is).
-  const auto rolled_at = [&](double t) {
-    if (!(t > times.front())) return rolled.front();
-    if (!(t < times.back())) return rolled.back();
-    const std::size_t i =
-        static_cast<std::size_t>(std::upper_bound(times.begin(), times.end(), t) - times.begin()) -
-        1;
-    const double f = (t - times[i]) / (times[i + 1] - times[i]);
-    return rolled[i] + f * (rolled[i + 1] - rolled[i]);
-  };
-  const double rolled_at_timestamp = rolled_at(0.0);
   const int refine =
       std::max(1, static_cast<int>(std::ceil(largest_step / wheel.radius / max_step_rad)));
   std::vector<double> wheel_times;
@@ -99,7 +107,7 @@ PoseTrajectory WorldFromWheel(const PoseTrajectory& world_from_car, const Wheel&
       const double t = j == 0
                            ? times[k]
                            : times[k] + (times[k + 1] - times[k]) * j / static_cast<double>(refine);
-      const double turn = (rolled_at(t) - rolled_at_timestamp) / wheel.radius;
+      const double turn = RolledAt(times, rolled, t) / wheel.radius;
       wheel_times.push_back(t);
       wheel_poses.push_back(world_from_car.At(t) * car_from_hub *
                             Eigen::AngleAxisd(turn, Eigen::Vector3d::UnitY()));

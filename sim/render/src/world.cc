@@ -169,20 +169,29 @@ std::pair<Eigen::Vector3f, Eigen::Vector3f> RayInFrame(const Eigen::Isometry3d& 
           (from_world.linear() * dir.cast<double>()).cast<float>()};
 }
 
-// False when the segment [tnear, tfar] of the ray certainly misses the sphere (a margin for
-// Embree's conservative float traversal included).
-bool SegmentNearSphere(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
-                       float tfar, const Eigen::Vector3d& centre, double radius) {
-  const Eigen::Vector3d o = origin.cast<double>(), d = dir.cast<double>();
-  const double dd = d.squaredNorm();
-  if (!(dd > 0.0)) return true;
-  const double r = radius * (1.0 + 1e-6) + 1e-4;
-  // The point of the segment nearest the centre.
-  const Eigen::Vector3d to_centre = centre - o;
-  const double t =
-      std::clamp(to_centre.dot(d) / dd, static_cast<double>(tnear), static_cast<double>(tfar));
-  return (to_centre - t * d).squaredNorm() <= r * r;
-}
+// A single ray in double precision, for bounding-sphere tests of its segment.
+struct Segment {
+  Segment(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear)
+      : o(origin.cast<double>()), d(dir.cast<double>()), tnear(tnear) {
+    const double dd = d.squaredNorm();
+    inverse_dd = dd > 0.0 ? 1.0 / dd : 0.0;
+  }
+  // False when the segment [tnear, tfar] certainly misses the sphere (a margin for Embree's
+  // conservative float traversal included).
+  bool Near(const Eigen::Vector3d& centre, double radius, float tfar) const {
+    if (inverse_dd == 0.0) return true;
+    const double r = radius * (1.0 + 1e-6) + 1e-4;
+    // The point of the segment nearest the centre.
+    const Eigen::Vector3d to_centre = centre - o;
+    const double t = std::clamp(to_centre.dot(d) * inverse_dd, static_cast<double>(tnear),
+                                static_cast<double>(tfar));
+    return (to_centre - t * d).squaredNorm() <= r * r;
+  }
+
+  Eigen::Vector3d o, d;
+  double tnear;
+  double inverse_dd;
+};
 
 // `window` maps a ray's time (s) to Embree's [0, 1] over the moving cars' sample times.
 struct TimeMap {
@@ -276,17 +285,27 @@ struct World::Impl {
   // Moving car m's bounding-sphere centre at its sample times; between two samples it is within
   // `margin` of the straight line between them (the rotation's arc against its chord), so
   // single rays test the sphere without the car's pose at their time.
+  // With wheels, also the distance the car has rolled at its samples (DistanceRolled).
   struct CentrePath {
     double start = 0.0, inverse_step = 0.0;
     std::vector<Eigen::Vector3d> centres;
     double margin = 0.0;
+    std::vector<double> rolled;
 
-    Eigen::Vector3d At(double t) const {
+    // The sample interval of time t and the fraction through it.
+    std::pair<std::size_t, double> Interval(double t) const {
       const double x =
           std::clamp((t - start) * inverse_step, 0.0, static_cast<double>(centres.size() - 1));
       const std::size_t i = std::min(static_cast<std::size_t>(x), centres.size() - 2);
-      const double f = x - static_cast<double>(i);
+      return {i, x - static_cast<double>(i)};
+    }
+    Eigen::Vector3d At(double t) const {
+      const auto [i, f] = Interval(t);
       return centres[i] + f * (centres[i + 1] - centres[i]);
+    }
+    double RolledAt(double t) const {
+      const auto [i, f] = Interval(t);
+      return rolled[i] + f * (rolled[i + 1] - rolled[i]);
     }
   };
   std::vector<CentrePath> centre_path;
@@ -345,14 +364,30 @@ struct World::Impl {
     return motion ? motion->At(time).linear().cast<float>() : car_rotation[car];
   }
 
+  // False when a single ray's segment certainly misses car `car` at `time` (its bounding
+  // sphere then, or on its path when it moves).
+  bool MayHitCar(std::size_t car, const Segment& ray, float tfar, float time) const {
+    const int m = motion_of[car];
+    if (m < 0) return ray.Near(car_centre[car], geometry->car_radius, tfar);
+    const CentrePath& path = centre_path[static_cast<std::size_t>(m)];
+    return ray.Near(path.At(time), geometry->car_radius + path.margin, tfar);
+  }
+
   // The scenes of car `car` a single ray along [tnear, tfar] may meet at `time`: the whole car,
   // or for a moving car with wheels its body and the wheels the ray passes near. Calls
   // visit(scene, origin, dir, rotation, triangles) with the ray in the scene's frame, the
   // frame's world rotation (for normals) and the map of the scene's triangles to the car
-  // mesh's (nullptr: the same); a visit returning true stops, and so returns true.
+  // mesh's (nullptr: the same); a visit returning true stops, and so returns true. `tfar` is
+  // read as the visits go: a closest-hit search that shortens it skips the wheels beyond its
+  // hit.
+  //
+  // A wheel's frame is the car's at the ray's time, moved to the hub and turned by the
+  // distance rolled then over the radius (linear between the car's samples): Embree's
+  // interpolation of the wheel's own time steps for packets differs from it by second-order
+  // terms of the car's turn over a step (micrometres).
   template <class Visit>
   bool VisitCarScenes(std::size_t car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
-                      float tnear, float tfar, float time, Visit&& visit) const {
+                      const Segment& ray, const float& tfar, float time, Visit&& visit) const {
     const Geometry& g = *geometry;
     const PoseTrajectory* motion = Motion(car);
     if (!motion || g.wheels.empty()) {
@@ -360,27 +395,39 @@ struct World::Impl {
       return visit(g.car_scene.get(), o, d, Rotation(car, time), nullptr);
     }
     const Eigen::Isometry3d world_from_car = motion->At(time);
-    {
-      const auto [o, d] = RayInFrame(world_from_car, origin, dir);
-      if (visit(g.body_scene.get(), o, d, world_from_car.linear().cast<float>(),
-                &g.body_triangles)) {
-        return true;
-      }
+    const Eigen::Matrix3d car_from_world = world_from_car.linear().transpose();
+    const Eigen::Vector3d o_car = car_from_world * (ray.o - world_from_car.translation());
+    const Eigen::Vector3d d_car = car_from_world * ray.d;
+    if (visit(g.body_scene.get(), o_car.cast<float>(), d_car.cast<float>(),
+              world_from_car.linear().cast<float>(), &g.body_triangles)) {
+      return true;
     }
-    for (std::size_t w = 0; w < g.wheels.size(); ++w) {
-      const Geometry::WheelScene& wheel = g.wheels[w];
-      if (!SegmentNearSphere(origin, dir, tnear, tfar, world_from_car * wheel.wheel.hub,
-                             wheel.reach)) {
-        continue;
-      }
-      const Eigen::Isometry3d world_from_wheel = WheelMotion(car, w)->At(time);
-      const auto [o, d] = RayInFrame(world_from_wheel, origin, dir);
-      if (visit(wheel.scene.get(), o, d, world_from_wheel.linear().cast<float>(),
-                &wheel.wheel.triangles)) {
+    const double rolled = centre_path[static_cast<std::size_t>(motion_of[car])].RolledAt(time);
+    for (const Geometry::WheelScene& wheel : g.wheels) {
+      if (!ray.Near(world_from_car * wheel.wheel.hub, wheel.reach, tfar)) continue;
+      const Eigen::Matrix3d car_from_wheel =
+          Eigen::AngleAxisd(rolled / wheel.wheel.radius, Eigen::Vector3d::UnitY())
+              .toRotationMatrix();
+      const Eigen::Vector3d o = car_from_wheel.transpose() * (o_car - wheel.wheel.hub);
+      const Eigen::Vector3d d = car_from_wheel.transpose() * d_car;
+      if (visit(wheel.scene.get(), o.cast<float>(), d.cast<float>(),
+                (world_from_car.linear() * car_from_wheel).cast<float>(), &wheel.wheel.triangles)) {
         return true;
       }
     }
     return false;
+  }
+
+  // Whether the ray meets car `car` at all, in the frames of its own scenes.
+  bool HitsCar(std::size_t car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
+               const Segment& ray, float tfar, float time) const {
+    const float tnear = static_cast<float>(ray.tnear);
+    return VisitCarScenes(
+        car, origin, dir, ray, tfar, time,
+        [&](RTCScene scene, const Eigen::Vector3f& o, const Eigen::Vector3f& d,
+            const Eigen::Matrix3f& /*rotation*/, const std::vector<std::uint32_t>* /*triangles*/) {
+          return AnyHit(scene, o, d, tnear, tfar);
+        });
   }
 };
 
@@ -565,6 +612,7 @@ void World::PlaceCars(std::size_t n, const Eigen::Isometry3d* poses,
       // A point at distance r from the rotation's axis leaves the chord by r (1 - cos(a / 2)),
       // at most r a^2 / 8.
       path.margin = geometry.car_centre.norm() * largest_turn * largest_turn / 8.0 * 1.01 + 1e-6;
+      if (body) path.rolled = DistanceRolled(motions[i]);
       SetInstanceMotion(pool[i].get(), motions[i]);
       im.instance_steps[i] = static_cast<unsigned>(motions[i].poses().size());
     } else {
@@ -607,20 +655,6 @@ Eigen::Isometry3d World::WorldFromWheel(int i, int w, double time) const {
   return WorldFromCar(i, time) * Eigen::Translation3d(impl_->geometry->wheels.at(wheel).wheel.hub);
 }
 
-// Single rays are traced against the static scene and, in their own frames, against the cars
-// their segment passes near (a bounding-sphere test), without the top-level BVH.
-bool World::MayHitCar(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
-                      float tnear, float tfar, float time) const {
-  const int m = impl_->motion_of[static_cast<std::size_t>(car)];
-  if (m < 0) {
-    return SegmentNearSphere(origin, dir, tnear, tfar, impl_->car_centre[car],
-                             impl_->geometry->car_radius);
-  }
-  const Impl::CentrePath& path = impl_->centre_path[static_cast<std::size_t>(m)];
-  return SegmentNearSphere(origin, dir, tnear, tfar, path.At(time),
-                           impl_->geometry->car_radius + path.margin);
-}
-
 namespace {
 
 // rtcIntersect1 of `scene`; true on a hit (in `rh`).
@@ -652,11 +686,15 @@ std::optional<RayHit> World::Intersect(const Eigen::Vector3f& origin, const Eige
     tfar = hit.t;
   };
   RTCRayHit rh;
-  // The cars first: a hit on one shortens the ray through the static scene.
+  // Single rays are traced against the static scene and, in their own frames, against the cars
+  // their segment passes near (a bounding-sphere test), without the top-level BVH. The cars
+  // first: a hit on one shortens the ray through the static scene.
+  const Segment ray(origin, dir, tnear);
   for (int car = 0; car < num_cars(); ++car) {
-    if (!MayHitCar(car, origin, dir, tnear, tfar, time)) continue;
+    const std::size_t c = static_cast<std::size_t>(car);
+    if (!impl_->MayHitCar(c, ray, tfar, time)) continue;
     impl_->VisitCarScenes(
-        static_cast<std::size_t>(car), origin, dir, tnear, tfar, time,
+        c, origin, dir, ray, tfar, time,
         [&](RTCScene scene, const Eigen::Vector3f& o, const Eigen::Vector3f& d,
             const Eigen::Matrix3f& rotation, const std::vector<std::uint32_t>* triangles) {
           if (IntersectScene(scene, o, d, tnear, tfar, rh)) {
@@ -675,9 +713,10 @@ std::optional<RayHit> World::Intersect(const Eigen::Vector3f& origin, const Eige
 
 bool World::Occluded(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
                      float tfar, float time) const {
-  for (int car = 0; car < num_cars(); ++car) {
-    if (MayHitCar(car, origin, dir, tnear, tfar, time) &&
-        HitsCarAlone(car, origin, dir, tnear, tfar, time)) {
+  const Segment ray(origin, dir, tnear);
+  for (std::size_t car = 0; car < static_cast<std::size_t>(num_cars()); ++car) {
+    if (impl_->MayHitCar(car, ray, tfar, time) &&
+        impl_->HitsCar(car, origin, dir, ray, tfar, time)) {
       return true;
     }
   }
@@ -744,13 +783,8 @@ void World::Occluded16(const RayPacket16& rays, bool occluded[16]) const {
 
 bool World::HitsCarAlone(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
                          float tnear, float tfar, float time) const {
-  // The ray in the frames of the car's own scenes.
-  return impl_->VisitCarScenes(
-      static_cast<std::size_t>(car), origin, dir, tnear, tfar, time,
-      [&](RTCScene scene, const Eigen::Vector3f& o, const Eigen::Vector3f& d,
-          const Eigen::Matrix3f& /*rotation*/, const std::vector<std::uint32_t>* /*triangles*/) {
-        return AnyHit(scene, o, d, tnear, tfar);
-      });
+  return impl_->HitsCar(static_cast<std::size_t>(car), origin, dir, Segment(origin, dir, tnear),
+                        tfar, time);
 }
 
 std::size_t World::geometry_bytes() const { return impl_->geometry->bytes; }

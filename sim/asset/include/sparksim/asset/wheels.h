@@ -41,6 +41,11 @@ struct Wheel {
 // The wheels of `asset` (see above), ordered by name.
 std::vector<Wheel> FindWheels(const CarAsset& asset);
 
+// The distance the car has rolled at each sample of `world_from_car` since the frame's timestamp
+// (negative before it), m: each interval's displacement along the car's mean heading over it,
+// linear in time between samples. One zero for a car at rest.
+std::vector<double> DistanceRolled(const PoseTrajectory& world_from_car);
+
 // Wheel `wheel`'s pose over the window of `world_from_car` (see above): the car's sample times
 // refined so that the wheel turns at most `max_step_rad` between two samples (the ray tracer
 // interpolates rotations by slerp, which needs steps well under pi), equally spaced when the

@@ -136,9 +136,6 @@ class World {
   void MakeTopScene();
   // SetCars of n cars, at rest at `poses` or moving along `motions` (one of them null).
   void PlaceCars(std::size_t n, const Eigen::Isometry3d* poses, const PoseTrajectory* motions);
-  // False when the segment [tnear, tfar] of the ray certainly misses car `car` at `time`.
-  bool MayHitCar(int car, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tnear,
-                 float tfar, float time) const;
   std::unique_ptr<Impl> impl_;
   std::vector<Eigen::Isometry3d> world_from_car_;
 };
