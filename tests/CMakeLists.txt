@@ -33,6 +33,7 @@ add_executable(sparksim_tests
   sensor/sensor_test.cc
   shading/bsdf_test.cc
   shading/sky_test.cc
+  shading/texture_test.cc
   dataset/dataset_format_test.cc
   dataset/dataset_test.cc
   harness/detector_pipeline_test.cc
