@@ -32,6 +32,7 @@ add_executable(sparksim_tests
   render/world_test.cc
   sensor/sensor_test.cc
   shading/bsdf_test.cc
+  shading/lights_test.cc
   shading/sky_test.cc
   shading/texture_test.cc
   dataset/dataset_format_test.cc

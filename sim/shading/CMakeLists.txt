@@ -1,10 +1,12 @@
 # sparksim_shading: physically based shading maths, pure functions: the glTF metallic-roughness
 # BRDF (GGX, height-correlated Smith, multiple-scattering compensation, energy-conserving
 # diffuse, clear coat) with its importance sampling, and the Preetham analytic daylight sky and
-# sun, and procedural surface textures filtered by the pixel's footprint (docs/shading.md).
+# sun, procedural surface textures filtered by the pixel's footprint, and many spot lights
+# with a light hierarchy that samples them (docs/shading.md).
 # Links Eigen, and sparksim_geometry for OptionError and the counter-based hash.
 add_library(sparksim_shading
   src/bsdf.cc
+  src/lights.cc
   src/sky.cc
   src/texture.cc
 )
