@@ -24,6 +24,7 @@ add_executable(sparksim_tests
   scene/track_test.cc
   render/frame_test.cc
   render/labeler_test.cc
+  render/pbr_shading_test.cc
   render/photosite_test.cc
   render/render_label_consistency_test.cc
   render/renderer_test.cc

@@ -12,6 +12,8 @@
 
 #include "sparksim/geometry/option_error.h"
 #include "sparksim/geometry/random.h"
+#include "sparksim/render/pbr_shading.h"
+#include "sparksim/render/sky_light.h"
 #include "sparksim/sensor/sensor.h"
 #include "sparksim/sensor/tone.h"
 
@@ -249,6 +251,17 @@ class Tracer {
                   ambient_ground_.z(),        cos_sun_radius_,
                   options_.exposure,          L.draw_sky ? 1.0f : 0.0f,
                   options_.photosites.per_pixel > 0 ? 1.0f : 0.0f};
+    if (L.shading == ShadingModel::kPbr) {
+      sky_ = L.sky_light ? L.sky_light : BuildSkyLight(L);
+      pbr_constants_ = {options_.exposure, L.draw_sky, linear_};
+      for (const ShadingMaterial& m : shading_.static_materials) {
+        static_pbr_.push_back(PbrSurfaceOf(m));
+      }
+      for (const auto& table : shading_.car_materials) {
+        car_pbr_.emplace_back();
+        for (const ShadingMaterial& m : table) car_pbr_.back().push_back(PbrSurfaceOf(m));
+      }
+    }
   }
 
   // Traces up to 16 image positions. Lane by lane in structure-of-arrays loops without
@@ -331,7 +344,11 @@ class Tracer {
       lanes.rz[i] = packet.dz[i];
     }
     alignas(64) float red[16], green[16], blue[16];
-    ShadeLanes(constants_, lanes, red, green, blue);
+    if (sky_) {
+      ShadePbr(hits, lanes, material_of, red, green, blue);
+    } else {
+      ShadeLanes(constants_, lanes, red, green, blue);
+    }
     for (int i = 0; i < 16; ++i) {
       Sample& o = out[i];
       const bool valid = packet.valid[i] != 0;
@@ -351,6 +368,29 @@ class Tracer {
   const MovingCamera* moving() const { return moving_; }
 
  private:
+  // The physically based model's shading of the lanes (pbr_shading.h).
+  void ShadePbr(const HitPacket16& hits, const PacketLanes& lanes,
+                const std::uint32_t material_of[16], float* red, float* green, float* blue) const {
+    PbrLanes p;
+    for (int i = 0; i < 16; ++i) {
+      p.rx[i] = lanes.rx[i];
+      p.ry[i] = lanes.ry[i];
+      p.rz[i] = lanes.rz[i];
+      p.nx[i] = lanes.nx[i];
+      p.ny[i] = lanes.ny[i];
+      p.nz[i] = lanes.nz[i];
+      p.surface[i] = lanes.surface[i];
+      p.lit[i] = lanes.lit[i];
+      p.transmittance[i] = lanes.transmittance[i];
+      const int car = hits.car[i];
+      const int table = car < static_cast<int>(car_pbr_.size()) ? car : 0;
+      p.material[i] = car == kNoHit ? nullptr
+                      : car >= 0    ? &car_pbr_[table][material_of[i]]
+                                    : &static_pbr_[material_of[i]];
+    }
+    ShadePbrLanes(*sky_, pbr_constants_, p, red, green, blue);
+  }
+
   // The packet's rays from the camera at rest: one origin, one rotation, options_.time_s.
   void SetRays(const float* cam_x, const float* cam_y, const bool* has_ray,
                RayPacket16& packet) const {
@@ -446,6 +486,11 @@ class Tracer {
   Eigen::Vector3f ambient_sky_;
   Eigen::Vector3f ambient_ground_;
   ShadingConstants constants_;
+  // The physically based model's (null sky_: the flat model).
+  std::shared_ptr<const SkyLight> sky_;
+  PbrConstants pbr_constants_;
+  std::vector<PbrSurface> static_pbr_;
+  std::vector<std::vector<PbrSurface>> car_pbr_;
 };
 
 // The fractions through the exposure of a pixel's n samples under motion blur: stratified,
@@ -490,6 +535,10 @@ ShadingMaterial ShadingMaterial::FromPbr(const Eigen::Vector3f& base_color, floa
                                          float roughness, float metallic) {
   ShadingMaterial m;
   const float r = std::clamp(roughness, 0.02f, 1.0f);
+  m.base_color = base_color;
+  m.metallic = metallic;
+  m.roughness = roughness;
+  m.f0 = f0;
   m.albedo = base_color * (1.0f - 0.5f * metallic);
   m.specular = (f0 + (0.5f - f0) * metallic) * (1.0f - r) * 4.0f;
   m.shininess = std::clamp(2.0f / (r * r * r * r) - 2.0f, 2.0f, 2000.0f);
@@ -507,6 +556,9 @@ void Lighting::Check() const {
   }
   if (!(haze_per_m >= 0.0f) || !(ambient >= 0.0f) || !(sun_angular_radius > 0.0f)) {
     throw std::invalid_argument("Lighting: haze, ambient and sun radius must be non-negative");
+  }
+  if (sky_model == SkyModel::kPreetham && !(turbidity >= 2.0f && turbidity <= 10.0f)) {
+    throw std::invalid_argument("Lighting: turbidity must be within [2, 10]");
   }
 }
 

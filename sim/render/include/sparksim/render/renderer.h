@@ -15,6 +15,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -32,6 +33,14 @@ struct ShadingMaterial {
   Eigen::Vector3f albedo = Eigen::Vector3f(0.5f, 0.5f, 0.5f);  // linear RGB
   float specular = 0.0f;                                       // weight of the Blinn-Phong lobe
   float shininess = 16.0f;                                     // Blinn-Phong exponent
+  // The physically based model's glTF metallic-roughness parameters (PbrMaterial, see
+  // sparksim/shading/bsdf.h); the flat model reads only the three above.
+  Eigen::Vector3f base_color = Eigen::Vector3f(0.5f, 0.5f, 0.5f);  // linear RGB
+  float metallic = 0.0f;             // 0 .. 1
+  float roughness = 0.5f;            // 0 .. 1
+  float f0 = 0.04f;                  // a dielectric's reflectance at normal incidence
+  float clearcoat = 0.0f;            // 0 .. 1
+  float clearcoat_roughness = 0.0f;  // 0 .. 1
 
   // From physically based parameters: reflectance at normal incidence `f0` (0.04 for most
   // dielectrics), roughness 0 (mirror) .. 1, metallic 0 .. 1.
@@ -52,6 +61,13 @@ struct ShadingTables {
   std::vector<std::vector<ShadingMaterial>> car_materials;
 };
 
+// How surfaces are shaded: the flat model (the default) or the physically based one.
+enum class ShadingModel : std::uint8_t { kFlat, kPbr };
+// The sky: the two-colour gradient (the default) or Preetham's daylight sky.
+enum class SkyModel : std::uint8_t { kGradient, kPreetham };
+
+class SkyLight;  // sparksim/render/sky_light.h
+
 struct Lighting {
   Eigen::Vector3f sun_direction = Eigen::Vector3f(0.3f, 0.2f, 0.93f).normalized();  // to the sun
   Eigen::Vector3f sun_radiance = Eigen::Vector3f(3.0f, 2.9f, 2.7f);  // irradiance at normal
@@ -62,6 +78,12 @@ struct Lighting {
   float ambient = 0.55f;       // sky-dome ambient strength
   float haze_per_m = 0.0012f;  // extinction of distance haze, 1/m (0: none)
   bool draw_sky = true;        // false: rays that miss everything stay black (masks, tests)
+  ShadingModel shading = ShadingModel::kFlat;
+  SkyModel sky_model = SkyModel::kGradient;
+  float turbidity = 3.0f;  // the Preetham sky's, 2 .. 10
+  // kPbr: the sky's light precomputed from the fields above (BuildSkyLight in
+  // sparksim/render/sky_light.h); null: the renderer builds it for each frame.
+  std::shared_ptr<const SkyLight> sky_light;
 
   void Check() const;
 };
