@@ -506,6 +506,25 @@ TEST(SceneParseTest, ArcRadiusBelowHalfTheTrackWidthIsAnError) {
                           "out.yaml"));
 }
 
+TEST(SceneParseTest, ShadingAndSkyModel) {
+  const std::string track = "track: {width: 14}\nsegments:\n  - {type: straight, length: 100}\n";
+  const Scene plain = LoadSceneFromString(track, "plain.yaml");
+  EXPECT_FALSE(plain.sky.pbr);
+  EXPECT_FALSE(plain.sky.preetham);
+  EXPECT_EQ(plain.sky.turbidity, 3.0f);
+  const Scene pbr = LoadSceneFromString(
+      track + "sky: {shading: pbr, model: preetham, turbidity: 4.5}\n", "pbr.yaml");
+  EXPECT_TRUE(pbr.sky.pbr);
+  EXPECT_TRUE(pbr.sky.preetham);
+  EXPECT_EQ(pbr.sky.turbidity, 4.5f);
+  ExpectInputError([&] { LoadSceneFromString(track + "sky:\n  shading: pretty\n", "s.yaml"); },
+                   "s.yaml", 5, "sky.shading");
+  ExpectInputError([&] { LoadSceneFromString(track + "sky:\n  model: hosek\n", "m.yaml"); },
+                   "m.yaml", 5, "sky.model");
+  ExpectInputError([&] { LoadSceneFromString(track + "sky:\n  turbidity: 1\n", "t.yaml"); },
+                   "t.yaml", 5, "sky.turbidity");
+}
+
 TEST(SceneParseTest, MissingFileIsAnError) {
   ExpectInputError([] { LoadScene("/nonexistent/scene.yaml"); }, "/nonexistent/scene.yaml", 0, "");
 }

@@ -4,9 +4,15 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
+#include <cmath>
 #include <mutex>
+#include <numbers>
 #include <stdexcept>
 #include <string>
+
+#include "sparksim/render/sky_light.h"
+#include "sparksim/shading/sky.h"
 
 namespace sparksim {
 
@@ -14,6 +20,20 @@ void StageOptions::Check() const {
   geometry.Check();
   world.Check();
 }
+
+namespace {
+
+// A car material's shading in `color`; paint (the `livery_*` materials) under a clear coat.
+ShadingMaterial CarMaterial(const Material& m, const Eigen::Vector3f& color) {
+  ShadingMaterial s = ShadingMaterial::FromMetallicRoughness(color, m.metallic, m.roughness);
+  if (m.name.rfind("livery_", 0) == 0) {
+    s.clearcoat = 1.0f;
+    s.clearcoat_roughness = 0.05f;
+  }
+  return s;
+}
+
+}  // namespace
 
 Lighting LightingFromScene(const Scene& scene) { return LightingFromScene(scene, scene.sun); }
 
@@ -26,6 +46,35 @@ Lighting LightingFromScene(const Scene& scene, const Sun& sun) {
   l.sky_horizon = scene.sky.horizon_color * scene.sky.intensity;
   l.ground_below_horizon = scene.ground.color * 0.5f;
   l.haze_per_m = scene.sky.haze_density;
+  l.shading = scene.sky.pbr ? ShadingModel::kPbr : ShadingModel::kFlat;
+  if (scene.sky.preetham) {
+    // Preetham's sky and its sun's colour at the scene's sun intensity (luminance); the flat
+    // model sees it as its zenith and its horizon, averaged over the azimuth.
+    l.sky_model = SkyModel::kPreetham;
+    l.turbidity = scene.sky.turbidity;
+    SkyOptions o;
+    o.turbidity = l.turbidity;
+    o.sun_direction = l.sun_direction;
+    o.sun_direction.z() = std::max(o.sun_direction.z(), 0.0f);
+    if (o.sun_direction.norm() < 1e-6f) o.sun_direction = Eigen::Vector3f::UnitZ();
+    const PreethamSky unit(o);
+    const auto luminance = [](const Eigen::Vector3f& c) {
+      return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z();
+    };
+    const float y_sun = luminance(unit.SunIrradiance());
+    const float scale = y_sun > 0.0f ? luminance(l.sun_radiance) / y_sun : 0.0f;
+    l.sun_radiance = unit.SunIrradiance() * scale;  // E_sun / pi, the flat model's convention
+    const float sky_scale = std::numbers::pi_v<float> * scale;  // SkyLight's s
+    l.sky_zenith = unit.SkyRadiance(Eigen::Vector3f::UnitZ()) * sky_scale;
+    Eigen::Vector3f horizon = Eigen::Vector3f::Zero();
+    constexpr int kAzimuths = 32;
+    for (int k = 0; k < kAzimuths; ++k) {
+      const float phi = 2.0f * std::numbers::pi_v<float> * (k + 0.5f) / kAzimuths;
+      horizon += unit.SkyRadiance(Eigen::Vector3f(std::cos(phi), std::sin(phi), 0.0f));
+    }
+    l.sky_horizon = horizon * (sky_scale / kAzimuths);
+  }
+  if (l.shading == ShadingModel::kPbr) l.sky_light = BuildSkyLight(l);
   return l;
 }
 
@@ -44,8 +93,7 @@ Stage::Stage(Scene scene, CarAsset car, const StageOptions& options)
   shading_.static_triangle_material = geometry_->triangle_material;
   for (std::size_t i = 0; i < car_.materials.size(); ++i) {
     const Material& m = car_.materials[i];
-    car_materials_.push_back(
-        ShadingMaterial::FromMetallicRoughness(m.base_color, m.metallic, m.roughness));
+    car_materials_.push_back(CarMaterial(m, m.base_color));
     if (m.name == "livery_primary") livery_material_ = static_cast<int>(i);
   }
   shading_.car_triangle_material.assign(car_.mesh.triangles.size(), 0);
@@ -129,8 +177,7 @@ void Stage::SetCars(const std::vector<CarPlacement>& cars) {
     std::vector<ShadingMaterial> materials = car_materials_;
     if (c.livery && livery_material_ >= 0) {
       const Material& m = car_.materials[livery_material_];
-      materials[livery_material_] =
-          ShadingMaterial::FromMetallicRoughness(*c.livery, m.metallic, m.roughness);
+      materials[livery_material_] = CarMaterial(m, *c.livery);
     }
     shading_.car_materials.push_back(std::move(materials));
   }

@@ -647,6 +647,19 @@ void ParseEnvironment(const YamlMap& root, Scene& scene) {
   check(sky, scene.sky.haze_density >= 0.0f, "haze_density", "must not be negative");
   scene.sky.haze_color =
       (sky && sky->Has("haze_color")) ? color(sky, "haze_color", "white") : scene.sky.horizon_color;
+  if (sky) {
+    const std::string shading = sky->Get<std::string>("shading", "flat");
+    sky->Check(shading == "flat" || shading == "pbr", "shading",
+               "expected flat or pbr, got '" + shading + "'");
+    scene.sky.pbr = shading == "pbr";
+    const std::string model = sky->Get<std::string>("model", "gradient");
+    sky->Check(model == "gradient" || model == "preetham", "model",
+               "expected gradient or preetham, got '" + model + "'");
+    scene.sky.preetham = model == "preetham";
+    scene.sky.turbidity = static_cast<float>(number(sky, "turbidity", 3.0));
+    sky->Check(scene.sky.turbidity >= 2.0f && scene.sky.turbidity <= 10.0f, "turbidity",
+               "must be within [2, 10]");
+  }
 
   scene.sun.elevation = number(sun, "elevation_deg", 45.0) * kDeg;
   check(sun, std::abs(scene.sun.elevation) <= 0.5 * kPi, "elevation_deg",

@@ -107,6 +107,10 @@
 //     intensity:     -                radiance scale (>= 0)              default 1.0
 //     haze_density:  1/m              extinction for distance haze (>= 0) default 0.0004
 //     haze_color:    colour                                              default horizon_color
+//     shading:       flat | pbr       the surfaces' shading model (docs/shading.md) default flat
+//     model:         gradient | preetham  the sky: the two colours, or Preetham's daylight sky
+//                                     (its sun's colour, the sun's intensity kept) default gradient
+//     turbidity:     -                the Preetham sky's haze, 2 to 10   default 3
 //   sun:             mapping
 //     elevation_deg: deg              above the horizon, -90 to 90       default 45
 //     azimuth_deg:   deg              from +x towards +y (counter-clockwise seen from above)
@@ -355,6 +359,10 @@ struct Sky {
   float intensity = 1.0f;                                    // radiance scale
   float haze_density = 0.0004f;                              // extinction, 1/m
   Eigen::Vector3f haze_color{0.5029f, 0.6514f, 0.7913f};     // linear RGB
+  // The surfaces' shading model (docs/shading.md): false the flat one, true physically based.
+  bool pbr = false;
+  bool preetham = false;    // Preetham's daylight sky in place of the gradient
+  float turbidity = 3.0f;   // the Preetham sky's, 2 .. 10
 };
 
 struct Ground {
