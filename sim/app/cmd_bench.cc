@@ -18,8 +18,9 @@
 #include "sparksim/geometry/random.h"
 #include "sparksim/harness/sweep.h"
 #include "sparksim/io/camera_io.h"
-#include "sparksim/render/labeler.h"
 #include "sparksim/render/frame.h"
+#include "sparksim/render/labeler.h"
+#include "sparksim/render/sky_light.h"
 #include "sparksim/render/stage.h"
 #include "sparksim/scene/random_frames.h"
 
@@ -75,6 +76,28 @@ void BM_RenderFrame(benchmark::State& state) {
   for (auto _ : state) {
     RenderInto(f.stage.world(), f.rays, f.world_from_cam, f.stage.shading(), f.stage.lighting(),
                options, r);
+    stats = r.stats;
+    benchmark::DoNotOptimize(r.rgb.data.data());
+  }
+  const double rays = static_cast<double>(stats.primary_rays + stats.shadow_rays);
+  state.counters["rays_per_frame"] = rays;
+  state.counters["edge_pixels"] = static_cast<double>(stats.edge_pixels);
+  state.counters["rays_per_s"] =
+      benchmark::Counter(rays, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// The same frame with the physically based shading model (docs/shading.md): its sky light is
+// built once, as a stage does, outside the loop.
+void BM_RenderFramePbr(benchmark::State& state) {
+  RenderFixture& f = Fixture3();
+  Lighting lighting = f.stage.lighting();
+  lighting.shading = ShadingModel::kPbr;
+  lighting.sky_light = BuildSkyLight(lighting);
+  RenderOptions options;
+  RenderStats stats;
+  RenderResult r;
+  for (auto _ : state) {
+    RenderInto(f.stage.world(), f.rays, f.world_from_cam, f.stage.shading(), lighting, options, r);
     stats = r.stats;
     benchmark::DoNotOptimize(r.rgb.data.data());
   }
@@ -523,6 +546,10 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
   add("render", "Render 1920x1080 yas_marina_straight with 3 cars; raw Embree rate; 20-car memory",
       [] {
         benchmark::RegisterBenchmark("render/frame_3_cars", BM_RenderFrame)
+            ->Unit(benchmark::kMillisecond)
+            ->MinTime(3.0)
+            ->UseRealTime();
+        benchmark::RegisterBenchmark("render/frame_3_cars_pbr", BM_RenderFramePbr)
             ->Unit(benchmark::kMillisecond)
             ->MinTime(3.0)
             ->UseRealTime();

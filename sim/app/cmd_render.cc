@@ -20,6 +20,7 @@
 #include "sparksim/io/overlay.h"
 #include "sparksim/render/frame.h"
 #include "sparksim/render/frame_placer.h"
+#include "sparksim/render/sky_light.h"
 #include "sparksim/render/stage.h"
 
 namespace sparksim {
@@ -36,12 +37,15 @@ struct RenderArgs {
   bool no_shadows = false;
   double resolution_scale = 1.0;
   std::optional<double> exposure;  // default: the frame's (scenario, random draw)
+  std::string shading;             // flat or pbr; default: the scene's (sky.shading)
   int threads = 0;
   bool quiet = false;
 };
 
 void RunRender(const RenderArgs& a) {
   CheckInput(a.format == "png" || a.format == "jpg", "", 0, "--format", "must be png or jpg");
+  CheckInput(a.shading.empty() || a.shading == "flat" || a.shading == "pbr", "", 0, "--shading",
+             "must be flat or pbr");
   std::optional<tbb::global_control> limit;
   if (a.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, a.threads);
 
@@ -73,7 +77,17 @@ void RunRender(const RenderArgs& a) {
   for (const std::int64_t k : selection.frames()) {
     ThrowIfInterrupted();
     const FrameSelection::Frame f = selection.Place(k, &pipeline);
-    pipeline.Shoot(*f.stage, f.plan, f.placed, a.frame.seed, 0, frame);
+    // --shading: the frame's lighting with another shading model (the labels are the same).
+    PlacedFrame shaded;
+    if (!a.shading.empty()) {
+      shaded = f.placed;
+      const bool pbr = a.shading == "pbr";
+      shaded.lighting.shading = pbr ? ShadingModel::kPbr : ShadingModel::kFlat;
+      if (pbr && !shaded.lighting.sky_light) {
+        shaded.lighting.sky_light = BuildSkyLight(shaded.lighting);
+      }
+    }
+    pipeline.Shoot(*f.stage, f.plan, a.shading.empty() ? f.placed : shaded, a.frame.seed, 0, frame);
     const RenderResult& r = frame.image;
     const std::string dir = many ? a.out + "/" + FrameName(k, num_frames) : a.out;
     std::filesystem::create_directories(dir);
@@ -117,6 +131,8 @@ void RegisterRenderCommand(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_option("--exposure", a->exposure,
                   "Multiplies the radiance before tone mapping (default: the frame's, 0.6)");
+  cmd->add_option("--shading", a->shading,
+                  "Shading model, flat or pbr (default: the scene's sky.shading; docs/shading.md)");
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
   AddQuietFlag(*cmd, a->quiet);
   cmd->callback([a, &exit_code] {
