@@ -41,7 +41,8 @@ PbrMaterial BsdfMaterial(const ShadingMaterial& m) {
   p.base_color = m.base_color;
   p.metallic = m.metallic;
   p.roughness = m.roughness;
-  p.specular = m.f0;
+  // Under a coat, the base's F0 against the coat (pbr_shading.h).
+  p.specular = (1.0f - m.clearcoat) * m.f0 + m.clearcoat * CoatedSpecular(m.f0);
   p.clearcoat = m.clearcoat;
   p.clearcoat_roughness = m.clearcoat_roughness;
   return p;

@@ -47,15 +47,21 @@ float DielectricAlbedo(const PbrSurface& s, const GgxAlbedo& a) {
 
 }  // namespace
 
+float CoatedSpecular(float f0) {
+  const float f = f0 * (f0 * (0.941892f - 0.263008f * f0) + 0.346479f) - 0.0285998f;
+  return std::clamp(f, 0.0f, 1.0f);
+}
+
 PbrSurface PbrSurfaceOf(const ShadingMaterial& material) {
   PbrSurface s;
   const Eigen::Vector3f base = material.base_color.cwiseMax(0.0f).cwiseMin(1.0f);
   const float metallic = std::clamp(material.metallic, 0.0f, 1.0f);
-  s.specular = std::clamp(material.f0, 0.0f, 1.0f);
+  s.clearcoat = std::clamp(material.clearcoat, 0.0f, 1.0f);
+  const float f0 = std::clamp(material.f0, 0.0f, 1.0f);
+  s.specular = (1.0f - s.clearcoat) * f0 + s.clearcoat * CoatedSpecular(f0);
   s.roughness = std::clamp(material.roughness, 0.0f, 1.0f);
   s.alpha = std::max(s.roughness * s.roughness, kMinAlpha);
   s.roughness = std::sqrt(s.alpha);  // the tables' roughness of the clamped alpha
-  s.clearcoat = std::clamp(material.clearcoat, 0.0f, 1.0f);
   s.coat_roughness = std::clamp(material.clearcoat_roughness, 0.0f, 1.0f);
   s.coat_alpha = std::max(s.coat_roughness * s.coat_roughness, kMinAlpha);
   s.f0 = (1.0f - metallic) * Eigen::Vector3f::Constant(s.specular) + metallic * base;
@@ -74,24 +80,40 @@ PbrSurface PbrSurfaceOf(const ShadingMaterial& material) {
   return s;
 }
 
+PbrView PbrViewOf(const PbrSurface& s, float mu_o) {
+  PbrView v;
+  v.mu_o = mu_o;
+  v.albedo = GgxDirectionalAlbedo(mu_o, s.roughness);
+  v.lambda = Lambda(mu_o, s.alpha);
+  if (s.clearcoat > 0.0f) {
+    v.coat_e_c = GgxDirectionalAlbedo(mu_o, s.coat_roughness).e_c;
+    v.coat_lambda = Lambda(mu_o, s.coat_alpha);
+  }
+  return v;
+}
+
 Eigen::Vector3f PbrDirect(const PbrSurface& s, float mu_o, float mu_i, float n_dot_h,
                           float v_dot_h) {
+  return PbrDirect(s, PbrViewOf(s, mu_o), mu_i, n_dot_h, v_dot_h);
+}
+
+Eigen::Vector3f PbrDirect(const PbrSurface& s, const PbrView& view, float mu_i, float n_dot_h,
+                          float v_dot_h) {
+  const float mu_o = view.mu_o;
   const float oh = std::clamp(v_dot_h, 0.0f, 1.0f);
-  const float spec = Ggx(n_dot_h, s.alpha) /
-                     (4.0f * mu_o * (1.0f + Lambda(mu_o, s.alpha) + Lambda(mu_i, s.alpha)));
+  const float spec =
+      Ggx(n_dot_h, s.alpha) / (4.0f * mu_o * (1.0f + view.lambda + Lambda(mu_i, s.alpha)));
   const float w = Pow5(1.0f - oh);
   Eigen::Vector3f f = (s.f0 + (Eigen::Vector3f::Ones() - s.f0) * w) * spec;
-  const GgxAlbedo ao = GgxDirectionalAlbedo(mu_o, s.roughness);
+  const GgxAlbedo& ao = view.albedo;
   const GgxAlbedo ai = GgxDirectionalAlbedo(mu_i, s.roughness);
   f += s.f_ms * ((1.0f - ao.e) * (1.0f - ai.e) * s.ms_norm * mu_i);
   f += s.diffuse * ((1.0f - DielectricAlbedo(s, ao)) * (1.0f - DielectricAlbedo(s, ai)) *
                     s.diffuse_norm * mu_i);
   if (s.clearcoat > 0.0f) {
-    const float e_c = GgxDirectionalAlbedo(mu_o, s.coat_roughness).e_c;
-    f *= 1.0f - s.clearcoat * e_c;
-    const float coat =
-        Ggx(n_dot_h, s.coat_alpha) /
-        (4.0f * mu_o * (1.0f + Lambda(mu_o, s.coat_alpha) + Lambda(mu_i, s.coat_alpha)));
+    f *= 1.0f - s.clearcoat * view.coat_e_c;
+    const float coat = Ggx(n_dot_h, s.coat_alpha) /
+                       (4.0f * mu_o * (1.0f + view.coat_lambda + Lambda(mu_i, s.coat_alpha)));
     f += Eigen::Vector3f::Constant(s.clearcoat * FresnelDielectric(oh, kClearcoatIor) * coat);
   }
   return f;
@@ -101,12 +123,19 @@ Eigen::Vector3f PbrAmbient(const PbrSurface& s, float mu_o,
                            const Eigen::Vector3f& irradiance_over_pi,
                            const Eigen::Vector3f& prefiltered,
                            const Eigen::Vector3f& prefiltered_coat) {
-  const GgxAlbedo a = GgxDirectionalAlbedo(mu_o, s.roughness);
+  return PbrAmbient(s, PbrViewOf(s, mu_o), irradiance_over_pi, prefiltered, prefiltered_coat);
+}
+
+Eigen::Vector3f PbrAmbient(const PbrSurface& s, const PbrView& view,
+                           const Eigen::Vector3f& irradiance_over_pi,
+                           const Eigen::Vector3f& prefiltered,
+                           const Eigen::Vector3f& prefiltered_coat) {
+  const GgxAlbedo& a = view.albedo;
   const Eigen::Vector3f specular = s.f0 * (a.e - a.e_s) + Eigen::Vector3f::Constant(a.e_s);
   const Eigen::Vector3f lobes = s.f_ms * (1.0f - a.e) + s.diffuse * (1.0f - DielectricAlbedo(s, a));
   Eigen::Vector3f l = prefiltered.cwiseProduct(specular) + lobes.cwiseProduct(irradiance_over_pi);
   if (s.clearcoat > 0.0f) {
-    const float e_c = s.clearcoat * GgxDirectionalAlbedo(mu_o, s.coat_roughness).e_c;
+    const float e_c = s.clearcoat * view.coat_e_c;
     l = l * (1.0f - e_c) + prefiltered_coat * e_c;
   }
   return l;
@@ -126,16 +155,17 @@ void ShadePbrLanes(const SkyLight& sky, const PbrConstants& k, const PbrLanes& p
       const Eigen::Vector3f v = -d;
       const float mu_o = std::clamp(n.dot(v), 1e-4f, 1.0f);
       const float mu_i = n.dot(l);
+      const PbrView view = PbrViewOf(s, mu_o);
       c.setZero();
       if (mu_i > 0.0f && p.lit[i] > 0.0f) {
         const Eigen::Vector3f h = (v + l).normalized();
-        c = PbrDirect(s, mu_o, std::min(mu_i, 1.0f), n.dot(h), v.dot(h)).cwiseProduct(e_sun) *
+        c = PbrDirect(s, view, std::min(mu_i, 1.0f), n.dot(h), v.dot(h)).cwiseProduct(e_sun) *
             p.lit[i];
       }
       const Eigen::Vector3f r = (2.0f * mu_o) * n - v;
       const Eigen::Vector3f coat =
           s.clearcoat > 0.0f ? sky.Prefiltered(r, s.coat_roughness) : Eigen::Vector3f::Zero();
-      c += PbrAmbient(s, mu_o, sky.IrradianceOverPi(n), sky.Prefiltered(r, s.roughness), coat);
+      c += PbrAmbient(s, view, sky.IrradianceOverPi(n), sky.Prefiltered(r, s.roughness), coat);
       const float t = p.transmittance[i];
       c = c * t + haze * (1.0f - t);
     } else {

@@ -13,6 +13,11 @@
 // lobes' weight (1 - E(mu_i)) mu_i is taken as a cosine's against the sky, so that under a
 // uniform sky L every term is exact: L times the material's directional albedo, L for a white
 // material. Then haze and exposure as the flat model.
+//
+// Under a clear coat c the base's dielectric F0 is that of its interface with the coat
+// rather than with air, mixed by c (Filament's f0ClearCoatToSurface, a fit for a coat of IOR
+// 1.5: F0' = max(0, F0 (F0 (0.941892 - 0.263008 F0) + 0.346479) - 0.0285998), 0 for paint's
+// 0.04); otherwise the model is PbrBsdf's, term for term.
 #pragma once
 
 #include <cstdint>
@@ -21,6 +26,7 @@
 
 #include "sparksim/render/renderer.h"
 #include "sparksim/render/sky_light.h"
+#include "sparksim/shading/bsdf.h"
 
 namespace sparksim {
 
@@ -39,14 +45,32 @@ struct PbrSurface {
 
 // From a ShadingMaterial's glTF parameters (clamped to their ranges).
 PbrSurface PbrSurfaceOf(const ShadingMaterial& material);
+// A dielectric's F0 against air -> against a clear coat of IOR 1.5 (above).
+float CoatedSpecular(float f0);
+
+// What depends on the view alone, once per hit.
+struct PbrView {
+  float mu_o = 1.0f;
+  GgxAlbedo albedo;          // the base's E, E_s, E_c at mu_o
+  float lambda = 0.0f;       // Smith's Lambda(mu_o) of the base
+  float coat_e_c = 0.0f;     // the coat's E_c(mu_o)
+  float coat_lambda = 0.0f;  // and Lambda(mu_o)
+};
+PbrView PbrViewOf(const PbrSurface& s, float mu_o);
 
 // f(v, l) (n.l), RGB, at mu_o = n.v, mu_i = n.l (both > 0), n.h and v.h (h = |v + l|):
 // PbrBsdf::Eval of the same isotropic material.
 Eigen::Vector3f PbrDirect(const PbrSurface& s, float mu_o, float mu_i, float n_dot_h,
                           float v_dot_h);
+Eigen::Vector3f PbrDirect(const PbrSurface& s, const PbrView& view, float mu_i, float n_dot_h,
+                          float v_dot_h);
 // The sky's reflected radiance at mu_o from E(n) / pi and the pre-filtered radiances in the
 // mirror direction at the base's and the coat's roughness.
 Eigen::Vector3f PbrAmbient(const PbrSurface& s, float mu_o,
+                           const Eigen::Vector3f& irradiance_over_pi,
+                           const Eigen::Vector3f& prefiltered,
+                           const Eigen::Vector3f& prefiltered_coat);
+Eigen::Vector3f PbrAmbient(const PbrSurface& s, const PbrView& view,
                            const Eigen::Vector3f& irradiance_over_pi,
                            const Eigen::Vector3f& prefiltered,
                            const Eigen::Vector3f& prefiltered_coat);
