@@ -405,7 +405,7 @@ TEST(WorldTest, WheelsTurnAsTheCarRolls) {
     const Eigen::Vector3d side(std::cos(theta), 0.0, -std::sin(theta));
     return Eigen::Vector3d(v * t, 0.0, 0.0) + hub + s * radial + across * side;
   };
-  RayPacket16 packet;
+  RayPacket16 packet{};  // the lanes not added stay inactive (valid 0)
   int lanes = 0;
   const auto add_lane = [&](const Eigen::Vector3f& o, const Eigen::Vector3f& d, float time) {
     if (lanes == 16) throw std::logic_error("the test has more rays than a packet");
