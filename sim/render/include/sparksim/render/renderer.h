@@ -36,8 +36,8 @@ struct ShadingMaterial {
   // The physically based model's glTF metallic-roughness parameters (PbrMaterial, see
   // sparksim/shading/bsdf.h); the flat model reads only the three above.
   Eigen::Vector3f base_color = Eigen::Vector3f(0.5f, 0.5f, 0.5f);  // linear RGB
-  float metallic = 0.0f;             // 0 .. 1
-  float roughness = 0.5f;            // 0 .. 1
+  float metallic = 0.0f;                                           // 0 .. 1
+  float roughness = 0.5f;                                          // 0 .. 1
   float f0 = 0.04f;                  // a dielectric's reflectance at normal incidence
   float clearcoat = 0.0f;            // 0 .. 1
   float clearcoat_roughness = 0.0f;  // 0 .. 1

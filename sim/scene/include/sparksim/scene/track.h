@@ -361,8 +361,8 @@ struct Sky {
   Eigen::Vector3f haze_color{0.5029f, 0.6514f, 0.7913f};     // linear RGB
   // The surfaces' shading model (docs/shading.md): false the flat one, true physically based.
   bool pbr = false;
-  bool preetham = false;    // Preetham's daylight sky in place of the gradient
-  float turbidity = 3.0f;   // the Preetham sky's, 2 .. 10
+  bool preetham = false;   // Preetham's daylight sky in place of the gradient
+  float turbidity = 3.0f;  // the Preetham sky's, 2 .. 10
 };
 
 struct Ground {
