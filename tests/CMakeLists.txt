@@ -30,6 +30,7 @@ add_executable(sparksim_tests
   render/renderer_test.cc
   render/scene_export_test.cc
   render/shutter_test.cc
+  render/texture_render_test.cc
   render/world_test.cc
   sensor/sensor_test.cc
   shading/bsdf_test.cc

@@ -525,6 +525,26 @@ TEST(SceneParseTest, ShadingAndSkyModel) {
                    "t.yaml", 5, "sky.turbidity");
 }
 
+TEST(SceneParseTest, SurfaceTextures) {
+  const std::string track = "track: {width: 14}\nsegments:\n  - {type: straight, length: 100}\n";
+  const Scene plain = LoadSceneFromString(track, "plain.yaml");
+  EXPECT_FALSE(plain.surfaces.textures);
+  const Scene textured = LoadSceneFromString(
+      track + "surfaces: {textures: true, seed: 9, strength: 1.5, wear: 0.8, stain: 0}\n",
+      "textured.yaml");
+  EXPECT_TRUE(textured.surfaces.textures);
+  EXPECT_EQ(textured.surfaces.seed, 9u);
+  EXPECT_EQ(textured.surfaces.strength, 1.5);
+  EXPECT_EQ(textured.surfaces.wear, 0.8);
+  EXPECT_EQ(textured.surfaces.stain, 0.0);
+  ExpectInputError([&] { LoadSceneFromString(track + "surfaces:\n  wear: 2\n", "w.yaml"); },
+                   "w.yaml", 5, "surfaces.wear");
+  ExpectInputError([&] { LoadSceneFromString(track + "surfaces:\n  seed: -1\n", "s.yaml"); },
+                   "s.yaml", 5, "surfaces.seed");
+  ExpectInputError([&] { LoadSceneFromString(track + "surfaces:\n  texture: true\n", "k.yaml"); },
+                   "k.yaml", 5, "surfaces.texture");
+}
+
 TEST(SceneParseTest, MissingFileIsAnError) {
   ExpectInputError([] { LoadScene("/nonexistent/scene.yaml"); }, "/nonexistent/scene.yaml", 0, "");
 }

@@ -150,7 +150,15 @@ void ShadePbrLanes(const SkyLight& sky, const PbrConstants& k, const PbrLanes& p
     const Eigen::Vector3f d = Eigen::Vector3f(p.rx[i], p.ry[i], p.rz[i]).normalized();
     Eigen::Vector3f c;
     if (p.surface[i] > 0.0f) {
-      const PbrSurface& s = *p.material[i];
+      PbrSurface textured;
+      const PbrSurface* material = p.material[i];
+      if (p.tinted) {
+        textured = *material;
+        textured.diffuse = material->diffuse.cwiseProduct(
+            Eigen::Vector3f(p.tint[0][i], p.tint[1][i], p.tint[2][i]));
+        material = &textured;
+      }
+      const PbrSurface& s = *material;
       const Eigen::Vector3f n(p.nx[i], p.ny[i], p.nz[i]);
       const Eigen::Vector3f v = -d;
       const float mu_o = std::clamp(n.dot(v), 1e-4f, 1.0f);

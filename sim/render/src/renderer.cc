@@ -195,7 +195,9 @@ class MovingCamera {
 
   // The time of a sample at image row coordinate v, a fraction `xi` through its row's
   // exposure (0: its start, 1: its readout).
-  float Time(float v, float xi) const { return first_ + per_v_ * (v + 0.5f) - exposure_ * (1.0f - xi); }
+  float Time(float v, float xi) const {
+    return first_ + per_v_ * (v + 0.5f) - exposure_ * (1.0f - xi);
+  }
 
   // The camera's rotation and centre at time t.
   void Pose(float t, Eigen::Matrix3f& rotation, Eigen::Vector3f& origin) const {
@@ -233,23 +235,42 @@ class Tracer {
         options_(options),
         linear_(options.photosites.per_pixel > 0) {
     cos_sun_radius_ = std::cos(lighting_.sun_angular_radius);
+    // A pixel's angle at the image centre (the textures' footprint): the step between the rays
+    // of two neighbouring pixels there.
+    if (!shading_.static_texture.empty()) {
+      const double u = 0.5 * rays_.width(), v = 0.5 * rays_.height();
+      const std::optional<Eigen::Vector3f> a = rays_.Ray(u - 0.5, v), b = rays_.Ray(u + 0.5, v);
+      if (a && b) pixel_angle_ = (*b - *a).norm();
+    }
     // The sky dome seen by an upward normal: half zenith, half horizon; the ground below.
     ambient_sky_ =
         lighting_.ambient * 0.5f * (SkyGradient(Eigen::Vector3f::UnitZ()) + lighting_.sky_horizon);
     ambient_ground_ = lighting_.ambient * lighting_.ground_below_horizon;
     const Lighting& L = lighting_;
-    constants_ = {L.sun_radiance.x(),         L.sun_radiance.y(),
-                  L.sun_radiance.z(),         L.sun_direction.x(),
-                  L.sun_direction.y(),        L.sun_direction.z(),
-                  L.sky_horizon.x(),          L.sky_horizon.y(),
-                  L.sky_horizon.z(),          L.sky_zenith.x(),
-                  L.sky_zenith.y(),           L.sky_zenith.z(),
-                  L.ground_below_horizon.x(), L.ground_below_horizon.y(),
-                  L.ground_below_horizon.z(), ambient_sky_.x(),
-                  ambient_sky_.y(),           ambient_sky_.z(),
-                  ambient_ground_.x(),        ambient_ground_.y(),
-                  ambient_ground_.z(),        cos_sun_radius_,
-                  options_.exposure,          L.draw_sky ? 1.0f : 0.0f,
+    constants_ = {L.sun_radiance.x(),
+                  L.sun_radiance.y(),
+                  L.sun_radiance.z(),
+                  L.sun_direction.x(),
+                  L.sun_direction.y(),
+                  L.sun_direction.z(),
+                  L.sky_horizon.x(),
+                  L.sky_horizon.y(),
+                  L.sky_horizon.z(),
+                  L.sky_zenith.x(),
+                  L.sky_zenith.y(),
+                  L.sky_zenith.z(),
+                  L.ground_below_horizon.x(),
+                  L.ground_below_horizon.y(),
+                  L.ground_below_horizon.z(),
+                  ambient_sky_.x(),
+                  ambient_sky_.y(),
+                  ambient_sky_.z(),
+                  ambient_ground_.x(),
+                  ambient_ground_.y(),
+                  ambient_ground_.z(),
+                  cos_sun_radius_,
+                  options_.exposure,
+                  L.draw_sky ? 1.0f : 0.0f,
                   options_.photosites.per_pixel > 0 ? 1.0f : 0.0f};
     if (L.shading == ShadingModel::kPbr) {
       sky_ = L.sky_light ? L.sky_light : BuildSkyLight(L);
@@ -331,6 +352,9 @@ class Tracer {
     }
     bool occluded[16] = {};
     if (num_shadow > 0) world_.Occluded16(shadow, occluded);
+    alignas(64) float tint[3][16];
+    const bool textured = !shading_.static_texture.empty();
+    if (textured) Texture(packet, hits, material_of, lanes, tint);
     count.primary += active;
     count.shadow += num_shadow;
 
@@ -345,8 +369,15 @@ class Tracer {
     }
     alignas(64) float red[16], green[16], blue[16];
     if (sky_) {
-      ShadePbr(hits, lanes, material_of, red, green, blue);
+      ShadePbr(hits, lanes, material_of, textured ? tint : nullptr, red, green, blue);
     } else {
+      if (textured) {
+        for (int i = 0; i < 16; ++i) {
+          lanes.ar[i] *= tint[0][i];
+          lanes.ag[i] *= tint[1][i];
+          lanes.ab[i] *= tint[2][i];
+        }
+      }
       ShadeLanes(constants_, lanes, red, green, blue);
     }
     for (int i = 0; i < 16; ++i) {
@@ -368,10 +399,41 @@ class Tracer {
   const MovingCamera* moving() const { return moving_; }
 
  private:
-  // The physically based model's shading of the lanes (pbr_shading.h).
+  // The albedo's modulation of each lane by its static surface's texture (1 elsewhere), at the
+  // hit's surface coordinates, filtered by the pixel's footprint there: its distance times the
+  // pixel's angle, stretched by the grazing angle (at most 20x).
+  void Texture(const RayPacket16& packet, const HitPacket16& hits,
+               const std::uint32_t material_of[16], const PacketLanes& lanes,
+               float tint[3][16]) const {
+    for (int i = 0; i < 16; ++i) {
+      tint[0][i] = tint[1][i] = tint[2][i] = 1.0f;
+      if (hits.car[i] != -1) continue;  // cars and misses
+      const auto kind = static_cast<SurfaceTexture>(shading_.static_texture[material_of[i]]);
+      if (kind == SurfaceTexture::kNone) continue;
+      const Eigen::Vector3d d(packet.dx[i], packet.dy[i], packet.dz[i]);
+      const Eigen::Vector3d p =
+          Eigen::Vector3d(packet.ox[i], packet.oy[i], packet.oz[i]) + double(hits.t[i]) * d;
+      const Eigen::Vector3d n(lanes.nx[i], lanes.ny[i], lanes.nz[i]);
+      const double cos_view = std::abs(n.dot(d)) / d.norm();
+      const double footprint = lanes.dist[i] * pixel_angle_ / std::max(cos_view, 0.05);
+      const Eigen::Vector3f m = TextureModulation(kind, SurfaceUv(p, n), footprint,
+                                                  shading_.texture_seed, shading_.texture);
+      tint[0][i] = m.x();
+      tint[1][i] = m.y();
+      tint[2][i] = m.z();
+    }
+  }
+
+  // The physically based model's shading of the lanes (pbr_shading.h); `tint` (or null) the
+  // textures' modulation of the diffuse albedo.
   void ShadePbr(const HitPacket16& hits, const PacketLanes& lanes,
-                const std::uint32_t material_of[16], float* red, float* green, float* blue) const {
+                const std::uint32_t material_of[16], const float (*tint)[16], float* red,
+                float* green, float* blue) const {
     PbrLanes p;
+    p.tinted = tint != nullptr;
+    if (tint) {
+      for (int c = 0; c < 3; ++c) std::copy(tint[c], tint[c] + 16, p.tint[c]);
+    }
     for (int i = 0; i < 16; ++i) {
       p.rx[i] = lanes.rx[i];
       p.ry[i] = lanes.ry[i];
@@ -483,6 +545,7 @@ class Tracer {
   const RenderOptions& options_;
   bool linear_;  // photosites: linear samples
   float cos_sun_radius_ = 1.0f;
+  double pixel_angle_ = 0.0;  // rad, with textures
   Eigen::Vector3f ambient_sky_;
   Eigen::Vector3f ambient_ground_;
   ShadingConstants constants_;
@@ -750,7 +813,8 @@ void SupersampleSpans(const RenderOptions& options, int y, int w,
 // time, whichever pixels they belong to, and averaged per photosite into the mosaic's rows.
 class PhotositeRow {
  public:
-  PhotositeRow(const Tracer& tracer, const PhotositeOptions& options, std::uint64_t seed, Image<float>& mosaic, RayCount& count)
+  PhotositeRow(const Tracer& tracer, const PhotositeOptions& options, std::uint64_t seed,
+               Image<float>& mosaic, RayCount& count)
       : tracer_(tracer),
         o_(options),
         p_(options.per_pixel),
@@ -776,7 +840,7 @@ class PhotositeRow {
         const int col = p_ * x + i, row = p_ * y_ + j;
         const int slot = j * mosaic_.width + col;
         const int colour = MosaicColour(col, row);
-        const float mag = colour == 0 ? o_.red_magnification
+        const float mag = colour == 0   ? o_.red_magnification
                           : colour == 2 ? o_.blue_magnification
                                         : 1.0f;
         const std::uint64_t site = static_cast<std::uint64_t>(row) * mosaic_.width + col;
@@ -949,8 +1013,8 @@ std::uint64_t RenderBytesPerPixel() {
 namespace {
 
 void RenderWith(const World& world, const RayTable& rays, const Eigen::Isometry3d& world_from_cam,
-                const MovingCamera* moving, const ShadingTables& shading,
-                const Lighting& lighting, const RenderOptions& options, RenderResult& result) {
+                const MovingCamera* moving, const ShadingTables& shading, const Lighting& lighting,
+                const RenderOptions& options, RenderResult& result) {
   options.Check();
   lighting.Check();
   if (shading.car_materials.empty() && world.num_cars() > 0) {

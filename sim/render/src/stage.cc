@@ -10,6 +10,7 @@
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include "sparksim/render/sky_light.h"
 #include "sparksim/shading/sky.h"
@@ -91,6 +92,20 @@ Stage::Stage(Scene scene, CarAsset car, const StageOptions& options)
         ShadingMaterial::FromPbr(m.base_color, 0.08f * m.specular, m.roughness));
   }
   shading_.static_triangle_material = geometry_->triangle_material;
+  if (scene_.surfaces.textures) {
+    // A material's role is its name before the colour ("asphalt_505052": asphalt).
+    for (const SceneMaterial& m : geometry_->materials) {
+      const std::string_view name = m.name;
+      const std::size_t cut = name.rfind('_');
+      shading_.static_texture.push_back(static_cast<std::uint8_t>(
+          TextureOfRole(cut == std::string_view::npos ? name : name.substr(0, cut))));
+    }
+    shading_.texture.strength = scene_.surfaces.strength;
+    shading_.texture.wear = scene_.surfaces.wear;
+    shading_.texture.stain = scene_.surfaces.stain;
+    shading_.texture.Check();
+    shading_.texture_seed = scene_.surfaces.seed;
+  }
   for (std::size_t i = 0; i < car_.materials.size(); ++i) {
     const Material& m = car_.materials[i];
     car_materials_.push_back(CarMaterial(m, m.base_color));

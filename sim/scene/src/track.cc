@@ -661,6 +661,22 @@ void ParseEnvironment(const YamlMap& root, Scene& scene) {
                "must be within [2, 10]");
   }
 
+  if (const std::optional<YamlMap> surfaces = root.OptionalMap("surfaces")) {
+    scene.surfaces.textures = surfaces->Get<bool>("textures", false);
+    const int seed = surfaces->Get<int>("seed", 0);
+    surfaces->Check(seed >= 0, "seed", "must not be negative");
+    scene.surfaces.seed = static_cast<std::uint64_t>(seed);
+    scene.surfaces.strength = surfaces->Get<double>("strength", 1.0);
+    surfaces->Check(scene.surfaces.strength >= 0.0 && scene.surfaces.strength <= 2.0, "strength",
+                    "must be within [0, 2]");
+    scene.surfaces.wear = surfaces->Get<double>("wear", 0.3);
+    surfaces->Check(scene.surfaces.wear >= 0.0 && scene.surfaces.wear <= 1.0, "wear",
+                    "must be within [0, 1]");
+    scene.surfaces.stain = surfaces->Get<double>("stain", 0.5);
+    surfaces->Check(scene.surfaces.stain >= 0.0 && scene.surfaces.stain <= 1.0, "stain",
+                    "must be within [0, 1]");
+  }
+
   scene.sun.elevation = number(sun, "elevation_deg", 45.0) * kDeg;
   check(sun, std::abs(scene.sun.elevation) <= 0.5 * kPi, "elevation_deg",
         "must be within [-90, 90]");

@@ -160,7 +160,7 @@ Eigen::Vector3f TextureModulation(SurfaceTexture kind, const Eigen::Vector2d& uv
                                   const TextureOptions& options) {
   const DetailMeans& mean = Means();
   const double s = options.strength;
-  const double w = footprint_m;
+  const double w = options.filtered ? footprint_m : 0.0;
   double m = 1.0, hue = 0.0;
   switch (kind) {
     case SurfaceTexture::kNone:

@@ -83,6 +83,8 @@ struct PbrLanes {
   alignas(64) float lit[16];                 // 1 lit by the sun, 0 in shadow
   alignas(64) float transmittance[16];       // of the haze between the camera and the hit
   const PbrSurface* material[16];            // where a surface is hit
+  bool tinted = false;                       // the diffuse albedo times tint (textures)
+  alignas(64) float tint[3][16];
 };
 
 struct PbrConstants {

@@ -26,6 +26,7 @@
 #include "sparksim/geometry/shutter.h"
 #include "sparksim/geometry/trajectory.h"
 #include "sparksim/render/world.h"
+#include "sparksim/shading/texture.h"
 
 namespace sparksim {
 
@@ -59,6 +60,11 @@ struct ShadingTables {
   // Per car (in World::SetCars order), its material table (liveries differ); a car without
   // an entry uses car_materials[0].
   std::vector<std::vector<ShadingMaterial>> car_materials;
+  // Per static material, its procedural texture (a SurfaceTexture, sparksim/shading/texture.h);
+  // empty: no textures (every output as without them).
+  std::vector<std::uint8_t> static_texture;
+  TextureOptions texture;
+  std::uint64_t texture_seed = 0;
 };
 
 // How surfaces are shaded: the flat model (the default) or the physically based one.
@@ -99,7 +105,7 @@ struct Lighting {
 // by a Gaussian deviate of `psf_sigma_px`, so the samples integrate the lens's point spread
 // function with the photosite's area; away from edges the image is smooth over it.
 struct PhotositeOptions {
-  int per_pixel = 0;  // 0: the renderer's film (sRGB `rgb`); 1 or 2: a mosaic
+  int per_pixel = 0;           // 0: the renderer's film (sRGB `rgb`); 1 or 2: a mosaic
   float cx = 0.0f, cy = 0.0f;  // the principal point, px
   float red_magnification = 1.0f;
   float blue_magnification = 1.0f;

@@ -111,6 +111,13 @@
 //     model:         gradient | preetham  the sky: the two colours, or Preetham's daylight sky
 //                                     (its sun's colour, the sun's intensity kept) default gradient
 //     turbidity:     -                the Preetham sky's haze, 2 to 10   default 3
+//   surfaces:        mapping          procedural detail on the track's surfaces (docs/shading.md)
+//     textures:      bool             asphalt, grass, gravel, concrete and paint textures,
+//                                     filtered by the pixel's footprint  default false
+//     seed:          integer >= 0     the textures' seed                 default 0
+//     strength:      -                every detail's amplitude, 0 to 2   default 1
+//     wear:          -                share of worn paint, 0 to 1        default 0.3
+//     stain:         -                rain stains on concrete, 0 to 1    default 0.5
 //   sun:             mapping
 //     elevation_deg: deg              above the horizon, -90 to 90       default 45
 //     azimuth_deg:   deg              from +x towards +y (counter-clockwise seen from above)
@@ -365,6 +372,15 @@ struct Sky {
   float turbidity = 3.0f;  // the Preetham sky's, 2 .. 10
 };
 
+// Procedural detail on the track's surfaces (sparksim/shading/texture.h).
+struct Surfaces {
+  bool textures = false;
+  std::uint64_t seed = 0;
+  double strength = 1.0;
+  double wear = 0.3;
+  double stain = 0.5;
+};
+
 struct Ground {
   Eigen::Vector3f color{0.3515f, 0.3231f, 0.1221f};  // linear RGB (dry_grass)
   double margin = 600.0;                             // m beyond the track's bounding box
@@ -419,6 +435,7 @@ struct Scene {
   Ground ground;
   Sky sky;
   Sun sun;
+  Surfaces surfaces;
   Props props;
 };
 

@@ -62,6 +62,9 @@ struct TextureOptions {
   double strength = 1.0;  // scales every detail's amplitude (0: the base colour alone), 0 .. 2
   double wear = 0.3;      // share of paint worn through where it is worn, 0 .. 1
   double stain = 0.5;     // strength of the stains on concrete, 0 .. 1
+  // false: every detail at every footprint, as an unfiltered texture would be (for comparisons:
+  // it shimmers at range).
+  bool filtered = true;
 
   void Check() const;
 };

@@ -1,0 +1,140 @@
+// Procedural textures in the renderer (sparksim/shading/texture.h): they change the image
+// only, keep a surface's mean colour, and do not shimmer at 120 m when the camera moves by a
+// frame's distance at racing speed.
+#include <cmath>
+#include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "sparksim/geometry/camera.h"
+#include "sparksim/io/camera_io.h"
+#include "sparksim/render/renderer.h"
+#include "sparksim/render/world.h"
+#include "test_meshes.h"
+
+namespace sparksim {
+namespace {
+
+// A camera 0.66 m above the ground looking along +x (the EAV24's front camera's height), its
+// image the 40 rows below the horizon: 1371 px focal length as the 1920 px camera, so the rows
+// see the ground from 23 m (row 39) to beyond 1 km.
+CameraIntrinsics RoadCamera() {
+  CameraIntrinsics in;
+  in.width = 320;
+  in.height = 40;
+  in.fx = in.fy = 1371.0;
+  in.cx = 159.5;
+  in.cy = -0.5;
+  return in;
+}
+
+Eigen::Isometry3d CameraAt(double x) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = VehicleFromCamRotation(0.0, 0.0, 0.0);
+  pose.translation() = Eigen::Vector3d(x, 0.0, 0.66);
+  return pose;
+}
+
+ShadingTables Asphalt(std::size_t triangles, bool textured, bool filtered = true) {
+  ShadingTables t;
+  t.static_materials = {ShadingMaterial::FromPbr({0.08f, 0.08f, 0.085f}, 0.04f, 0.8f)};
+  t.static_triangle_material.assign(triangles, 0);
+  t.car_materials = {{t.static_materials[0]}};
+  if (textured) {
+    t.static_texture = {static_cast<std::uint8_t>(SurfaceTexture::kAsphalt)};
+    t.texture.filtered = filtered;
+    t.texture_seed = 3;
+  }
+  return t;
+}
+
+// Linear radiance, one photosite per pixel: no tone curve between the texture and the test.
+RenderOptions Linear(const CameraIntrinsics& in) {
+  RenderOptions o;
+  o.exposure = 1.0f;
+  o.photosites.per_pixel = 1;
+  o.photosites.cx = static_cast<float>(in.cx);
+  o.photosites.cy = static_cast<float>(in.cy);
+  return o;
+}
+
+// The pixels' luminance in rows [first, last).
+std::vector<double> Rows(const RenderResult& r, int first, int last) {
+  std::vector<double> v;
+  for (int y = first; y < last; ++y) {
+    for (int x = 0; x < r.mosaic.width; ++x) v.push_back(r.mosaic.at(x, y, 0));
+  }
+  return v;
+}
+
+TEST(TextureRenderTest, TexturesChangeTheImageOnlyAndKeepTheMeanColour) {
+  const CameraIntrinsics in = RoadCamera();
+  const Camera camera(in);
+  const RayTable rays(camera);
+  TriangleMesh ground;
+  testing::AddGroundSquare(ground, 2000.0f);
+  const World world(ground, TriangleMesh{});
+  Lighting light;
+  light.haze_per_m = 0.0f;
+  const RenderOptions options = Linear(in);
+  const RenderResult plain =
+      Render(world, rays, CameraAt(0.0), Asphalt(ground.triangles.size(), false), light, options);
+  const RenderResult textured =
+      Render(world, rays, CameraAt(0.0), Asphalt(ground.triangles.size(), true), light, options);
+  EXPECT_EQ(plain.ids.data, textured.ids.data);
+  EXPECT_EQ(plain.depth.data, textured.depth.data);
+  EXPECT_NE(plain.mosaic.data, textured.mosaic.data);
+  // Near rows (23-40 m: a 17 m stretch of road, which sees one or two of the asphalt's patches
+  // of newer asphalt, tens of metres across) and far rows (beyond 100 m, much road): the mean
+  // is the plain surface's.
+  for (const auto& [first, last, tolerance] :
+       {std::tuple{20, 40, 0.05}, std::tuple{0, 9, 0.02}}) {
+    const std::vector<double> a = Rows(plain, first, last), b = Rows(textured, first, last);
+    double sa = 0.0, sb = 0.0;
+    for (std::size_t i = 0; i < a.size(); ++i) sa += a[i], sb += b[i];
+    EXPECT_NEAR(sb / sa, 1.0, tolerance) << first;
+  }
+}
+
+// Two consecutive frames at 70 m/s and 45 Hz: the camera 1.56 m further along. Where the road is
+// 100-140 m away (rows 6-9), a filtered texture changes each pixel by a fraction of a percent
+// of the road's brightness; the same texture unfiltered changes it several times more (it
+// aliases: each pixel samples another stone).
+TEST(TextureRenderTest, TheRoadAt120mDoesNotShimmerBetweenFrames) {
+  const CameraIntrinsics in = RoadCamera();
+  const Camera camera(in);
+  const RayTable rays(camera);
+  TriangleMesh ground;
+  testing::AddGroundSquare(ground, 2000.0f);
+  const World world(ground, TriangleMesh{});
+  Lighting light;
+  light.haze_per_m = 0.0f;
+  const RenderOptions options = Linear(in);
+  const auto change = [&](const ShadingTables& tables) {
+    const RenderResult a = Render(world, rays, CameraAt(0.0), tables, light, options);
+    const RenderResult b = Render(world, rays, CameraAt(70.0 / 45.0), tables, light, options);
+    const std::vector<double> va = Rows(a, 6, 10), vb = Rows(b, 6, 10);
+    double sum2 = 0.0, mean = 0.0;
+    for (std::size_t i = 0; i < va.size(); ++i) {
+      sum2 += (vb[i] - va[i]) * (vb[i] - va[i]);
+      mean += va[i];
+    }
+    mean /= static_cast<double>(va.size());
+    return std::sqrt(sum2 / static_cast<double>(va.size())) / mean;
+  };
+  const std::size_t n = ground.triangles.size();
+  const double plain = change(Asphalt(n, false));
+  const double filtered = change(Asphalt(n, true));
+  const double unfiltered = change(Asphalt(n, true, false));
+  EXPECT_LT(plain, 1e-6);  // a uniform plane: no noise floor at all
+  EXPECT_LT(filtered, 0.01);
+  EXPECT_LT(filtered, unfiltered / 4.0);
+  RecordProperty("filtered_change", std::to_string(filtered));
+  RecordProperty("unfiltered_change", std::to_string(unfiltered));
+}
+
+}  // namespace
+}  // namespace sparksim
