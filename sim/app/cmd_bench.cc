@@ -68,31 +68,9 @@ RenderFixture& Fixture3() {
   return fixture;
 }
 
-void BM_RenderFrame(benchmark::State& state) {
+// The benchmark frame under `lighting`, counting its rays.
+void RenderFrameUnder(benchmark::State& state, const Lighting& lighting) {
   RenderFixture& f = Fixture3();
-  RenderOptions options;
-  RenderStats stats;
-  RenderResult r;
-  for (auto _ : state) {
-    RenderInto(f.stage.world(), f.rays, f.world_from_cam, f.stage.shading(), f.stage.lighting(),
-               options, r);
-    stats = r.stats;
-    benchmark::DoNotOptimize(r.rgb.data.data());
-  }
-  const double rays = static_cast<double>(stats.primary_rays + stats.shadow_rays);
-  state.counters["rays_per_frame"] = rays;
-  state.counters["edge_pixels"] = static_cast<double>(stats.edge_pixels);
-  state.counters["rays_per_s"] =
-      benchmark::Counter(rays, benchmark::Counter::kIsIterationInvariantRate);
-}
-
-// The same frame with the physically based shading model (docs/shading.md): its sky light is
-// built once, as a stage does, outside the loop.
-void BM_RenderFramePbr(benchmark::State& state) {
-  RenderFixture& f = Fixture3();
-  Lighting lighting = f.stage.lighting();
-  lighting.shading = ShadingModel::kPbr;
-  lighting.sky_light = BuildSkyLight(lighting);
   RenderOptions options;
   RenderStats stats;
   RenderResult r;
@@ -106,6 +84,19 @@ void BM_RenderFramePbr(benchmark::State& state) {
   state.counters["edge_pixels"] = static_cast<double>(stats.edge_pixels);
   state.counters["rays_per_s"] =
       benchmark::Counter(rays, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void BM_RenderFrame(benchmark::State& state) {
+  RenderFrameUnder(state, Fixture3().stage.lighting());
+}
+
+// The same frame with the physically based shading model (docs/shading.md): its sky light is
+// built once, as a stage does, outside the loop.
+void BM_RenderFramePbr(benchmark::State& state) {
+  Lighting lighting = Fixture3().stage.lighting();
+  lighting.shading = ShadingModel::kPbr;
+  lighting.sky_light = BuildSkyLight(lighting);
+  RenderFrameUnder(state, lighting);
 }
 
 // The benchmark frame in motion through a rolling shutter: the ego at 70 m/s turning at
@@ -432,7 +423,8 @@ void BM_LabelsRollingShutter(benchmark::State& state) {
         f.stage.WorldFromCarOnTrack(100.0 - back, rng.Uniform(-4.0, 4.0), rng.Uniform(-0.3, 0.3)) *
         ego_at_100.inverse();
     std::vector<Eigen::Isometry3d> poses;
-    for (const Eigen::Isometry3d& p : f.placed.world_from_cam_motion.poses()) poses.push_back(moved * p);
+    for (const Eigen::Isometry3d& p : f.placed.world_from_cam_motion.poses())
+      poses.push_back(moved * p);
     cams.emplace_back(f.placed.world_from_cam_motion.times(), poses);
   }
   std::atomic<std::uint64_t> labelled{0};
@@ -513,11 +505,12 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
   bench->add_option("--source-dir", *source, "Repository root (scenes/, assets/)")
       ->capture_default_str();
   auto models = std::make_shared<std::string>();
-  bench->add_option("--models", *models,
-                    "bench detector: also every .onnx YOLO-pose export in this directory")
+  bench
+      ->add_option("--models", *models,
+                   "bench detector: also every .onnx YOLO-pose export in this directory")
       ->check(CLI::ExistingDirectory);
   auto run = [source, models, &exit_code](const std::vector<std::string>& extra,
-                                  const std::function<void()>& reg) {
+                                          const std::function<void()>& reg) {
     Data().source_dir = *source;
     Data().models_dir = *models;
     reg();
