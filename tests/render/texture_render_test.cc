@@ -70,28 +70,39 @@ std::vector<double> Rows(const RenderResult& r, int first, int last) {
   return v;
 }
 
-TEST(TextureRenderTest, TexturesChangeTheImageOnlyAndKeepTheMeanColour) {
-  const CameraIntrinsics in = RoadCamera();
-  const Camera camera(in);
-  const RayTable rays(camera);
-  TriangleMesh ground;
-  testing::AddGroundSquare(ground, 2000.0f);
-  const World world(ground, TriangleMesh{});
+// The camera over a 4 km asphalt square, without haze, in linear radiance.
+struct Road {
+  Road() : camera(RoadCamera()), rays(camera), world(Ground(), TriangleMesh{}) {
+    light.haze_per_m = 0.0f;
+  }
+  static TriangleMesh Ground() {
+    TriangleMesh ground;
+    testing::AddGroundSquare(ground, 2000.0f);
+    return ground;
+  }
+  RenderResult Shoot(double x, const ShadingTables& tables) const {
+    return Render(world, rays, CameraAt(x), tables, light, options);
+  }
+
+  Camera camera;
+  RayTable rays;
+  World world;
+  std::size_t triangles = Ground().triangles.size();
   Lighting light;
-  light.haze_per_m = 0.0f;
-  const RenderOptions options = Linear(in);
-  const RenderResult plain =
-      Render(world, rays, CameraAt(0.0), Asphalt(ground.triangles.size(), false), light, options);
-  const RenderResult textured =
-      Render(world, rays, CameraAt(0.0), Asphalt(ground.triangles.size(), true), light, options);
+  RenderOptions options = Linear(RoadCamera());
+};
+
+TEST(TextureRenderTest, TexturesChangeTheImageOnlyAndKeepTheMeanColour) {
+  const Road road;
+  const RenderResult plain = road.Shoot(0.0, Asphalt(road.triangles, false));
+  const RenderResult textured = road.Shoot(0.0, Asphalt(road.triangles, true));
   EXPECT_EQ(plain.ids.data, textured.ids.data);
   EXPECT_EQ(plain.depth.data, textured.depth.data);
   EXPECT_NE(plain.mosaic.data, textured.mosaic.data);
   // Near rows (23-40 m: a 17 m stretch of road, which sees one or two of the asphalt's patches
   // of newer asphalt, tens of metres across) and far rows (beyond 100 m, much road): the mean
   // is the plain surface's.
-  for (const auto& [first, last, tolerance] :
-       {std::tuple{20, 40, 0.05}, std::tuple{0, 9, 0.02}}) {
+  for (const auto& [first, last, tolerance] : {std::tuple{20, 40, 0.05}, std::tuple{0, 9, 0.02}}) {
     const std::vector<double> a = Rows(plain, first, last), b = Rows(textured, first, last);
     double sa = 0.0, sb = 0.0;
     for (std::size_t i = 0; i < a.size(); ++i) sa += a[i], sb += b[i];
@@ -104,18 +115,10 @@ TEST(TextureRenderTest, TexturesChangeTheImageOnlyAndKeepTheMeanColour) {
 // of the road's brightness; the same texture unfiltered changes it several times more (it
 // aliases: each pixel samples another stone).
 TEST(TextureRenderTest, TheRoadAt120mDoesNotShimmerBetweenFrames) {
-  const CameraIntrinsics in = RoadCamera();
-  const Camera camera(in);
-  const RayTable rays(camera);
-  TriangleMesh ground;
-  testing::AddGroundSquare(ground, 2000.0f);
-  const World world(ground, TriangleMesh{});
-  Lighting light;
-  light.haze_per_m = 0.0f;
-  const RenderOptions options = Linear(in);
+  const Road road;
   const auto change = [&](const ShadingTables& tables) {
-    const RenderResult a = Render(world, rays, CameraAt(0.0), tables, light, options);
-    const RenderResult b = Render(world, rays, CameraAt(70.0 / 45.0), tables, light, options);
+    const RenderResult a = road.Shoot(0.0, tables);
+    const RenderResult b = road.Shoot(70.0 / 45.0, tables);
     const std::vector<double> va = Rows(a, 6, 10), vb = Rows(b, 6, 10);
     double sum2 = 0.0, mean = 0.0;
     for (std::size_t i = 0; i < va.size(); ++i) {
@@ -125,7 +128,7 @@ TEST(TextureRenderTest, TheRoadAt120mDoesNotShimmerBetweenFrames) {
     mean /= static_cast<double>(va.size());
     return std::sqrt(sum2 / static_cast<double>(va.size())) / mean;
   };
-  const std::size_t n = ground.triangles.size();
+  const std::size_t n = road.triangles;
   const double plain = change(Asphalt(n, false));
   const double filtered = change(Asphalt(n, true));
   const double unfiltered = change(Asphalt(n, true, false));
