@@ -22,6 +22,7 @@ add_executable(sparksim_tests
   scene/random_frames_test.cc
   scene/scenario_test.cc
   scene/track_test.cc
+  render/floodlight_render_test.cc
   render/frame_test.cc
   render/labeler_test.cc
   render/pbr_shading_test.cc

@@ -23,6 +23,7 @@
 #include "sparksim/render/sky_light.h"
 #include "sparksim/render/stage.h"
 #include "sparksim/scene/random_frames.h"
+#include "sparksim/shading/lights.h"
 
 namespace sparksim {
 namespace {
@@ -97,6 +98,19 @@ void BM_RenderFramePbr(benchmark::State& state) {
   lighting.shading = ShadingModel::kPbr;
   lighting.sky_light = BuildSkyLight(lighting);
   RenderFrameUnder(state, lighting);
+}
+
+// The same frame at night, physically based: no sun; the scene's 58 floodlights (two on each of
+// its 29 light poles' heads) picked through the light hierarchy, RenderOptions::light_samples
+// a shading point, each with a shadow ray; the lamp heads lit.
+void BM_RenderFrameNight(benchmark::State& state) {
+  const Scene& scene = Fixture3().stage.scene();
+  Lighting lighting = LightingFromScene(scene, scene.sun, /*night=*/true);
+  lighting.shading = ShadingModel::kPbr;
+  lighting.sky_light = BuildSkyLight(lighting);
+  RenderFrameUnder(state, lighting);
+  state.counters["floodlights"] =
+      lighting.floodlights ? static_cast<double>(lighting.floodlights->lights().size()) : 0.0;
 }
 
 // The benchmark frame in motion through a rolling shutter: the ego at 70 m/s turning at
@@ -539,6 +553,10 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
   add("render", "Render 1920x1080 yas_marina_straight with 3 cars; raw Embree rate; 20-car memory",
       [] {
         benchmark::RegisterBenchmark("render/frame_3_cars", BM_RenderFrame)
+            ->Unit(benchmark::kMillisecond)
+            ->MinTime(3.0)
+            ->UseRealTime();
+        benchmark::RegisterBenchmark("render/frame_3_cars_night", BM_RenderFrameNight)
             ->Unit(benchmark::kMillisecond)
             ->MinTime(3.0)
             ->UseRealTime();

@@ -38,6 +38,8 @@ struct RenderArgs {
   double resolution_scale = 1.0;
   std::optional<double> exposure;  // default: the frame's (scenario, random draw)
   std::string shading;             // flat or pbr; default: the scene's (sky.shading)
+  bool night = false;              // the scene at night under its floodlights
+  int light_samples = 2;           // floodlights picked per shading point
   int threads = 0;
   bool quiet = false;
 };
@@ -54,6 +56,7 @@ void RunRender(const RenderArgs& a) {
   options.render.edge_spp = a.edge_spp;
   options.render.adaptive = !a.no_adaptive;
   options.render.shadows = !a.no_shadows;
+  options.render.light_samples = a.light_samples;
   options.exposure = a.exposure;
   FrameSelection selection(a.frame);
   CameraConfig rig;
@@ -77,17 +80,24 @@ void RunRender(const RenderArgs& a) {
   for (const std::int64_t k : selection.frames()) {
     ThrowIfInterrupted();
     const FrameSelection::Frame f = selection.Place(k, &pipeline);
-    // --shading: the frame's lighting with another shading model (the labels are the same).
+    // --night, --shading: the frame's lighting at night, with another shading model (the labels
+    // are the same).
     PlacedFrame shaded;
+    const bool relit = a.night || !a.shading.empty();
+    if (relit) shaded = f.placed;
+    if (a.night) {
+      Scene night = f.stage->scene();
+      night.night.on = true;
+      shaded.lighting = LightingFromScene(night);
+    }
     if (!a.shading.empty()) {
-      shaded = f.placed;
       const bool pbr = a.shading == "pbr";
       shaded.lighting.shading = pbr ? ShadingModel::kPbr : ShadingModel::kFlat;
       if (pbr && !shaded.lighting.sky_light) {
         shaded.lighting.sky_light = BuildSkyLight(shaded.lighting);
       }
     }
-    pipeline.Shoot(*f.stage, f.plan, a.shading.empty() ? f.placed : shaded, a.frame.seed, 0, frame);
+    pipeline.Shoot(*f.stage, f.plan, relit ? shaded : f.placed, a.frame.seed, 0, frame);
     const RenderResult& r = frame.image;
     const std::string dir = many ? a.out + "/" + FrameName(k, num_frames) : a.out;
     std::filesystem::create_directories(dir);
@@ -133,6 +143,12 @@ void RegisterRenderCommand(CLI::App& app, int& exit_code) {
                   "Multiplies the radiance before tone mapping (default: the frame's, 0.6)");
   cmd->add_option("--shading", a->shading,
                   "Shading model, flat or pbr (default: the scene's sky.shading; docs/shading.md)");
+  cmd->add_flag("--night", a->night,
+                "The scene at night: no sun, the floodlights on its light poles lit (its night: "
+                "block's settings or their defaults; docs/shading.md)");
+  cmd->add_option("--light-samples", a->light_samples,
+                  "Floodlights picked per shading point at night, 1-4")
+      ->capture_default_str();
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
   AddQuietFlag(*cmd, a->quiet);
   cmd->callback([a, &exit_code] {

@@ -21,6 +21,7 @@
 #include "sparksim/scene/scenario.h"
 #include "sparksim/sensor/sensor.h"
 #include "sparksim/shading/bsdf.h"
+#include "test_lighting.h"
 #include "test_meshes.h"
 
 namespace sparksim {
@@ -121,13 +122,7 @@ RenderOptions LinearOptions() {
   return o;
 }
 
-ShadingTables OneMaterial(const ShadingMaterial& m, std::size_t triangles) {
-  ShadingTables t;
-  t.static_materials = {m};
-  t.static_triangle_material.assign(triangles, 0);
-  t.car_materials = {{m}};
-  return t;
-}
+using testing::OneMaterial;
 
 // The white furnace: white spheres under a sky of radiance L everywhere (no sun, no haze) are
 // L within 1 % over their pixels away from the silhouette.

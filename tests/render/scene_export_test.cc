@@ -23,6 +23,7 @@
 #include "sparksim/io/camera_io.h"
 #include "sparksim/render/stage.h"
 #include "sparksim/scene/track.h"
+#include "sparksim/shading/lights.h"
 
 namespace sparksim {
 namespace {
@@ -340,6 +341,58 @@ TEST_F(SceneExportTest, SunShinesFromTheSun) {
   const Eigen::Matrix3d r = Global("sun").topLeftCorner<3, 3>();
   EXPECT_LT((r.transpose() * r - Eigen::Matrix3d::Identity()).norm(), 1e-12);
   EXPECT_NEAR(r.determinant(), 1.0, 1e-12);
+}
+
+// The paint carries its clear coat; by day nothing glows and there are no floodlights. At
+// night the sun is off, the lamp heads and rain light glow, and every floodlight is a spot at
+// its place shining along its axis.
+TEST_F(SceneExportTest, MaterialsAndNightLightsAreTheRenderersOwn) {
+  const auto material = [](const tinygltf::Model& m, const std::string& name) {
+    for (const tinygltf::Material& mat : m.materials) {
+      if (mat.name.rfind(name, 0) == 0) return mat;
+    }
+    ADD_FAILURE() << "no material " << name;
+    return tinygltf::Material{};
+  };
+  const tinygltf::Material paint = material(*model_, "livery_primary_car_2");
+  ASSERT_TRUE(paint.extensions.count("KHR_materials_clearcoat"));
+  EXPECT_EQ(
+      paint.extensions.at("KHR_materials_clearcoat").Get("clearcoatFactor").GetNumberAsDouble(),
+      1.0);
+  EXPECT_EQ(material(*model_, "lamp_").emissiveFactor, (std::vector<double>{0, 0, 0}));
+  for (const tinygltf::Node& node : model_->nodes) EXPECT_NE(node.name, "floodlights");
+
+  Scene night = stage_->scene();
+  night.night.on = true;
+  const Stage night_stage(night, stage_->car());
+  const std::string path = (*dir_ / "night.glb").string();
+  ExportSceneGltf(night_stage, *camera_, world_from_cam_, *cars_, path);
+  const tinygltf::Model m = LoadGltf(path);
+  EXPECT_EQ(m.lights[0].intensity, 0.0);  // the sun
+  const tinygltf::Material lamp = material(m, "lamp_");
+  EXPECT_GT(lamp.emissiveFactor[0], 0.9);
+  ASSERT_TRUE(lamp.extensions.count("KHR_materials_emissive_strength"));
+  EXPECT_NEAR(lamp.extensions.at("KHR_materials_emissive_strength")
+                  .Get("emissiveStrength")
+                  .GetNumberAsDouble(),
+              40.0, 1e-4);
+  EXPECT_GT(material(m, "rain_light").emissiveFactor[0], 0.9);
+  const int group = NodeIndex(m, "floodlights");
+  ASSERT_GE(group, 0);
+  const std::vector<SpotLight>& spots = night_stage.lighting().floodlights->lights();
+  ASSERT_EQ(m.nodes[group].children.size(), spots.size());
+  for (std::size_t k = 0; k < spots.size(); ++k) {
+    const int node = m.nodes[group].children[k];
+    const tinygltf::Light& light = m.lights.at(
+        m.nodes[node].extensions.at("KHR_lights_punctual").Get("light").GetNumberAsInt());
+    EXPECT_EQ(light.type, "spot");
+    EXPECT_NEAR(light.intensity, spots[k].intensity.maxCoeff() / std::numbers::pi, 1e-3);
+    EXPECT_NEAR(std::cos(light.spot.outerConeAngle), spots[k].cos_outer, 1e-6);
+    const Eigen::Matrix4d g = GlobalMatrix(m, node);
+    EXPECT_LT((g.block<3, 1>(0, 3) - ToGltf(spots[k].position.cast<double>())).norm(), 1e-4);
+    const Eigen::Vector3d shine = g.topLeftCorner<3, 3>() * Eigen::Vector3d(0, 0, -1);
+    EXPECT_LT((shine - ToGltf(spots[k].axis.cast<double>())).norm(), 1e-6);
+  }
 }
 
 TEST_F(SceneExportTest, TrackHasEveryStaticTriangle) {

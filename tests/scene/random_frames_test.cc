@@ -309,7 +309,8 @@ TEST(RandomFrames, MotionDrawsRatesAndLeavesThePlacements) {
   const std::unique_ptr<RandomFrames> still = LoadRandomFramesFromString(kHeader, kInline);
   const std::unique_ptr<RandomFrames> moving = LoadRandomFramesFromString(
       kHeader +
-          "motion:\n  ego_speed_mps: {min: 20, max: 80}\n  ego_yaw_rate_deg_s: {min: -30, max: 30}\n"
+          "motion:\n  ego_speed_mps: {min: 20, max: 80}\n  ego_yaw_rate_deg_s: {min: -30, max: "
+          "30}\n"
           "  relative_speed_mps: {min: -15, max: 10}\n  lateral_speed_mps: 2\n",
       kInline);
   EXPECT_EQ(still->ConfigJson().find("motion"), std::string::npos);
@@ -339,6 +340,37 @@ TEST(RandomFrames, MotionDrawsRatesAndLeavesThePlacements) {
       kInline, 4, "motion.ego_speed_mps");
 }
 
+// `night` makes about its probability's share of frames night frames, drawn on its own, so
+// every other draw is as without the key.
+TEST(RandomFrames, NightDrawsAShareOfFramesAndLeavesTheRest) {
+  const std::unique_ptr<RandomFrames> day = LoadRandomFramesFromString(kHeader, kInline);
+  const std::unique_ptr<RandomFrames> some =
+      LoadRandomFramesFromString(kHeader + "night: {probability: 0.3}\n", kInline);
+  const std::unique_ptr<RandomFrames> all =
+      LoadRandomFramesFromString(kHeader + "night: {probability: 1}\n", kInline);
+  EXPECT_EQ(day->ConfigJson().find("night"), std::string::npos);
+  EXPECT_NE(some->ConfigJson().find("\"night\""), std::string::npos);
+  int nights = 0;
+  const int n = 400;
+  for (int k = 0; k < n; ++k) {
+    const FramePlan a = day->Plan(k, 4), b = some->Plan(k, 4);
+    EXPECT_FALSE(a.night);
+    EXPECT_TRUE(all->Plan(k, 4).night);
+    nights += b.night;
+    EXPECT_EQ(a.ego.s, b.ego.s);
+    EXPECT_EQ(a.sun->elevation, b.sun->elevation);
+    EXPECT_EQ(a.exposure, b.exposure);
+    EXPECT_EQ(a.split, b.split);
+    ASSERT_EQ(a.cars.size(), b.cars.size());
+    for (std::size_t i = 0; i < a.cars.size(); ++i) EXPECT_EQ(a.cars[i].pose.s, b.cars[i].pose.s);
+  }
+  // Binomial(400, 0.3): 120 +- 9.2; 5 sigma.
+  EXPECT_NEAR(nights, 0.3 * n, 46.0);
+  ExpectInputError(
+      [&] { LoadRandomFramesFromString(kHeader + "night: {probability: 1.5}\n", kInline); },
+      kInline, 4, "night.probability");
+}
+
 // `sensor` draws each frame's read noise, auto-exposure target and white-balance scales within
 // their ranges (keys left out stay unset), leaves every other draw, and needs a camera with a
 // sensor.
@@ -347,9 +379,11 @@ TEST(RandomFrames, SensorVariationIsDrawnPerFrame) {
       "scenes:\n  - {file: ../../scenes/yas_marina_straight.yaml}\n"
       "camera: ../../assets/cameras/eav24_front_left_imx728.yaml\n";
   const std::unique_ptr<RandomFrames> plain = LoadRandomFramesFromString(imx, kInline);
-  const std::unique_ptr<RandomFrames> varied = LoadRandomFramesFromString(
-      imx + "sensor:\n  read_noise_e: {min: 1, max: 6}\n  white_balance_scale: {min: 0.9, max: 1.1}\n",
-      kInline);
+  const std::unique_ptr<RandomFrames> varied =
+      LoadRandomFramesFromString(imx +
+                                     "sensor:\n  read_noise_e: {min: 1, max: 6}\n  "
+                                     "white_balance_scale: {min: 0.9, max: 1.1}\n",
+                                 kInline);
   // (The camera's record carries its sensor; the draws' ranges are the configuration's own.)
   EXPECT_EQ(plain->ConfigJson().find("\"read_noise_e\":{\"min\""), std::string::npos);
   EXPECT_NE(varied->ConfigJson().find("\"read_noise_e\":{\"min\""), std::string::npos);
@@ -373,7 +407,9 @@ TEST(RandomFrames, SensorVariationIsDrawnPerFrame) {
       [&] { LoadRandomFramesFromString(kHeader + "sensor: {read_noise_e: 2}\n", kInline); },
       kInline, 4, "sensor");
   ExpectInputError(
-      [&] { LoadRandomFramesFromString(imx + "sensor: {white_balance_scale: {min: 0.1}}\n", kInline); },
+      [&] {
+        LoadRandomFramesFromString(imx + "sensor: {white_balance_scale: {min: 0.1}}\n", kInline);
+      },
       kInline, 4, "sensor.white_balance_scale.min");
 }
 

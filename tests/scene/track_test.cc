@@ -545,6 +545,75 @@ TEST(SceneParseTest, SurfaceTextures) {
                    "k.yaml", 5, "surfaces.texture");
 }
 
+TEST(SceneParseTest, NightUnderFloodlights) {
+  const std::string track = "track: {width: 14}\nsegments:\n  - {type: straight, length: 100}\n";
+  const Scene day = LoadSceneFromString(track, "day.yaml");
+  EXPECT_FALSE(day.night.on);
+  const Scene night = LoadSceneFromString(
+      track +
+          "night: {lamps: 3, intensity: 900, beam_deg: 45, aim_deg: 30, color: \"#ffffff\",\n"
+          "        rain_lights: false}\n",
+      "night.yaml");
+  EXPECT_TRUE(night.night.on);
+  EXPECT_TRUE(night.night.floodlights);
+  EXPECT_EQ(night.night.lamps, 3);
+  EXPECT_EQ(night.night.intensity, 900.0f);
+  EXPECT_NEAR(night.night.beam, 45.0 * std::numbers::pi / 180.0, 1e-12);
+  EXPECT_NEAR(night.night.aim, 30.0 * std::numbers::pi / 180.0, 1e-12);
+  EXPECT_LT((night.night.color - Eigen::Vector3f::Ones()).norm(), 1e-6f);
+  EXPECT_FALSE(night.night.rain_lights);
+  // The defaults: a block without keys is a night.
+  const Scene plain_night = LoadSceneFromString(track + "night: {}\n", "n.yaml");
+  EXPECT_TRUE(plain_night.night.on);
+  EXPECT_EQ(plain_night.night.lamps, 2);
+  ExpectInputError([&] { LoadSceneFromString(track + "night:\n  lamps: 5\n", "l.yaml"); }, "l.yaml",
+                   5, "night.lamps");
+  ExpectInputError([&] { LoadSceneFromString(track + "night:\n  beam_deg: 5\n", "b.yaml"); },
+                   "b.yaml", 5, "night.beam_deg");
+  ExpectInputError([&] { LoadSceneFromString(track + "night:\n  flood: true\n", "k.yaml"); },
+                   "k.yaml", 5, "night.flood");
+}
+
+// Each lamp head holds Night::lamps floodlights, 2 cm under its bottom face, aimed at the track
+// Night::aim down; none with the floodlights off.
+TEST(SceneParseTest, FloodlightsStandUnderTheLampHeads) {
+  const std::string scene =
+      "track: {width: 14}\nsegments:\n  - {type: straight, length: 200}\n"
+      "props:\n  - {type: light_poles, side: both, from_s: 20, to_s: 180, spacing: 40,\n"
+      "     distance: 5, height: 12}\n";
+  Scene s = LoadSceneFromString(scene + "night: {lamps: 1, aim_deg: 35}\n", "n.yaml");
+  const std::vector<Floodlight> lights = SceneFloodlights(s);
+  ASSERT_EQ(lights.size(), 10u);  // 5 poles a side
+  for (std::size_t k = 0; k < lights.size(); ++k) {
+    const Floodlight& f = lights[k];
+    const double side = f.position.y() > 0.0 ? 1.0 : -1.0;
+    EXPECT_NEAR(f.position.x(), 20.0 + 40.0 * static_cast<double>(k / 2), 1e-9);
+    EXPECT_NEAR(std::abs(f.position.y()), 7.0 + 5.0 - 1.95, 1e-9);  // the head's middle
+    EXPECT_NEAR(f.position.z(), 12.0 - 0.3 - 0.02, 1e-9);
+    const double aim = 35.0 * std::numbers::pi / 180.0;
+    EXPECT_LT((f.axis - Eigen::Vector3d(0.0, -side * std::cos(aim), -std::sin(aim))).norm(), 1e-9);
+  }
+  // The scene's geometry has a lamp-head box whose bottom face is 2 cm above each light.
+  const StaticGeometry g = BuildTrackGeometry(s);
+  int lamp = -1;
+  for (std::size_t m = 0; m < g.materials.size(); ++m) {
+    if (g.materials[m].name.rfind("lamp_", 0) == 0) lamp = static_cast<int>(m);
+  }
+  ASSERT_GE(lamp, 0);
+  double lowest = 1e9;
+  for (std::size_t t = 0; t < g.mesh.triangles.size(); ++t) {
+    if (g.triangle_material[t] != lamp) continue;
+    for (int c = 0; c < 3; ++c) {
+      lowest = std::min(lowest, static_cast<double>(g.mesh.vertices[g.mesh.triangles[t][c]].z()));
+    }
+  }
+  EXPECT_NEAR(lowest, lights[0].position.z() + 0.02, 1e-5);  // float vertices
+  s.night.lamps = 3;
+  EXPECT_EQ(SceneFloodlights(s).size(), 30u);
+  s.night.floodlights = false;
+  EXPECT_TRUE(SceneFloodlights(s).empty());
+}
+
 TEST(SceneParseTest, MissingFileIsAnError) {
   ExpectInputError([] { LoadScene("/nonexistent/scene.yaml"); }, "/nonexistent/scene.yaml", 0, "");
 }

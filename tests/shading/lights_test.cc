@@ -6,6 +6,10 @@
 #include <stdexcept>
 #include <vector>
 
+#include <random>
+#include <set>
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "sparksim/geometry/random.h"
@@ -144,6 +148,47 @@ TEST(LightSamplerTest, APointNoLightReachesGetsNoPick) {
   EXPECT_EQ(sampler.Pdf(p, down, 5), 0.0);
   const LightSampler none({});
   EXPECT_EQ(none.Sample(p, down, 0.3).light, -1);
+}
+
+// LightsReaching: for boxes over the straight (0.5 to 8 m, at the road and up to a car's
+// height), every light whose beam reaches one of 200 random points of the box is in the list,
+// and the list leaves most of the 120 lights out.
+TEST(LightSamplerTest, LightsReachingARegionHoldEveryLightThatReachesIt) {
+  const std::vector<SpotLight> lights = Floodlights();
+  const LightSampler sampler(lights);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<int> out;
+  double listed = 0.0;
+  int boxes = 0;
+  for (int b = 0; b < 300; ++b) {
+    const float size = 0.5f + 7.5f * u(rng);
+    const Eigen::Vector3f lo(-50.0f + 850.0f * u(rng), -12.0f + 24.0f * u(rng), 1.2f * u(rng));
+    const Eigen::AlignedBox3f box(lo, lo + Eigen::Vector3f(size, size, 0.2f * size));
+    sampler.LightsReaching(box, out);
+    const std::set<int> in(out.begin(), out.end());
+    EXPECT_EQ(in.size(), out.size());  // no light twice
+    for (int k = 0; k < 200; ++k) {
+      const Eigen::Vector3f p =
+          box.min() + box.sizes().cwiseProduct(Eigen::Vector3f(u(rng), u(rng), u(rng)));
+      for (int j = 0; j < static_cast<int>(lights.size()); ++j) {
+        // The beam reaches p (for a surface facing the light).
+        const Eigen::Vector3f w = (p - lights[j].position).normalized();
+        if (lights[j].IntensityToward(w).maxCoeff() > 0.0f) {
+          EXPECT_TRUE(in.count(j)) << "box " << b << " light " << j;
+        }
+      }
+    }
+    listed += static_cast<double>(out.size());
+    ++boxes;
+  }
+  // On average a box's list holds a few of the 120 lights, not all of them.
+  EXPECT_LT(listed / boxes, 30.0);
+  EXPECT_GT(listed / boxes, 1.0);
+  RecordProperty("mean_listed", std::to_string(listed / boxes));
+  sampler.LightsReaching(
+      Eigen::AlignedBox3f(Eigen::Vector3f(5000, 0, 0), Eigen::Vector3f(5001, 1, 1)), out);
+  EXPECT_TRUE(out.empty());
 }
 
 }  // namespace

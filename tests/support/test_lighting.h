@@ -1,5 +1,6 @@
-// Shading and light for renderer tests that measure coverage: every surface white and evenly
-// lit, no sun, no sky, so a pixel's linear value is the fraction of it the geometry covers.
+// Shading and light for renderer tests: one material everywhere; and for tests that measure
+// coverage, every surface white and evenly lit, no sun, no sky, so a pixel's linear value is
+// the fraction of it the geometry covers.
 #pragma once
 
 #include <cmath>
@@ -19,6 +20,15 @@ inline ShadingTables UniformShading(std::size_t static_triangles, std::size_t ca
   shading.car_materials = {{white}};
   shading.car_triangle_material.assign(car_triangles, 0);
   return shading;
+}
+
+// Material `m` for every static triangle and for the cars.
+inline ShadingTables OneMaterial(const ShadingMaterial& m, std::size_t static_triangles) {
+  ShadingTables t;
+  t.static_materials = {m};
+  t.static_triangle_material.assign(static_triangles, 0);
+  t.car_materials = {{m}};
+  return t;
 }
 
 // Uniform brightness on every surface, black background: pixel values measure coverage.

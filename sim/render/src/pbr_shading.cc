@@ -170,6 +170,19 @@ void ShadePbrLanes(const SkyLight& sky, const PbrConstants& k, const PbrLanes& p
         c = PbrDirect(s, view, std::min(mu_i, 1.0f), n.dot(h), v.dot(h)).cwiseProduct(e_sun) *
             p.lit[i];
       }
+      if (p.lights) {
+        const LaneLights& q = *p.lights;
+        for (int k = 0; k < q.count; ++k) {
+          const Eigen::Vector3f e(q.r[k][i], q.g[k][i], q.b[k][i]);
+          if (e.isZero()) continue;
+          const Eigen::Vector3f lk(q.dx[k][i], q.dy[k][i], q.dz[k][i]);
+          const float mu_k = n.dot(lk);
+          if (!(mu_k > 0.0f)) continue;
+          const Eigen::Vector3f h = (v + lk).normalized();
+          c += PbrDirect(s, view, std::min(mu_k, 1.0f), n.dot(h), v.dot(h)).cwiseProduct(e);
+        }
+      }
+      c += Eigen::Vector3f(p.emission[0][i], p.emission[1][i], p.emission[2][i]);
       const Eigen::Vector3f r = (2.0f * mu_o) * n - v;
       const Eigen::Vector3f coat =
           s.clearcoat > 0.0f ? sky.Prefiltered(r, s.coat_roughness) : Eigen::Vector3f::Zero();

@@ -5,10 +5,13 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <optional>
 #include <stdexcept>
+#include <string>
 
 #include "sparksim/geometry/option_error.h"
 #include "sparksim/geometry/random.h"
@@ -16,6 +19,7 @@
 #include "sparksim/render/sky_light.h"
 #include "sparksim/sensor/sensor.h"
 #include "sparksim/sensor/tone.h"
+#include "sparksim/shading/lights.h"
 
 namespace sparksim {
 namespace {
@@ -23,6 +27,8 @@ namespace {
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr int kTile = 16;  // pixels per tile side; a tile is 16 packets of 4x4 pixels
 constexpr int kMaxSpp = 256;
+// A shadow ray to a floodlight stops this short of it (its lamp head is 2 cm beyond).
+constexpr float kFloodlightClearance = 0.01f;
 
 int SquareRoot(int n) {
   const int r = static_cast<int>(std::lround(std::sqrt(static_cast<double>(n))));
@@ -30,6 +36,7 @@ int SquareRoot(int n) {
 }
 
 float Luma(const Eigen::Vector3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); }
+float Luminance(const Eigen::Vector3f& c) { return Luma(c); }
 
 // One traced sample, in display-linear units after tone mapping (exposure units, linear, for a
 // sensor's photosites).
@@ -69,6 +76,7 @@ struct PacketLanes {
   alignas(64) float surface[16], dist[16];   // 1 where a surface is hit; its distance
   alignas(64) float lit[16];                 // 1 lit by the sun, 0 in shadow
   alignas(64) float transmittance[16];       // of the haze between the camera and the hit
+  alignas(64) float er[16], eg[16], eb[16];  // added before the haze: emission, floodlights
 };
 
 struct ShadingConstants {
@@ -120,6 +128,9 @@ __attribute__((target_clones("avx2", "default"))) void ShadeLanes(const ShadingC
   const float* const lit = p.lit;
   const float* const transmittance = p.transmittance;
   const float* const surface = p.surface;
+  const float* const er = p.er;
+  const float* const eg = p.eg;
+  const float* const eb = p.eb;
 #pragma GCC ivdep
   for (int i = 0; i < 16; ++i) {
     // The ray's unit direction.
@@ -156,6 +167,9 @@ __attribute__((target_clones("avx2", "default"))) void ShadeLanes(const ShadingC
     cr += (ar[i] + highlight) * sun_r * sun;
     cg += (ag[i] + highlight) * sun_g * sun;
     cb += (ab[i] + highlight) * sun_b * sun;
+    cr += er[i];
+    cg += eg[i];
+    cb += eb[i];
     // Haze towards the horizon colour (the sky gradient of a horizontal direction).
     const float t = transmittance[i];
     cr = cr * t + hor_r * (1.0f - t);
@@ -168,6 +182,91 @@ __attribute__((target_clones("avx2", "default"))) void ShadeLanes(const ShadingC
     red[i] = linear ? r : ToneMapAces(r);
     green[i] = linear ? g : ToneMapAces(g);
     blue[i] = linear ? b : ToneMapAces(b);
+  }
+}
+
+// The floodlights that may reach a packet, structure of arrays (LightSampler::LightsReaching).
+struct ReachingLights {
+  std::vector<int> index;  // into LightSampler::lights()
+  std::vector<float> px, py, pz, ax, ay, az, cos_outer, inv_width, luminance;
+
+  void Gather(const std::vector<SpotLight>& lights) {
+    const std::size_t n = index.size();
+    for (std::vector<float>* v :
+         {&px, &py, &pz, &ax, &ay, &az, &cos_outer, &inv_width, &luminance}) {
+      v->resize(n);
+    }
+    for (std::size_t j = 0; j < n; ++j) {
+      const SpotLight& l = lights[static_cast<std::size_t>(index[j])];
+      px[j] = l.position.x();
+      py[j] = l.position.y();
+      pz[j] = l.position.z();
+      ax[j] = l.axis.x();
+      ay[j] = l.axis.y();
+      az[j] = l.axis.z();
+      cos_outer[j] = l.cos_outer;
+      inv_width[j] = 1.0f / (l.cos_inner - l.cos_outer);
+      luminance[j] = Luminance(l.intensity);
+    }
+  }
+};
+
+// A packet's 16 shading points' lobes for the floodlights' pick, structure of arrays: the flat
+// model's albedo and Blinn-Phong lobe, or the physically based model's diffuse albedo / pi, F0
+// and GGX alpha of the base and the coat (its masking left out, which only overestimates it).
+struct PickLobes {
+  alignas(64) float ox[16], oy[16], oz[16];  // the point, lifted off the surface
+  alignas(64) float nx[16], ny[16], nz[16];  // the normal facing the ray
+  alignas(64) float vx[16], vy[16], vz[16];  // towards the camera
+  alignas(64) float mu_o[16];
+  alignas(64) float pbr[16];                  // 1: the physically based model's lobes
+  alignas(64) float albedo[16];               // luminance (pbr: of the diffuse albedo over pi)
+  alignas(64) float spec[16], shininess[16];  // flat
+  alignas(64) float f0[16], a2[16];           // pbr, base: F0, alpha^2
+  alignas(64) float coat[16], c2[16];         // pbr, clear coat: weight, alpha^2
+};
+
+// Each reaching light's unshadowed reflected light at each of the 16 points (luminance), into
+// weight[16 j + i]: its irradiance times the lobes towards the camera. Lane by lane without
+// branches, so the compiler runs 8 lanes at once where the CPU has AVX2 (the same IEEE
+// operations in either clone).
+__attribute__((target_clones("avx2", "default"))) void PickWeights(const ReachingLights& r,
+                                                                   const PickLobes& k,
+                                                                   float* __restrict weight) {
+  const int n = static_cast<int>(r.index.size());
+  const float inv_pi = std::numbers::inv_pi_v<float>;
+  for (int j = 0; j < n; ++j) {
+    const float px = r.px[j], py = r.py[j], pz = r.pz[j];
+    const float ax = r.ax[j], ay = r.ay[j], az = r.az[j];
+    const float cos_outer = r.cos_outer[j], inv_width = r.inv_width[j], lum = r.luminance[j];
+    float* __restrict out = weight + 16 * j;
+#pragma GCC ivdep
+    for (int i = 0; i < 16; ++i) {
+      const float tx = px - k.ox[i], ty = py - k.oy[i], tz = pz - k.oz[i];
+      const float d2 = std::max(tx * tx + ty * ty + tz * tz, 1e-12f);
+      const float inv_d = 1.0f / std::sqrt(d2);
+      const float lx = tx * inv_d, ly = ty * inv_d, lz = tz * inv_d;
+      const float mu_i = k.nx[i] * lx + k.ny[i] * ly + k.nz[i] * lz;
+      const float t =
+          std::clamp((-(ax * lx + ay * ly + az * lz) - cos_outer) * inv_width, 0.0f, 1.0f);
+      const float irradiance = t * t * (3.0f - 2.0f * t) * lum * std::max(mu_i, 0.0f) / d2;
+      const float hx = lx + k.vx[i], hy = ly + k.vy[i], hz = lz + k.vz[i];
+      const float inv_h = 1.0f / std::sqrt(std::max(hx * hx + hy * hy + hz * hz, 1e-30f));
+      const float nh = std::max((k.nx[i] * hx + k.ny[i] * hy + k.nz[i] * hz) * inv_h, 0.0f);
+      const float vh = std::clamp((k.vx[i] * hx + k.vy[i] * hy + k.vz[i] * hz) * inv_h, 0.0f, 1.0f);
+      const float m = 1.0f - vh, m2 = m * m, w = m2 * m2 * m;
+      const float over = 1.0f / (4.0f * k.mu_o[i] * std::max(mu_i, 1e-4f));
+      const float a2 = k.a2[i], c2 = k.c2[i];
+      const float sb = nh * nh * (a2 - 1.0f) + 1.0f, sc = nh * nh * (c2 - 1.0f) + 1.0f;
+      const float ggx = a2 * inv_pi / (sb * sb), ggx_coat = c2 * inv_pi / (sc * sc);
+      const float f0 = k.f0[i];
+      const float pbr =
+          ((f0 + (1.0f - f0) * w) * ggx + k.coat[i] * (0.04f + 0.96f * w) * ggx_coat) * over;
+      const float shin = k.shininess[i];
+      const float flat = k.spec[i] * (nh / (shin - shin * nh + nh)) * (shin + 8.0f) / 25.0f;
+      const float lobe = k.pbr[i] * pbr + (1.0f - k.pbr[i]) * flat;
+      out[i] = irradiance * (k.albedo[i] + lobe);
+    }
   }
 }
 
@@ -235,6 +334,9 @@ class Tracer {
         options_(options),
         linear_(options.photosites.per_pixel > 0) {
     cos_sun_radius_ = std::cos(lighting_.sun_angular_radius);
+    sun_shines_ = lighting_.sun_radiance.maxCoeff() > 0.0f;
+    floodlights_ = lighting_.floodlights.get();
+    if (floodlights_ && floodlights_->lights().empty()) floodlights_ = nullptr;
     // A pixel's angle at the image centre (the textures' footprint): the step between the rays
     // of two neighbouring pixels there.
     if (!shading_.static_texture.empty()) {
@@ -289,9 +391,11 @@ class Tracer {
   // branches where it can (the compiler vectorises them); the material lookups stay scalar.
   // With a moving camera each lane is traced at its own time (MovingCamera::Time of its v and
   // xi[i]; xi null: mid-exposure) from the camera where it is then.
+  // `picks`: floodlights picked per lane (0: options_.light_samples).
   __attribute__((target_clones("avx2", "default"))) void Trace(const float* u, const float* v,
                                                                int n, Sample* out, RayCount& count,
-                                                               const float* xi = nullptr) const {
+                                                               const float* xi = nullptr,
+                                                               int picks = 0) const {
     alignas(64) float cam_x[16] = {}, cam_y[16] = {};
     bool has_ray[16] = {};  // false beyond n
     rays_.Rays(u, v, n, cam_x, cam_y, has_ray);
@@ -319,7 +423,7 @@ class Tracer {
     RayPacket16 shadow;
     const Eigen::Vector3f& l = lighting_.sun_direction;
     const float lx = l.x(), ly = l.y(), lz = l.z();
-    const bool shadows = options_.shadows;
+    const bool shadows = options_.shadows && sun_shines_;
     int num_shadow = 0;
     for (int i = 0; i < 16; ++i) {
       const bool hit = hits.car[i] != kNoHit;
@@ -352,6 +456,11 @@ class Tracer {
     }
     bool occluded[16] = {};
     if (num_shadow > 0) world_.Occluded16(shadow, occluded);
+    LaneLights spots;
+    if (floodlights_) {
+      SampleFloodlights(packet, hits, lanes, material_of, u, v, n,
+                        picks > 0 ? picks : options_.light_samples, spots, count);
+    }
     alignas(64) float tint[3][16];
     const bool textured = !shading_.static_texture.empty();
     if (textured) Texture(packet, hits, material_of, lanes, tint);
@@ -360,7 +469,7 @@ class Tracer {
 
     // Shading, lane by lane in structure-of-arrays form (ShadeLanes).
     for (int i = 0; i < 16; ++i) {
-      lanes.lit[i] = shadows && occluded[i] ? 0.0f : 1.0f;
+      lanes.lit[i] = options_.shadows && occluded[i] ? 0.0f : 1.0f;
       lanes.transmittance[i] =
           lanes.surface[i] > 0.0f ? std::exp(-lighting_.haze_per_m * lanes.dist[i]) : 1.0f;
       lanes.rx[i] = packet.dx[i];
@@ -369,7 +478,8 @@ class Tracer {
     }
     alignas(64) float red[16], green[16], blue[16];
     if (sky_) {
-      ShadePbr(hits, lanes, material_of, textured ? tint : nullptr, red, green, blue);
+      ShadePbr(hits, lanes, material_of, textured ? tint : nullptr, floodlights_ ? &spots : nullptr,
+               red, green, blue);
     } else {
       if (textured) {
         for (int i = 0; i < 16; ++i) {
@@ -378,6 +488,7 @@ class Tracer {
           lanes.ab[i] *= tint[2][i];
         }
       }
+      if (floodlights_) AddFlatFloodlights(spots, lanes);
       ShadeLanes(constants_, lanes, red, green, blue);
     }
     for (int i = 0; i < 16; ++i) {
@@ -427,9 +538,10 @@ class Tracer {
   // The physically based model's shading of the lanes (pbr_shading.h); `tint` (or null) the
   // textures' modulation of the diffuse albedo.
   void ShadePbr(const HitPacket16& hits, const PacketLanes& lanes,
-                const std::uint32_t material_of[16], const float (*tint)[16], float* red,
-                float* green, float* blue) const {
+                const std::uint32_t material_of[16], const float (*tint)[16],
+                const LaneLights* lights, float* red, float* green, float* blue) const {
     PbrLanes p;
+    p.lights = lights;
     p.tinted = tint != nullptr;
     if (tint) {
       for (int c = 0; c < 3; ++c) std::copy(tint[c], tint[c] + 16, p.tint[c]);
@@ -444,13 +556,22 @@ class Tracer {
       p.surface[i] = lanes.surface[i];
       p.lit[i] = lanes.lit[i];
       p.transmittance[i] = lanes.transmittance[i];
-      const int car = hits.car[i];
-      const int table = car < static_cast<int>(car_pbr_.size()) ? car : 0;
-      p.material[i] = car == kNoHit ? nullptr
-                      : car >= 0    ? &car_pbr_[table][material_of[i]]
-                                    : &static_pbr_[material_of[i]];
+      p.emission[0][i] = lanes.er[i];
+      p.emission[1][i] = lanes.eg[i];
+      p.emission[2][i] = lanes.eb[i];
+      p.material[i] = PbrMaterialOf(hits, material_of, i);
     }
     ShadePbrLanes(*sky_, pbr_constants_, p, red, green, blue);
+  }
+
+  // Lane i's physically based material, or null where nothing is hit.
+  const PbrSurface* PbrMaterialOf(const HitPacket16& hits, const std::uint32_t material_of[16],
+                                  int i) const {
+    const int car = hits.car[i];
+    const int table = car < static_cast<int>(car_pbr_.size()) ? car : 0;
+    return car == kNoHit ? nullptr
+           : car >= 0    ? &car_pbr_[table][material_of[i]]
+                         : &static_pbr_[material_of[i]];
   }
 
   // The packet's rays from the camera at rest: one origin, one rotation, options_.time_s.
@@ -507,6 +628,7 @@ class Tracer {
     for (int i = 0; i < 16; ++i) {
       material_of[i] = 0;
       lanes.ar[i] = lanes.ag[i] = lanes.ab[i] = lanes.spec[i] = 0.0f;
+      lanes.er[i] = lanes.eg[i] = lanes.eb[i] = 0.0f;
       lanes.shin[i] = 1.0f;
       const int car = hits.car[i];  // kNoHit also where the lane has no ray
       if (car == kNoHit) continue;
@@ -526,6 +648,187 @@ class Tracer {
       lanes.ab[i] = material->albedo.z();
       lanes.spec[i] = material->specular;
       lanes.shin[i] = material->shininess;
+      if (!material->night_only || lighting_.night) {
+        lanes.er[i] = material->emission.x();
+        lanes.eg[i] = material->emission.y();
+        lanes.eb[i] = material->emission.z();
+      }
+    }
+  }
+
+  // Picks `picks` floodlights for each lane that hits a surface, with a shadow
+  // ray to each. The light hierarchy gives the lights that may reach the packet's hit points
+  // (LightSampler::LightsReaching, once per packet); at each point a light is picked with the
+  // probability of its share of their unshadowed reflected light there (luminance: the
+  // irradiance times the flat model's lobes exactly, or under the physically based model its
+  // diffuse albedo plus the GGX specular and coat lobes without their masking, which only
+  // overestimates them), by stratified numbers of a hash of the seed and the lane's image
+  // position. So a point that sees every light it picks gets nearly its exact light: the
+  // noise is that of the shadows, and glints of a far light on the paint are not fireflies.
+  void SampleFloodlights(const RayPacket16& packet, const HitPacket16& hits,
+                         const PacketLanes& lanes, const std::uint32_t material_of[16],
+                         const float* u, const float* v, int n, int picks, LaneLights& out,
+                         RayCount& count) const {
+    out.count = picks;
+    RayPacket16 rays[kMaxLightSamples];
+    for (int k = 0; k < picks; ++k) {
+      for (int i = 0; i < 16; ++i) {
+        out.dx[k][i] = out.dy[k][i] = out.dz[k][i] = 0.0f;
+        out.r[k][i] = out.g[k][i] = out.b[k][i] = 0.0f;
+        RayPacket16& ray = rays[k];
+        ray.valid[i] = 0;
+        ray.ox[i] = ray.oy[i] = ray.oz[i] = ray.dx[i] = ray.dy[i] = 0.0f;
+        ray.dz[i] = 1.0f;
+        ray.tnear[i] = 0.0f;
+        ray.tfar[i] = 0.0f;
+        ray.time[i] = packet.time[i];
+      }
+    }
+    Eigen::Vector3f points[16];
+    Eigen::AlignedBox3f region;
+    for (int i = 0; i < n; ++i) {
+      if (hits.car[i] == kNoHit) continue;
+      points[i] = Eigen::Vector3f(packet.ox[i], packet.oy[i], packet.oz[i]) +
+                  hits.t[i] * Eigen::Vector3f(packet.dx[i], packet.dy[i], packet.dz[i]);
+      region.extend(points[i]);
+    }
+    thread_local ReachingLights reaching;
+    thread_local std::vector<float> share;
+    const std::vector<SpotLight>& lights = floodlights_->lights();
+    if (region.isEmpty()) return;
+    floodlights_->LightsReaching(region, reaching.index);
+    reaching.Gather(lights);
+    if (reaching.index.empty()) return;
+    const std::size_t num = reaching.index.size();
+    PickLobes lobes;
+    Eigen::Vector3f origins[16];
+    float lift[16];
+    for (int i = 0; i < 16; ++i) {
+      const bool hit = i < n && hits.car[i] != kNoHit;
+      const Eigen::Vector3f normal(lanes.nx[i], lanes.ny[i], lanes.nz[i]);
+      lift[i] = 2e-3f + 2e-5f * lanes.dist[i];
+      origins[i] = hit ? Eigen::Vector3f(points[i] + normal * lift[i]) : Eigen::Vector3f::Zero();
+      const Eigen::Vector3f view =
+          hit ? Eigen::Vector3f(
+                    -Eigen::Vector3f(packet.dx[i], packet.dy[i], packet.dz[i]).normalized())
+              : Eigen::Vector3f::UnitZ();
+      const Eigen::Vector3f at = hit ? points[i] : Eigen::Vector3f::Zero();
+      lobes.ox[i] = at.x(), lobes.oy[i] = at.y(), lobes.oz[i] = at.z();
+      lobes.nx[i] = normal.x(), lobes.ny[i] = normal.y(), lobes.nz[i] = normal.z();
+      lobes.vx[i] = view.x(), lobes.vy[i] = view.y(), lobes.vz[i] = view.z();
+      lobes.mu_o[i] = std::max(normal.dot(view), 1e-4f);
+      const PbrSurface* pbr = hit && sky_ ? PbrMaterialOf(hits, material_of, i) : nullptr;
+      lobes.pbr[i] = pbr ? 1.0f : 0.0f;
+      lobes.albedo[i] = !hit ? 0.0f
+                        : pbr
+                            ? Luminance(pbr->diffuse) * std::numbers::inv_pi_v<float>
+                            : 0.2126f * lanes.ar[i] + 0.7152f * lanes.ag[i] + 0.0722f * lanes.ab[i];
+      lobes.spec[i] = pbr ? 0.0f : lanes.spec[i];
+      lobes.shininess[i] = pbr ? 1.0f : lanes.shin[i];
+      lobes.f0[i] = pbr ? Luminance(pbr->f0) : 0.0f;
+      lobes.a2[i] = pbr ? pbr->alpha * pbr->alpha : 1.0f;
+      lobes.coat[i] = pbr ? pbr->clearcoat : 0.0f;
+      lobes.c2[i] = pbr ? pbr->coat_alpha * pbr->coat_alpha : 1.0f;
+    }
+    share.resize(16 * num);
+    PickWeights(reaching, lobes, share.data());
+    int cast[kMaxLightSamples] = {};
+    thread_local std::vector<float> cdf;
+    cdf.resize(num);
+    for (int i = 0; i < n; ++i) {
+      if (hits.car[i] == kNoHit) continue;
+      const Eigen::Vector3f& origin = origins[i];
+      float total = 0.0f;
+      for (std::size_t j = 0; j < num; ++j) {
+        total += share[16 * j + static_cast<std::size_t>(i)];
+        cdf[j] = total;
+      }
+      if (!(total > 0.0f)) continue;
+      const std::uint64_t key = (std::uint64_t{std::bit_cast<std::uint32_t>(u[i])} << 32) |
+                                std::bit_cast<std::uint32_t>(v[i]);
+      static constexpr std::uint64_t kPurpose = PurposeId("render.floodlight");
+      CounterRng rng(options_.seed, key, kPurpose);
+      std::size_t previous = num;  // the last pick's light, and the pick it went into
+      int previous_k = -1;
+      for (int k = 0; k < picks; ++k) {
+        const float x = static_cast<float>((k + rng.Uniform()) / picks) * total;
+        const std::size_t j = std::min<std::size_t>(
+            std::upper_bound(cdf.begin(), cdf.end(), x) - cdf.begin(), num - 1);
+        const float below = j > 0 ? cdf[j - 1] : 0.0f;
+        const float pdf = (cdf[j] - below) / total;
+        if (!(pdf > 0.0f)) continue;
+        // The light at the surface point; its shadow ray from the point lifted off it.
+        const SpotLight& light = lights[static_cast<std::size_t>(reaching.index[j])];
+        const Eigen::Vector3f to_light = light.position - points[i];
+        const float dist2 = to_light.squaredNorm();
+        const float dist = std::sqrt(dist2);
+        const Eigen::Vector3f l = to_light / dist;
+        const Eigen::Vector3f e = light.IntensityToward(-l) / (dist2 * pdf * picks);
+        // The strata come in order, so a light picked twice is picked in a row: its second
+        // pick adds to the first (the same light, the same shadow ray: the same sum).
+        if (j == previous) {
+          out.r[previous_k][i] += e.x();
+          out.g[previous_k][i] += e.y();
+          out.b[previous_k][i] += e.z();
+          continue;
+        }
+        out.dx[k][i] = l.x();
+        out.dy[k][i] = l.y();
+        out.dz[k][i] = l.z();
+        out.r[k][i] = e.x();
+        out.g[k][i] = e.y();
+        out.b[k][i] = e.z();
+        RayPacket16& ray = rays[k];
+        ray.valid[i] = -1;
+        ray.ox[i] = origin.x();
+        ray.oy[i] = origin.y();
+        ray.oz[i] = origin.z();
+        // Along l from the lifted origin: it passes the light within the lift (2 mm at 20 m).
+        ray.dx[i] = l.x();
+        ray.dy[i] = l.y();
+        ray.dz[i] = l.z();
+        ray.tfar[i] = std::max(dist - lift[i] - kFloodlightClearance, 0.0f);
+        ++cast[k];
+        previous = j;
+        previous_k = k;
+      }
+    }
+    for (int k = 0; k < picks; ++k) {
+      if (cast[k] == 0) continue;
+      bool blocked[16] = {};
+      world_.Occluded16(rays[k], blocked);
+      count.shadow += cast[k];
+      for (int i = 0; i < 16; ++i) {
+        if (!blocked[i]) continue;
+        out.r[k][i] = out.g[k][i] = out.b[k][i] = 0.0f;
+      }
+    }
+  }
+
+  // The flat model's share of the floodlights, into lanes.er/eg/eb: each pick as the sun (its
+  // irradiance over pi in place of the sun's radiance), Lambert and the Blinn-Phong lobe.
+  static void AddFlatFloodlights(const LaneLights& spots, PacketLanes& lanes) {
+    constexpr float kInvPi = std::numbers::inv_pi_v<float>;
+    for (int i = 0; i < 16; ++i) {
+      if (lanes.surface[i] == 0.0f) continue;
+      const Eigen::Vector3f n(lanes.nx[i], lanes.ny[i], lanes.nz[i]);
+      const Eigen::Vector3f d = Eigen::Vector3f(lanes.rx[i], lanes.ry[i], lanes.rz[i]).normalized();
+      const Eigen::Vector3f albedo(lanes.ar[i], lanes.ag[i], lanes.ab[i]);
+      for (int k = 0; k < spots.count; ++k) {
+        const Eigen::Vector3f e(spots.r[k][i], spots.g[k][i], spots.b[k][i]);
+        if (e.isZero()) continue;
+        const Eigen::Vector3f l(spots.dx[k][i], spots.dy[k][i], spots.dz[k][i]);
+        const float n_dot_l = std::max(n.dot(l), 0.0f);
+        const Eigen::Vector3f h = (l - d).normalized();
+        const float x = std::max(n.dot(h), 0.0f);
+        const float shin = lanes.shin[i];
+        const float highlight = lanes.spec[i] * (x / (shin - shin * x + x)) * (shin + 8.0f) / 25.0f;
+        const Eigen::Vector3f c =
+            (albedo + Eigen::Vector3f::Constant(highlight)).cwiseProduct(e) * (n_dot_l * kInvPi);
+        lanes.er[i] += c.x();
+        lanes.eg[i] += c.y();
+        lanes.eb[i] += c.z();
+      }
     }
   }
 
@@ -549,6 +852,8 @@ class Tracer {
   Eigen::Vector3f ambient_sky_;
   Eigen::Vector3f ambient_ground_;
   ShadingConstants constants_;
+  bool sun_shines_ = true;                     // false: no sun, no shadow rays to it
+  const LightSampler* floodlights_ = nullptr;  // Lighting::floodlights, or none
   // The physically based model's (null sky_: the flat model).
   std::shared_ptr<const SkyLight> sky_;
   PbrConstants pbr_constants_;
@@ -582,7 +887,8 @@ Eigen::Vector3f SuperSample(const Tracer& tracer, int x, int y, int n, std::uint
   Sample samples[16];
   for (int start = 0; start < n; start += 16) {
     const int lanes = std::min(16, n - start);
-    tracer.Trace(&u[start], &v[start], lanes, samples, count, blur ? &xi[start] : nullptr);
+    // One floodlight a sample: the pixel's n samples pick n.
+    tracer.Trace(&u[start], &v[start], lanes, samples, count, blur ? &xi[start] : nullptr, 1);
     for (int i = 0; i < lanes; ++i) {
       if (!samples[i].valid) continue;
       sum += samples[i].color;
@@ -648,6 +954,10 @@ void RenderOptions::Check() const {
   if (!(edge_luminance >= 0.0f)) throw OptionError("edge_luminance", "must be non-negative");
   if (!(edge_depth >= 0.0f)) throw OptionError("edge_depth", "must be non-negative");
   if (!std::isfinite(time_s)) throw OptionError("time_s", "must be finite");
+  if (light_samples < 1 || light_samples > kMaxLightSamples) {
+    throw OptionError("light_samples",
+                      "must be within [1, " + std::to_string(kMaxLightSamples) + "]");
+  }
 }
 
 RenderResult Render(const World& world, const RayTable& rays,

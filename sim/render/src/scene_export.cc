@@ -1,5 +1,6 @@
 #include "sparksim/render/scene_export.h"
 
+#include <algorithm>
 #include <climits>
 #include <cmath>
 #include <numbers>
@@ -12,6 +13,7 @@
 
 #include "sparksim/asset/gltf_util.h"
 #include "sparksim/core/error.h"
+#include "sparksim/shading/lights.h"
 
 namespace sparksim {
 namespace {
@@ -96,9 +98,44 @@ tinygltf::Primitive TrianglePrimitive(const internal::TriangleAccessors& accesso
   return primitive;
 }
 
+void UseExtension(tinygltf::Model& model, const std::string& name) {
+  if (std::find(model.extensionsUsed.begin(), model.extensionsUsed.end(), name) ==
+      model.extensionsUsed.end()) {
+    model.extensionsUsed.push_back(name);
+  }
+}
+
+// What the renderer adds to a material's metallic-roughness parameters: a clear coat
+// (KHR_materials_clearcoat) and the light it gives off, when it does under `lighting`
+// (emissiveFactor, scaled into [0, 1], times KHR_materials_emissive_strength).
+tinygltf::Material WithShading(tinygltf::Model& model, tinygltf::Material material,
+                               const ShadingMaterial& shading, const Lighting& lighting) {
+  if (shading.clearcoat > 0.0f) {
+    tinygltf::Value::Object coat;
+    coat["clearcoatFactor"] = tinygltf::Value(static_cast<double>(shading.clearcoat));
+    coat["clearcoatRoughnessFactor"] =
+        tinygltf::Value(static_cast<double>(shading.clearcoat_roughness));
+    material.extensions["KHR_materials_clearcoat"] = tinygltf::Value(std::move(coat));
+    UseExtension(model, "KHR_materials_clearcoat");
+  }
+  const float peak = shading.emission.maxCoeff();
+  if (peak > 0.0f && (!shading.night_only || lighting.night)) {
+    const Eigen::Vector3f factor = shading.emission / peak;
+    material.emissiveFactor = {factor.x(), factor.y(), factor.z()};
+    if (peak != 1.0f) {
+      tinygltf::Value::Object strength;
+      strength["emissiveStrength"] = tinygltf::Value(static_cast<double>(peak));
+      material.extensions["KHR_materials_emissive_strength"] = tinygltf::Value(std::move(strength));
+      UseExtension(model, "KHR_materials_emissive_strength");
+    }
+  }
+  return material;
+}
+
 // The node "track": one child per scene material that has triangles.
 int AddTrack(tinygltf::Model& model, std::vector<unsigned char>& bytes,
-             const StaticGeometry& geometry) {
+             const StaticGeometry& geometry, const ShadingTables& shading,
+             const Lighting& lighting) {
   const std::size_t num_triangles = geometry.mesh.triangles.size();
   if (geometry.triangle_material.size() != num_triangles) {
     throw std::invalid_argument("ExportSceneGltf: one material per static triangle expected");
@@ -117,8 +154,11 @@ int AddTrack(tinygltf::Model& model, std::vector<unsigned char>& bytes,
   const int track_node = AddNode(model, std::move(track));
   for (std::size_t m = 0; m < geometry.materials.size(); ++m) {
     const SceneMaterial& in = geometry.materials[m];
-    const int material =
-        AddMaterial(model, internal::PbrMaterial(in.name, in.base_color, 0.0f, in.roughness));
+    tinygltf::Material pbr = internal::PbrMaterial(in.name, in.base_color, 0.0f, in.roughness);
+    if (m < shading.static_materials.size()) {
+      pbr = WithShading(model, std::move(pbr), shading.static_materials[m], lighting);
+    }
+    const int material = AddMaterial(model, std::move(pbr));
     if (by_material[m].empty()) continue;
     tinygltf::Mesh mesh;
     mesh.name = "track_" + in.name;
@@ -135,12 +175,19 @@ int AddTrack(tinygltf::Model& model, std::vector<unsigned char>& bytes,
 
 // The nodes "car_<id>" with their mesh and keypoint children.
 std::vector<int> AddCars(tinygltf::Model& model, std::vector<unsigned char>& bytes,
-                         const CarAsset& car, const std::vector<CarPlacement>& cars) {
+                         const CarAsset& car, const std::vector<CarPlacement>& cars,
+                         const ShadingTables& shading, const Lighting& lighting) {
   const int first_material = static_cast<int>(model.materials.size());
   int livery = -1;  // the asset's livery material; the last one of that name, as Stage
+  const std::vector<ShadingMaterial> none;
+  const std::vector<ShadingMaterial>& own =
+      shading.car_materials.empty() ? none : shading.car_materials[0];
   for (std::size_t i = 0; i < car.materials.size(); ++i) {
     const Material& in = car.materials[i];
-    AddMaterial(model, internal::PbrMaterial(in.name, in.base_color, in.metallic, in.roughness));
+    tinygltf::Material pbr =
+        internal::PbrMaterial(in.name, in.base_color, in.metallic, in.roughness);
+    if (i < own.size()) pbr = WithShading(model, std::move(pbr), own[i], lighting);
+    AddMaterial(model, std::move(pbr));
     if (in.name == kLiveryMaterial) livery = static_cast<int>(i);
   }
 
@@ -170,9 +217,15 @@ std::vector<int> AddCars(tinygltf::Model& model, std::vector<unsigned char>& byt
     int mesh = shared_mesh;
     if (placement.livery && livery >= 0) {
       const Material& base = car.materials[livery];
-      const int material = AddMaterial(
-          model, internal::PbrMaterial(std::string(kLiveryMaterial) + "_" + name, *placement.livery,
-                                       base.metallic, base.roughness));
+      tinygltf::Material pbr =
+          internal::PbrMaterial(std::string(kLiveryMaterial) + "_" + name, *placement.livery,
+                                base.metallic, base.roughness);
+      if (static_cast<std::size_t>(livery) < own.size()) {
+        ShadingMaterial coated = own[static_cast<std::size_t>(livery)];
+        coated.emission.setZero();
+        pbr = WithShading(model, std::move(pbr), coated, lighting);
+      }
+      const int material = AddMaterial(model, std::move(pbr));
       tinygltf::Mesh own = shared_copy;
       own.name = car.name + "_" + name;
       for (tinygltf::Primitive& primitive : own.primitives) {
@@ -238,15 +291,16 @@ int AddCamera(tinygltf::Model& model, const CameraConfig& config,
   return AddNode(model, std::move(node));
 }
 
-// The node "sun" with a directional light shining from the sun onto the scene.
-int AddSun(tinygltf::Model& model, const Scene& scene, const StaticGeometry& geometry) {
+// The node "sun" with a directional light shining from the sun onto the scene (intensity 0 at
+// night).
+int AddSun(tinygltf::Model& model, const Scene& scene, const StaticGeometry& geometry, bool night) {
   tinygltf::Light light;
   light.name = "sun";
   light.type = "directional";
   light.color = {scene.sun.color.x(), scene.sun.color.y(), scene.sun.color.z()};
-  light.intensity = scene.sun.intensity;
+  light.intensity = night ? 0.0 : scene.sun.intensity;
   model.lights.push_back(light);
-  model.extensionsUsed.push_back("KHR_lights_punctual");
+  UseExtension(model, "KHR_lights_punctual");
 
   // The light shines down its local -z: local +z points towards the sun.
   const Eigen::Vector3d to_sun = scene.sun.DirectionToSun().normalized();
@@ -270,6 +324,49 @@ int AddSun(tinygltf::Model& model, const Scene& scene, const StaticGeometry& geo
   light_ref["light"] = tinygltf::Value(static_cast<int>(model.lights.size()) - 1);
   node.extensions["KHR_lights_punctual"] = tinygltf::Value(std::move(light_ref));
   return AddNode(model, std::move(node));
+}
+
+// The node "floodlights": one child "floodlight_<k>" per spot light of `sampler`, a
+// KHR_lights_punctual spot shining down its local -Z, its intensity I / pi in the units of the
+// sun's (whose irradiance is pi times its intensity in the renderer), its colour I's.
+int AddFloodlights(tinygltf::Model& model, const LightSampler& sampler) {
+  tinygltf::Node group;
+  group.name = "floodlights";
+  const int group_node = AddNode(model, std::move(group));
+  const std::vector<SpotLight>& spots = sampler.lights();
+  for (std::size_t k = 0; k < spots.size(); ++k) {
+    const SpotLight& spot = spots[k];
+    tinygltf::Light light;
+    light.name = "floodlight_" + std::to_string(k);
+    light.type = "spot";
+    const float peak = spot.intensity.maxCoeff();
+    const Eigen::Vector3f colour =
+        peak > 0.0f ? Eigen::Vector3f(spot.intensity / peak) : Eigen::Vector3f::Ones();
+    light.color = {colour.x(), colour.y(), colour.z()};
+    light.intensity = peak / std::numbers::pi;
+    light.spot.innerConeAngle = std::acos(std::clamp(spot.cos_inner, -1.0f, 1.0f));
+    light.spot.outerConeAngle = std::acos(std::clamp(spot.cos_outer, -1.0f, 1.0f));
+    model.lights.push_back(light);
+    // Local -z along the axis.
+    const Eigen::Vector3d z = GltfFromVehicle(-spot.axis.cast<double>());
+    const Eigen::Vector3d helper =
+        std::abs(z.y()) < 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitX();
+    const Eigen::Vector3d x = helper.cross(z).normalized();
+    Eigen::Matrix4d matrix = Eigen::Matrix4d::Identity();
+    matrix.block<3, 1>(0, 0) = x;
+    matrix.block<3, 1>(0, 1) = z.cross(x);
+    matrix.block<3, 1>(0, 2) = z;
+    matrix.block<3, 1>(0, 3) = GltfFromVehicle(spot.position.cast<double>());
+    tinygltf::Node node;
+    node.name = light.name;
+    node.matrix = ColumnMajor(matrix);
+    tinygltf::Value::Object light_ref;
+    light_ref["light"] = tinygltf::Value(static_cast<int>(model.lights.size()) - 1);
+    node.extensions["KHR_lights_punctual"] = tinygltf::Value(std::move(light_ref));
+    AddNode(model, std::move(node), group_node);
+  }
+  UseExtension(model, "KHR_lights_punctual");
+  return group_node;
 }
 
 tinygltf::Value FrameExtras(const Stage& stage, const CameraConfig& camera,
@@ -302,10 +399,16 @@ tinygltf::Model BuildSceneModel(const Stage& stage, const CameraConfig& camera,
 
   tinygltf::Scene scene;
   scene.name = stage.scene().name;
-  scene.nodes.push_back(AddTrack(model, buffer.data, stage.geometry()));
-  for (int car : AddCars(model, buffer.data, stage.car(), cars)) scene.nodes.push_back(car);
+  const Lighting& lighting = stage.lighting();
+  scene.nodes.push_back(AddTrack(model, buffer.data, stage.geometry(), stage.shading(), lighting));
+  for (int car : AddCars(model, buffer.data, stage.car(), cars, stage.shading(), lighting)) {
+    scene.nodes.push_back(car);
+  }
   scene.nodes.push_back(AddCamera(model, camera, world_from_cam));
-  scene.nodes.push_back(AddSun(model, stage.scene(), stage.geometry()));
+  scene.nodes.push_back(AddSun(model, stage.scene(), stage.geometry(), lighting.night));
+  if (lighting.night && lighting.floodlights) {
+    scene.nodes.push_back(AddFloodlights(model, *lighting.floodlights));
+  }
 
   model.extras = FrameExtras(stage, camera, world_from_cam, options);
   scene.extras = model.extras;

@@ -13,6 +13,8 @@
 #include <string_view>
 
 #include "sparksim/render/sky_light.h"
+#include "sparksim/scene/track_geometry.h"
+#include "sparksim/shading/lights.h"
 #include "sparksim/shading/sky.h"
 
 namespace sparksim {
@@ -24,14 +26,40 @@ void StageOptions::Check() const {
 
 namespace {
 
-// A car material's shading in `color`; paint (the `livery_*` materials) under a clear coat.
-ShadingMaterial CarMaterial(const Material& m, const Eigen::Vector3f& color) {
+// The radiance of a lit lamp head and of a lit rain light, times their colour: far above any
+// lit surface's, so that they read as light sources (white and red) through the tone curve.
+constexpr float kLampHeadRadiance = 40.0f;
+constexpr float kRainLightRadiance = 25.0f;
+
+// A car material's shading in `color`; paint (the `livery_*` materials) under a clear coat; the
+// rain light lit at night when `rain_lights`.
+ShadingMaterial CarMaterial(const Material& m, const Eigen::Vector3f& color, bool rain_lights) {
   ShadingMaterial s = ShadingMaterial::FromMetallicRoughness(color, m.metallic, m.roughness);
   if (m.name.rfind("livery_", 0) == 0) {
     s.clearcoat = 1.0f;
     s.clearcoat_roughness = 0.05f;
   }
+  if (m.name == "rain_light" && rain_lights) {
+    s.emission = kRainLightRadiance * Eigen::Vector3f(1.0f, 0.02f, 0.01f);
+    s.night_only = true;
+  }
   return s;
+}
+
+// The scene's floodlights as spot lights: Night::intensity on the axis, full out to 0.6 of the
+// beam's half-angle, fading to none at its edge.
+std::shared_ptr<const LightSampler> FloodlightSampler(const Scene& scene) {
+  std::vector<SpotLight> spots;
+  for (const Floodlight& f : SceneFloodlights(scene)) {
+    SpotLight s;
+    s.position = f.position.cast<float>();
+    s.axis = f.axis.cast<float>();
+    s.cos_outer = static_cast<float>(std::cos(scene.night.beam));
+    s.cos_inner = static_cast<float>(std::cos(0.6 * scene.night.beam));
+    s.intensity = scene.night.color * scene.night.intensity;
+    spots.push_back(s);
+  }
+  return spots.empty() ? nullptr : std::make_shared<const LightSampler>(std::move(spots));
 }
 
 }  // namespace
@@ -39,6 +67,10 @@ ShadingMaterial CarMaterial(const Material& m, const Eigen::Vector3f& color) {
 Lighting LightingFromScene(const Scene& scene) { return LightingFromScene(scene, scene.sun); }
 
 Lighting LightingFromScene(const Scene& scene, const Sun& sun) {
+  return LightingFromScene(scene, sun, scene.night.on);
+}
+
+Lighting LightingFromScene(const Scene& scene, const Sun& sun, bool night) {
   Lighting l;
   l.sun_direction = sun.DirectionToSun().cast<float>();
   l.sun_radiance = sun.color * sun.intensity;
@@ -48,7 +80,16 @@ Lighting LightingFromScene(const Scene& scene, const Sun& sun) {
   l.ground_below_horizon = scene.ground.color * 0.5f;
   l.haze_per_m = scene.sky.haze_density;
   l.shading = scene.sky.pbr ? ShadingModel::kPbr : ShadingModel::kFlat;
-  if (scene.sky.preetham) {
+  if (night) {
+    // No sun; the night's sky (Preetham's is a daylight sky), the ground below the horizon in
+    // its light; the lamps lit.
+    l.sun_radiance.setZero();
+    l.sky_zenith = scene.night.zenith_color;
+    l.sky_horizon = scene.night.horizon_color;
+    l.ground_below_horizon = scene.ground.color.cwiseProduct(scene.night.horizon_color);
+    l.night = true;
+    l.floodlights = FloodlightSampler(scene);
+  } else if (scene.sky.preetham) {
     // Preetham's sky and its sun's colour at the scene's sun intensity (luminance); the flat
     // model sees it as its zenith and its horizon, averaged over the azimuth.
     l.sky_model = SkyModel::kPreetham;
@@ -91,6 +132,11 @@ Stage::Stage(Scene scene, CarAsset car, const StageOptions& options)
     shading_.static_materials.push_back(
         ShadingMaterial::FromPbr(m.base_color, 0.08f * m.specular, m.roughness));
   }
+  for (std::size_t i = 0; i < geometry_->materials.size(); ++i) {
+    if (geometry_->materials[i].name.rfind("lamp_", 0) != 0) continue;  // a lamp head
+    shading_.static_materials[i].emission = kLampHeadRadiance * scene_.night.color;
+    shading_.static_materials[i].night_only = true;
+  }
   shading_.static_triangle_material = geometry_->triangle_material;
   if (scene_.surfaces.textures) {
     // A material's role is its name before the colour ("asphalt_505052": asphalt).
@@ -108,7 +154,7 @@ Stage::Stage(Scene scene, CarAsset car, const StageOptions& options)
   }
   for (std::size_t i = 0; i < car_.materials.size(); ++i) {
     const Material& m = car_.materials[i];
-    car_materials_.push_back(CarMaterial(m, m.base_color));
+    car_materials_.push_back(CarMaterial(m, m.base_color, scene_.night.rain_lights));
     if (m.name == "livery_primary") livery_material_ = static_cast<int>(i);
   }
   shading_.car_triangle_material.assign(car_.mesh.triangles.size(), 0);
@@ -192,7 +238,7 @@ void Stage::SetCars(const std::vector<CarPlacement>& cars) {
     std::vector<ShadingMaterial> materials = car_materials_;
     if (c.livery && livery_material_ >= 0) {
       const Material& m = car_.materials[livery_material_];
-      materials[livery_material_] = CarMaterial(m, *c.livery);
+      materials[livery_material_] = CarMaterial(m, *c.livery, scene_.night.rain_lights);
     }
     shading_.car_materials.push_back(std::move(materials));
   }
@@ -250,7 +296,11 @@ PlacedFrame PlaceFrame(Stage& stage, const FramePlan& plan, const CameraConfig& 
                            car.livery, MotionOnTrack(stage, car.pose, car.rate, plan.window)});
   }
   stage.SetCars(placed.cars);
-  placed.lighting = plan.sun ? LightingFromScene(stage.scene(), *plan.sun) : stage.lighting();
+  const Scene& scene = stage.scene();
+  placed.lighting =
+      plan.sun || plan.night
+          ? LightingFromScene(scene, plan.sun ? *plan.sun : scene.sun, plan.night || scene.night.on)
+          : stage.lighting();
   return placed;
 }
 

@@ -1019,6 +1019,11 @@ std::optional<RangeField> ParseDistributions(const YamlMap& root, const CameraIn
                   "max - min must not exceed 360");
     c.sun_azimuth = azimuth.value;
   }
+  if (const std::optional<YamlMap> night = root.OptionalMap("night")) {
+    c.night_probability = night->Get<double>("probability", 0.0);
+    night->Check(c.night_probability >= 0.0 && c.night_probability <= 1.0, "probability",
+                 "must be within [0, 1]");
+  }
   c.livery_names = root.Get<std::vector<std::string>>("livery", {});
   for (const std::string& name : c.livery_names) {
     try {
@@ -1043,8 +1048,7 @@ std::optional<RangeField> ParseDistributions(const YamlMap& root, const CameraIn
   }
   if (const std::optional<YamlMap> motion = root.OptionalMap("motion")) {
     RandomFramesConfig::Motion m;
-    const auto range = [&](const char* key, double scale, double lo, double hi,
-                           const char* bound) {
+    const auto range = [&](const char* key, double scale, double lo, double hi, const char* bound) {
       const RangeField f = ParseRange(*motion, key, {0.0, 0.0}, scale);
       f.Check(f.value.min >= lo * scale * (1 + 1e-12) - 1e-12, "min", bound);
       f.Check(f.value.max <= hi * scale * (1 + 1e-12) + 1e-12, "max", bound);
@@ -1252,6 +1256,10 @@ RandomFrame RandomFrames::Sample(std::int64_t frame, std::uint64_t seed) const {
   sun.elevation = sun_rng.Uniform(c.sun_elevation.min, c.sun_elevation.max);
   sun.azimuth = sun_rng.Uniform(c.sun_azimuth.min, c.sun_azimuth.max);
   plan.sun = sun;
+  if (c.night_probability > 0.0) {
+    CounterRng night_rng(seed, k, "night");
+    plan.night = night_rng.Uniform() < c.night_probability;
+  }
   CounterRng exposure_rng(seed, k, "exposure");
   plan.exposure = exposure_rng.Uniform(c.exposure.min, c.exposure.max);
   CounterRng split_rng(seed, k, "split");
@@ -1310,6 +1318,7 @@ std::string RandomFrames::ConfigJson() const {
   out["lateral_m"] = RangeJson(c.lateral_m);
   out["ego"] = {{"d_m", RangeJson(c.ego_d_m)}, {"max_attempts", c.ego_max_attempts}};
   out["sun"] = {{"elevation", RangeJson(c.sun_elevation)}, {"azimuth", RangeJson(c.sun_azimuth)}};
+  if (c.night_probability > 0.0) out["night"] = {{"probability", c.night_probability}};
   Json liveries = Json::array();
   for (std::size_t i = 0; i < c.liveries.size(); ++i) {
     const Eigen::Vector3f& rgb = c.liveries[i];

@@ -677,6 +677,25 @@ void ParseEnvironment(const YamlMap& root, Scene& scene) {
                     "must be within [0, 1]");
   }
 
+  if (const std::optional<YamlMap> night = root.OptionalMap("night")) {
+    Night& n = scene.night;
+    n.on = true;
+    n.floodlights = night->Get<bool>("floodlights", true);
+    n.lamps = night->Get<int>("lamps", n.lamps);
+    night->Check(n.lamps >= 1 && n.lamps <= 4, "lamps", "must be within [1, 4]");
+    n.intensity = static_cast<float>(night->Get<double>("intensity", n.intensity));
+    night->Check(n.intensity >= 0.0f, "intensity", "must not be negative");
+    n.color = ReadColor(*night, "color", "#fff1dc");
+    n.beam = night->Get<double>("beam_deg", 60.0) * kDeg;
+    night->Check(n.beam >= 10.0 * kDeg - 1e-12 && n.beam <= 85.0 * kDeg + 1e-12, "beam_deg",
+                 "must be within [10, 85]");
+    n.aim = night->Get<double>("aim_deg", 40.0) * kDeg;
+    night->Check(n.aim >= 0.0 && n.aim <= 90.0 * kDeg + 1e-12, "aim_deg", "must be within [0, 90]");
+    n.zenith_color = ReadColor(*night, "zenith_color", "#05070d");
+    n.horizon_color = ReadColor(*night, "horizon_color", "#1c1a1f");
+    n.rain_lights = night->Get<bool>("rain_lights", true);
+  }
+
   scene.sun.elevation = number(sun, "elevation_deg", 45.0) * kDeg;
   check(sun, std::abs(scene.sun.elevation) <= 0.5 * kPi, "elevation_deg",
         "must be within [-90, 90]");

@@ -773,17 +773,59 @@ class BarrierBuilder {
 // ---------------------------------------------------------------------------------------------
 // Props.
 
+// Horizontal tangent and left normal at s.
+void HorizontalAxes(const Track& track, double s, Eigen::Vector3d& tangent, Eigen::Vector3d& left) {
+  const double h = track.Heading(s);
+  tangent = {std::cos(h), std::sin(h), 0.0};
+  left = {-std::sin(h), std::cos(h), 0.0};
+}
+
+// A light pole of a row: its foot on the ground's plane (z = 0), the horizontal tangent, the
+// horizontal direction towards the track, and the top's height.
+struct PoleFrame {
+  Eigen::Vector3d base, tangent, in;
+  double top = 0.0;
+};
+
+// Every pole of a row, in order along s (then left before right).
+template <typename Visit>
+void ForEachPole(const Scene& scene, const LightPoles& p, Visit&& visit) {
+  for (double s = p.from_s; s <= p.to_s + 1e-9; s += p.spacing) {
+    // Once round a closed track is enough: s = length is s = 0 again.
+    if (scene.track.closed() && s >= p.from_s + scene.track.length() - 1e-6) break;
+    Eigen::Vector3d t, n;
+    HorizontalAxes(scene.track, s, t, n);
+    const Eigen::Vector3d c = scene.track.Centreline(s);
+    for (int side : {1, -1}) {
+      if ((side > 0 && !p.left) || (side < 0 && !p.right)) continue;
+      PoleFrame f;
+      f.base =
+          Eigen::Vector3d(c.x(), c.y(), 0.0) + side * (scene.track.half_width() + p.distance) * n;
+      f.tangent = t;
+      f.in = -side * n;
+      f.top = c.z() + p.height;
+      visit(f);
+    }
+  }
+}
+
+// The lamp head on a pole's arm, in the pole's frame (tangent, in, up): along the tangent,
+// towards the track from the pole, and its bottom and top below the pole's top.
+constexpr double kLampHalfLength = 0.45, kLampNear = 1.6, kLampFar = 2.3;
+constexpr double kLampBottom = 0.3, kLampTop = 0.1;
+// Night: a head's floodlights stand this far under its bottom face, and are fanned this far
+// apart about the vertical (rad).
+constexpr double kFloodlightBelow = 0.02;
+constexpr double kLampFan = 25.0 * std::numbers::pi / 180.0;
+
 class PropBuilder {
  public:
   PropBuilder(const Scene& scene, const TrackGeometryOptions& options, double ground_z,
               MeshBuilder& mesh)
       : scene_(scene), options_(options), bottom_(ground_z - kBelowGround), mesh_(mesh) {}
 
-  // Horizontal tangent and left normal at s.
   void Axes(double s, Eigen::Vector3d& tangent, Eigen::Vector3d& left) const {
-    const double h = scene_.track.Heading(s);
-    tangent = {std::cos(h), std::sin(h), 0.0};
-    left = {-std::sin(h), std::cos(h), 0.0};
+    HorizontalAxes(scene_.track, s, tangent, left);
   }
 
   void Grandstand(const sparksim::Grandstand& g) {
@@ -856,23 +898,13 @@ class PropBuilder {
     const int pole = mesh_.Material("pole", ParseColor("steel"));
     const int lamp = mesh_.Material("lamp", ParseColor("light_grey"));
     const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
-    for (double s = p.from_s; s <= p.to_s + 1e-9; s += p.spacing) {
-      // Once round a closed track is enough: s = length is s = 0 again.
-      if (scene_.track.closed() && s >= p.from_s + scene_.track.length() - 1e-6) break;
-      Eigen::Vector3d t, n;
-      Axes(s, t, n);
-      const Eigen::Vector3d c = scene_.track.Centreline(s);
-      const double top = c.z() + p.height;
-      for (int side : {1, -1}) {
-        if ((side > 0 && !p.left) || (side < 0 && !p.right)) continue;
-        const Eigen::Vector3d base = Eigen::Vector3d(c.x(), c.y(), 0.0) +
-                                     side * (scene_.track.half_width() + p.distance) * n;
-        mesh_.AddPrism(base.head<2>(), 0.14, bottom_, top, options_.pole_sides, pole);
-        const Eigen::Vector3d in = -side * n;  // towards the track
-        mesh_.AddBox(base, t, in, up, {-0.05, 0.0, top - 0.15}, {0.05, 2.0, top - 0.05}, pole);
-        mesh_.AddBox(base, t, in, up, {-0.45, 1.6, top - 0.3}, {0.45, 2.3, top - 0.1}, lamp);
-      }
-    }
+    ForEachPole(scene_, p, [&](const PoleFrame& f) {
+      mesh_.AddPrism(f.base.head<2>(), 0.14, bottom_, f.top, options_.pole_sides, pole);
+      mesh_.AddBox(f.base, f.tangent, f.in, up, {-0.05, 0.0, f.top - 0.15},
+                   {0.05, 2.0, f.top - 0.05}, pole);
+      mesh_.AddBox(f.base, f.tangent, f.in, up, {-kLampHalfLength, kLampNear, f.top - kLampBottom},
+                   {kLampHalfLength, kLampFar, f.top - kLampTop}, lamp);
+    });
   }
 
  private:
@@ -890,6 +922,30 @@ void TrackGeometryOptions::Check() const {
   if (!(transition_step_m > 0.0)) throw std::invalid_argument("transition_step_m must be > 0");
   if (!(embankment_run > 0.0)) throw std::invalid_argument("embankment_run must be > 0");
   if (pole_sides < 3) throw std::invalid_argument("pole_sides must be at least 3");
+}
+
+std::vector<Floodlight> SceneFloodlights(const Scene& scene) {
+  std::vector<Floodlight> lights;
+  const Night& night = scene.night;
+  if (!night.floodlights) return lights;
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  for (const LightPoles& p : scene.props.light_poles) {
+    ForEachPole(scene, p, [&](const PoleFrame& f) {
+      for (int k = 0; k < night.lamps; ++k) {
+        // Spread along the head, each fanned kLampFan from the next about the vertical.
+        const double along =
+            night.lamps == 1 ? 0.0 : kLampHalfLength * (2.0 * (k + 0.5) / night.lamps - 1.0);
+        const double fan = (k - 0.5 * (night.lamps - 1)) * kLampFan;
+        const Eigen::Vector3d horizontal = std::cos(fan) * f.in + std::sin(fan) * f.tangent;
+        Floodlight light;
+        light.position = f.base + along * f.tangent + 0.5 * (kLampNear + kLampFar) * f.in +
+                         (f.top - kLampBottom - kFloodlightBelow) * up;
+        light.axis = std::cos(night.aim) * horizontal - std::sin(night.aim) * up;
+        lights.push_back(light);
+      }
+    });
+  }
+  return lights;
 }
 
 StaticGeometry BuildTrackGeometry(const Scene& scene, const TrackGeometryOptions& options) {

@@ -1,6 +1,7 @@
 #include "sparksim/shading/lights.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -41,21 +42,6 @@ std::pair<Eigen::Vector3f, float> ConeUnion(Eigen::Vector3f a1, float t1, Eigen:
 
 }  // namespace
 
-Eigen::Vector3f SpotLight::IntensityToward(const Eigen::Vector3f& w) const {
-  const float c = axis.dot(w);
-  const float t = std::clamp((c - cos_outer) / (cos_inner - cos_outer), 0.0f, 1.0f);
-  return intensity * (t * t * (3.0f - 2.0f * t));
-}
-
-Eigen::Vector3f SpotLight::IrradianceAt(const Eigen::Vector3f& p, const Eigen::Vector3f& n) const {
-  const Eigen::Vector3f to_p = p - position;
-  const float d2 = to_p.squaredNorm();
-  if (!(d2 > 0.0f)) return Eigen::Vector3f::Zero();
-  const Eigen::Vector3f w = to_p / std::sqrt(d2);
-  const float cos_surface = std::max(-n.dot(w), 0.0f);
-  return IntensityToward(w) * (cos_surface / d2);
-}
-
 float SpotLight::Power() const {
   return Luminance(intensity) * static_cast<float>(2.0 * kPi * (1.0 - cos_outer));
 }
@@ -74,6 +60,8 @@ void SpotLight::Check() const {
 }
 
 LightSampler::LightSampler(std::vector<SpotLight> lights) : lights_(std::move(lights)) {
+  static std::atomic<std::uint64_t> next_id{1};
+  id_ = next_id.fetch_add(1, std::memory_order_relaxed);
   for (const SpotLight& light : lights_) light.Check();
   path_.assign(lights_.size(), 0);
   path_length_.assign(lights_.size(), 0);
@@ -125,6 +113,7 @@ int LightSampler::Build(std::vector<int>& order, int begin, int end, int level) 
     leaf.theta_o = 0.0f;
     leaf.theta_e = static_cast<float>(std::acos(std::clamp(light.cos_outer, -1.0f, 1.0f)));
     leaf.light = l;
+    SetCone(leaf);
     return index;
   }
   // Split at the median along the axis whose halves bound their lights best: the least
@@ -198,8 +187,17 @@ int LightSampler::Build(std::vector<int>& order, int begin, int end, int level) 
   node.right = right;
   node.begin = begin;
   node.end = end;
+  SetCone(node);
   nodes_[static_cast<std::size_t>(index)] = node;
   return index;
+}
+
+void LightSampler::SetCone(Node& node) {
+  const double cone = static_cast<double>(node.theta_o) + node.theta_e;
+  node.cone_cos = cone < kPi ? static_cast<float>(std::cos(cone)) : -1.0f;
+  node.cone_sin = cone < kPi ? static_cast<float>(std::sin(cone)) : -1.0f;  // -1: every direction
+  node.centre = node.box.center();
+  node.radius = 0.5f * node.box.diagonal().norm();
 }
 
 double LightSampler::Importance(const Node& node, const Eigen::Vector3f& p,
@@ -261,6 +259,43 @@ LightSampler::Pick LightSampler::Sample(const Eigen::Vector3f& p, const Eigen::V
     }
   }
   return {node->light, pdf};
+}
+
+void LightSampler::LightsReaching(const Eigen::AlignedBox3f& region, std::vector<int>& out) const {
+  out.clear();
+  if (nodes_.empty() || region.isEmpty()) return;
+  const Eigen::Vector3f c = region.center();
+  const float r_region = 0.5f * region.diagonal().norm();
+  int stack[128];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& node = nodes_[static_cast<std::size_t>(stack[--top])];
+    if (node.power <= 0.0f) continue;
+    // The directions from the node's box to the region lie within theta_b of the direction
+    // between their centres, at angle A from the node's axis: no light of the node reaches the
+    // region when A >= theta_o + theta_e + theta_b (< pi), that is cos A <= cos(theta_o +
+    // theta_e + theta_b), with sin theta_b = r / d.
+    // (In float, with a relative margin of 1e-4 towards keeping the node.)
+    const float r = (node.radius + r_region) * 1.0001f + 1e-4f;
+    const Eigen::Vector3f to_region = c - node.centre;
+    const float d = to_region.norm();
+    if (d > r && node.cone_sin >= 0.0f) {
+      const float sin_b = r / d, cos_b = std::sqrt(1.0f - sin_b * sin_b);
+      const float cos_sum = node.cone_cos * cos_b - node.cone_sin * sin_b;  // cos(cone + theta_b)
+      const bool past_pi = node.cone_sin * cos_b + node.cone_cos * sin_b < 0.0f;
+      if (!past_pi && node.axis.dot(to_region) <= (cos_sum - 1e-4f) * d) continue;
+    }
+    if (node.left < 0) {
+      out.push_back(node.light);
+    } else if (top + 2 <= 128) {
+      stack[top++] = node.right;
+      stack[top++] = node.left;
+    } else {  // deeper than any balanced tree of 2^64 lights: keep the node's lights
+      for (int i = node.begin; i < node.end; ++i)
+        out.push_back(order_[static_cast<std::size_t>(i)]);
+    }
+  }
 }
 
 double LightSampler::Pdf(const Eigen::Vector3f& p, const Eigen::Vector3f& n, int light) const {

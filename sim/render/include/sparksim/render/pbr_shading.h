@@ -75,6 +75,15 @@ Eigen::Vector3f PbrAmbient(const PbrSurface& s, const PbrView& view,
                            const Eigen::Vector3f& prefiltered,
                            const Eigen::Vector3f& prefiltered_coat);
 
+// The floodlights picked for a packet's lanes: per pick k and lane, the unit direction to the
+// light and its irradiance at normal incidence I(w) / d^2 over the pick's probability and the
+// number of picks (0 where no light was picked or its shadow ray is blocked).
+struct LaneLights {
+  int count = 0;
+  alignas(64) float dx[kMaxLightSamples][16], dy[kMaxLightSamples][16], dz[kMaxLightSamples][16];
+  alignas(64) float r[kMaxLightSamples][16], g[kMaxLightSamples][16], b[kMaxLightSamples][16];
+};
+
 // A packet's 16 lanes, structure of arrays.
 struct PbrLanes {
   alignas(64) float rx[16], ry[16], rz[16];  // the ray's direction (not unit)
@@ -85,6 +94,8 @@ struct PbrLanes {
   const PbrSurface* material[16];            // where a surface is hit
   bool tinted = false;                       // the diffuse albedo times tint (textures)
   alignas(64) float tint[3][16];
+  alignas(64) float emission[3][16];   // the surface's own radiance
+  const LaneLights* lights = nullptr;  // the floodlights, or none
 };
 
 struct PbrConstants {
@@ -93,7 +104,8 @@ struct PbrConstants {
   bool linear = false;  // no tone curve (a sensor's photosites)
 };
 
-// The 16 lanes' colours, after exposure and the tone curve (none when linear).
+// The 16 lanes' colours, after exposure and the tone curve (none when linear): the sun, the
+// sky, the floodlights (PbrDirect under each pick's irradiance) and the emission, then haze.
 void ShadePbrLanes(const SkyLight& sky, const PbrConstants& k, const PbrLanes& p, float* red,
                    float* green, float* blue);
 

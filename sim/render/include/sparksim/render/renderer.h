@@ -42,6 +42,10 @@ struct ShadingMaterial {
   float f0 = 0.04f;                  // a dielectric's reflectance at normal incidence
   float clearcoat = 0.0f;            // 0 .. 1
   float clearcoat_roughness = 0.0f;  // 0 .. 1
+  // Light the surface gives off itself, radiance, linear RGB (a lamp head, a rain light), under
+  // either model; with night_only, only under a Lighting::night.
+  Eigen::Vector3f emission = Eigen::Vector3f::Zero();
+  bool night_only = false;
 
   // From physically based parameters: reflectance at normal incidence `f0` (0.04 for most
   // dielectrics), roughness 0 (mirror) .. 1, metallic 0 .. 1.
@@ -72,7 +76,8 @@ enum class ShadingModel : std::uint8_t { kFlat, kPbr };
 // The sky: the two-colour gradient (the default) or Preetham's daylight sky.
 enum class SkyModel : std::uint8_t { kGradient, kPreetham };
 
-class SkyLight;  // sparksim/render/sky_light.h
+class SkyLight;      // sparksim/render/sky_light.h
+class LightSampler;  // sparksim/shading/lights.h
 
 struct Lighting {
   Eigen::Vector3f sun_direction = Eigen::Vector3f(0.3f, 0.2f, 0.93f).normalized();  // to the sun
@@ -90,6 +95,11 @@ struct Lighting {
   // kPbr: the sky's light precomputed from the fields above (BuildSkyLight in
   // sparksim/render/sky_light.h); null: the renderer builds it for each frame.
   std::shared_ptr<const SkyLight> sky_light;
+  // Night: the lamps are lit (ShadingMaterial::night_only), and the floodlights are spot lights
+  // in a hierarchy that picks RenderOptions::light_samples of them per shading point, each with
+  // a shadow ray (null: none).
+  bool night = false;
+  std::shared_ptr<const LightSampler> floodlights;
 
   void Check() const;
 };
@@ -114,6 +124,8 @@ struct PhotositeOptions {
   void Check() const;
 };
 
+inline constexpr int kMaxLightSamples = 4;  // RenderOptions::light_samples at most
+
 struct RenderOptions {
   int spp = 1;                  // samples per pixel away from edges (a square: 1, 4, 9, 16, ...)
   int edge_spp = 16;            // samples per pixel at edges (a square)
@@ -124,6 +136,9 @@ struct RenderOptions {
                                 // benchmark frame)
   float edge_depth = 0.02f;     // second difference of inverse depth, relative: a crease or step
   bool shadows = true;
+  // Floodlights (Lighting::floodlights) picked per shading point, stratified, each with a shadow
+  // ray: 1 to 4. The image's noise under many lights falls as its square root.
+  int light_samples = 2;
   float exposure = 0.6f;   // multiplies radiance before tone mapping (mid-grey asphalt in sun)
   std::uint64_t seed = 0;  // jitter seed
   // The time every ray is traced at, seconds from the frame's timestamp: moving cars are
@@ -140,7 +155,7 @@ struct RenderOptions {
 
 struct RenderStats {
   std::uint64_t primary_rays = 0;
-  std::uint64_t shadow_rays = 0;
+  std::uint64_t shadow_rays = 0;  // to the sun and to the floodlights
   std::uint64_t edge_pixels = 0;
   std::uint64_t invalid_pixels = 0;  // outside the distortion model's valid region
 };

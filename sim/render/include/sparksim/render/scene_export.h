@@ -24,8 +24,14 @@
 //   matrix is A * world_from_cam * diag(1, -1, -1). glTF has no lens distortion and no
 //   principal point offset: extras hold name, width, height, K (3x3 row-major), dist
 //   (OpenCV order), world_from_cam and vehicle_from_cam (4x4 row-major).
-// - "sun": a KHR_lights_punctual directional light (colour and intensity of Scene::sun)
-//   whose local -Z points along -Sun::DirectionToSun(), placed above the track.
+// - "sun": a KHR_lights_punctual directional light (colour and intensity of Scene::sun; 0 at
+//   night) whose local -Z points along -Sun::DirectionToSun(), placed above the track.
+// - At night (the stage's Lighting::night, a scene's night: block): "floodlights", one child
+//   "floodlight_<k>" per floodlight, a KHR_lights_punctual spot (cone angles of its inner and
+//   outer cones, intensity I / pi in the sun's units, colour I's) shining down its local -Z.
+// - Materials as the renderer shades them: KHR_materials_clearcoat where it has a clear coat
+//   (the livery paint), and emissiveFactor (with KHR_materials_emissive_strength above 1)
+//   where it gives off light (lit lamp heads and rain lights at night).
 // - asset.generator "sparksim"; the root object and the scene carry the same extras: scene
 //   (name), seed (a number, or a decimal string when above 2^31 - 1), world_from_ego and
 //   world_from_cam (4x4 row-major, world frame), and ego {s, d, yaw_deg} when known.

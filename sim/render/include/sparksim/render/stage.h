@@ -92,9 +92,12 @@ class StagePool {
   std::unique_ptr<Impl> impl_;
 };
 
-// Lighting of a scene (sun, sky, haze) for the renderer; the second form with another sun.
+// Lighting of a scene (sun, sky, haze; at night its floodlights) for the renderer; the second
+// form with another sun, the third also by day or at night (`night`: as if the scene had a
+// night: block, its own settings or their defaults).
 Lighting LightingFromScene(const Scene& scene);
 Lighting LightingFromScene(const Scene& scene, const Sun& sun);
+Lighting LightingFromScene(const Scene& scene, const Sun& sun, bool night);
 
 // A FramePlan realised on a stage: the cars are set, the poses and the light are known.
 struct PlacedFrame {

@@ -72,6 +72,7 @@ struct FramePlan {
   std::vector<PlannedCar> cars;  // the opponents, ids 1..N in this order
   TimeWindow window;             // exposure and readout around the timestamp; zero: a still
   std::optional<Sun> sun;        // replaces the scene's sun when set
+  bool night = false;            // at night under the scene's floodlights (Scene::night)
   double exposure = 0.6;         // RenderOptions::exposure
   std::string split = "test";    // train | val | test
   SensorVariation sensor;        // this frame's changes to the camera's sensor (if not ideal)

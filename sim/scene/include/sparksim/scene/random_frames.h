@@ -51,6 +51,9 @@
 //                                     colour, intensity and size stay the scene's
 //     elevation_deg: {min, max} deg   -90 to 90                          default 15, 75
 //     azimuth_deg:   {min, max} deg   from +x towards +y; max - min <= 360 default 0, 360
+//   night:           mapping          some frames at night under the scenes' floodlights (each
+//                                     scene's night: block, or its defaults; docs/shading.md)
+//     probability:   -                a frame's chance, 0 to 1           default 0
 //   livery:          list of colours  one drawn uniformly per car (ParseColor, track.h: a name
 //                                     or a quoted "#rrggbb"); [] keeps the asset's colour
 //                                                                        default []
@@ -89,7 +92,7 @@
 //   "ego"        s, then d, once per ego attempt a = 0, 1, ...;
 //   lateral i, a (purpose HashCombine(HashCombine(PurposeId("lateral"), i), a)): the d of each
 //                of car i's placement attempts under ego attempt a;
-//   "sun"        elevation, then azimuth;  "exposure";  "split";
+//   "sun"        elevation, then azimuth;  "exposure";  "split";  "night" with `night`;
 //   "sensor"     with `sensor`: read noise, auto-exposure target, red then blue white-balance
 //                scale (each drawn only when its key is given);
 //   "motion"     with `motion`: the ego's speed, then its yaw rate; motion i (purpose
@@ -191,8 +194,9 @@ struct RandomFramesConfig {
   int ego_max_attempts = 10;
   UniformRange sun_elevation{0.2617993877991494, 1.3089969389957472};  // rad (15 to 75 deg)
   UniformRange sun_azimuth{0.0, 6.283185307179586};                    // rad
-  std::vector<std::string> livery_names;                               // as written
-  std::vector<Eigen::Vector3f> liveries;                               // linear RGB
+  double night_probability = 0.0;
+  std::vector<std::string> livery_names;  // as written
+  std::vector<Eigen::Vector3f> liveries;  // linear RGB
   UniformRange exposure{0.45, 0.8};
   double split_train = 0.8;
   double split_val = 0.1;

@@ -118,6 +118,18 @@
 //     strength:      -                every detail's amplitude, 0 to 2   default 1
 //     wear:          -                share of worn paint, 0 to 1        default 0.3
 //     stain:         -                rain stains on concrete, 0 to 1    default 0.5
+//   night:           mapping          night under floodlights (docs/shading.md); present: the sun
+//                                     is off, the sky is the night's and every light pole's lamp
+//                                     head holds floodlights aimed at the track
+//     floodlights:   bool             the lamps lit                      default true
+//     lamps:         int              floodlights per lamp head, 1 to 4  default 2
+//     intensity:     -                each one's on its axis, per steradian, in the renderer's
+//                                     units (the sun gives pi x its intensity) default 600
+//     color:         colour           of the floodlights and the lit lamp heads default "#fff1dc"
+//     beam_deg:      deg              half-angle of the beam's edge, 10 to 85 default 60
+//     aim_deg:       deg              the beam's axis below the horizontal, 0 to 90 default 40
+//     zenith_color, horizon_color: colour  the night sky             default "#05070d", "#1c1a1f"
+//     rain_lights:   bool             the cars' rain lights lit          default true
 //   sun:             mapping
 //     elevation_deg: deg              above the horizon, -90 to 90       default 45
 //     azimuth_deg:   deg              from +x towards +y (counter-clockwise seen from above)
@@ -381,6 +393,20 @@ struct Surfaces {
   double stain = 0.5;
 };
 
+// Night under floodlights (`night:`); `on` false: day.
+struct Night {
+  bool on = false;
+  bool floodlights = true;
+  int lamps = 2;                                             // per lamp head
+  float intensity = 600.0f;                                  // per floodlight, on its axis
+  Eigen::Vector3f color{1.0f, 0.8796f, 0.7157f};             // linear RGB ("#fff1dc")
+  double beam = 60.0 * std::numbers::pi / 180.0;             // rad, the edge's half-angle
+  double aim = 40.0 * std::numbers::pi / 180.0;              // rad below the horizontal
+  Eigen::Vector3f zenith_color{0.0015f, 0.0021f, 0.0040f};   // linear RGB ("#05070d")
+  Eigen::Vector3f horizon_color{0.0116f, 0.0103f, 0.0137f};  // linear RGB ("#1c1a1f")
+  bool rain_lights = true;
+};
+
 struct Ground {
   Eigen::Vector3f color{0.3515f, 0.3231f, 0.1221f};  // linear RGB (dry_grass)
   double margin = 600.0;                             // m beyond the track's bounding box
@@ -436,6 +462,7 @@ struct Scene {
   Sky sky;
   Sun sun;
   Surfaces surfaces;
+  Night night;
   Props props;
 };
 

@@ -76,6 +76,17 @@ struct TrackGeometryOptions {
   void Check() const;
 };
 
+// A floodlight on a light pole's lamp head (Scene::night): where it is and where it points.
+struct Floodlight {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // world, m: 2 cm under the lamp head
+  Eigen::Vector3d axis = -Eigen::Vector3d::UnitZ();    // unit: towards the track, Night::aim down
+};
+
+// The floodlights the scene's light poles hold at night (Scene::night's settings, whether it is
+// on or not), Night::lamps per lamp head, spread along the head and fanned 25 deg apart about
+// the vertical; none with Night::floodlights off. In the order of the props, then along s.
+std::vector<Floodlight> SceneFloodlights(const Scene& scene);
+
 // Builds the static geometry of `scene`. Deterministic: the same scene and options give the
 // same triangles in the same order.
 StaticGeometry BuildTrackGeometry(const Scene& scene, const TrackGeometryOptions& options = {});

@@ -26,6 +26,7 @@
 // one that can has a non-zero probability: dividing by the pick's probability is unbiased.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -42,9 +43,23 @@ struct SpotLight {
   Eigen::Vector3f intensity = Eigen::Vector3f::Ones();  // on the axis, per steradian, linear RGB
 
   // I(w) towards unit direction w (from the light).
-  Eigen::Vector3f IntensityToward(const Eigen::Vector3f& w) const;
+  Eigen::Vector3f IntensityToward(const Eigen::Vector3f& w) const {
+    return intensity * Falloff(axis.dot(w));
+  }
+  // The smoothstep s of the cosine of the angle from the axis.
+  float Falloff(float cos_angle) const {
+    const float t = std::clamp((cos_angle - cos_outer) / (cos_inner - cos_outer), 0.0f, 1.0f);
+    return t * t * (3.0f - 2.0f * t);
+  }
   // Irradiance at point p on a surface with unit normal n (from the light's side only).
-  Eigen::Vector3f IrradianceAt(const Eigen::Vector3f& p, const Eigen::Vector3f& n) const;
+  Eigen::Vector3f IrradianceAt(const Eigen::Vector3f& p, const Eigen::Vector3f& n) const {
+    const Eigen::Vector3f to_p = p - position;
+    const float d2 = to_p.squaredNorm();
+    if (!(d2 > 0.0f)) return Eigen::Vector3f::Zero();
+    const Eigen::Vector3f w = to_p / std::sqrt(d2);
+    const float cos_surface = std::max(-n.dot(w), 0.0f);
+    return IntensityToward(w) * (cos_surface / d2);
+  }
   // Luminance of the intensity times the outer cone's solid angle (a bound of its power).
   float Power() const;
 
@@ -64,9 +79,18 @@ class LightSampler {
   // The probability that Sample picks `light` at (p, n).
   double Pdf(const Eigen::Vector3f& p, const Eigen::Vector3f& n, int light) const;
 
+  // The lights that may light some point of `region` (by position and beam alone, not by a
+  // surface's side): every light that can is in `out`, in the order of the leaves; most that
+  // cannot are not. A descent that leaves out each node whose box cannot see the region
+  // inside its cone (the region's bounding sphere seen from the node's), so the cost grows
+  // with the lights near the region's beams, not with all of them.
+  void LightsReaching(const Eigen::AlignedBox3f& region, std::vector<int>& out) const;
+
   const std::vector<SpotLight>& lights() const { return lights_; }
   // Levels of the hierarchy (a sample visits at most this many nodes).
   int depth() const { return depth_; }
+  // A number no other sampler of this process has (a cache key that outlives the sampler).
+  std::uint64_t id() const { return id_; }
 
  private:
   struct Node {
@@ -77,8 +101,12 @@ class LightSampler {
     float theta_e = 0.0f;       // the widest emission half-angle
     int left = -1, right = -1;  // children; a leaf has left = -1 and `light`
     int light = -1;
-    int begin = 0, end = 0;  // its lights: order_[begin, end)
+    int begin = 0, end = 0;                            // its lights: order_[begin, end)
+    float cone_cos = -1.0f, cone_sin = -1.0f;          // of theta_o + theta_e; sin -1: past pi
+    Eigen::Vector3f centre = Eigen::Vector3f::Zero();  // the box's, and half its diagonal
+    float radius = 0.0f;
   };
+  static void SetCone(Node& node);
   static constexpr int kExactNode = 8;
   int Build(std::vector<int>& order, int begin, int end, int level);
   double Importance(const Node& node, const Eigen::Vector3f& p, const Eigen::Vector3f& n) const;
@@ -92,6 +120,7 @@ class LightSampler {
   std::vector<std::uint64_t> path_;  // per light: the left/right turns from the root, bit by bit
   std::vector<int> path_length_;
   int depth_ = 0;
+  std::uint64_t id_ = 0;
 };
 
 }  // namespace sparksim
