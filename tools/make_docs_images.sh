@@ -58,4 +58,26 @@ done
   "$TMP/net_det_17/detections/frame.json" "$OUT/network_detections_near.jpg"
 /usr/bin/python3 tools/draw_detections.py "$TMP/net_29/rgb.jpg" "$TMP/net_29/labels.json" \
   "$TMP/net_det_29/detections/frame.json" "$OUT/network_detections_pair.jpg"
+# Day, dusk and night on the straight under the physically based model (docs/shading.md):
+# Preetham's sky with the sun 38 deg up (the scene's) and 5 deg up (a fifth of its light: the
+# exposure a camera would choose), then the scene at night
+# under its 58 floodlights; and the car close up (paint under its clear coat, carbon, rubber)
+# by day and at night. The frames are 960x540; the strip is three 640x360 thirds.
+sed -e 's/^  haze_density: 0.0006$/  haze_density: 0.0006\n  shading: pbr\n  model: preetham/' \
+  scenes/yas_marina_straight.yaml >"$TMP/day.yaml"
+sed -e 's/elevation_deg: 38/elevation_deg: 5\n  intensity: 0.6/' "$TMP/day.yaml" >"$TMP/dusk.yaml"
+CARS=(--ego s=100 --car s=115.6,d=1.5 --car s=145.6,d=-2,yaw_deg=25,livery=blue
+  --car s=210.6,d=-3.5,yaw_deg=-10,livery=yellow)
+render day --scene "$TMP/day.yaml" "${CARS[@]}"
+render dusk --scene "$TMP/dusk.yaml" "${CARS[@]}"
+render night --scene "$TMP/day.yaml" "${CARS[@]}" --night
+for n in day dusk night; do
+  cp "$TMP/$n/rgb.jpg" "$OUT/time_$n.jpg"
+  oiiotool "$TMP/$n/rgb.jpg" --resize 640x360 -o "$TMP/$n/third.png"
+done
+oiiotool "$TMP/day/third.png" "$TMP/dusk/third.png" "$TMP/night/third.png" --mosaic 3x1 \
+  --quality 85 -o "$OUT/day_dusk_night.jpg"
+render car_day --scene "$TMP/day.yaml" --ego s=100 --car s=107.8,yaw_deg=145
+render car_night --scene "$TMP/day.yaml" --ego s=100 --car s=107.8,yaw_deg=145 --night
+for n in car_day car_night; do cp "$TMP/$n/rgb.jpg" "$OUT/$n.jpg"; done
 echo "wrote $OUT/"
