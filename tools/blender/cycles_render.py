@@ -44,6 +44,7 @@ import json
 import math
 import os
 import platform
+import resource
 import struct
 import sys
 import time
@@ -543,9 +544,13 @@ def main(argv):
     clock = SampleClock()
     bpy.app.handlers.render_stats.append(clock)
     with QuietStdout(not args.verbose):
+        cpu_start = resource.getrusage(resource.RUSAGE_SELF)
         start = time.perf_counter()
         bpy.ops.render.render()
         end = time.perf_counter()
+        cpu_end = resource.getrusage(resource.RUSAGE_SELF)
+    render_cpu_s = ((cpu_end.ru_utime + cpu_end.ru_stime)
+                    - (cpu_start.ru_utime + cpu_start.ru_stime))
     bpy.app.handlers.render_stats.remove(clock)
     render_s = end - start
     sync_s = clock.first_sample - start if clock.first_sample else None
@@ -566,6 +571,9 @@ def main(argv):
         # of which the scene's sync before the first sample, and the sampling itself
         "render_sync_s": None if sync_s is None else round(sync_s, 3),
         "render_sampling_s": None if sync_s is None else round(render_s - sync_s, 3),
+        # the CPU time of all of Blender's threads meanwhile (user + system): what the render
+        # cost the cores, less sensitive than render_s to other work sharing them
+        "render_cpu_s": round(render_cpu_s, 3),
         "samples": args.samples,
         "bounces": args.bounces,
         "resolution": [camera["width"], camera["height"]],
