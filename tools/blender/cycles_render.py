@@ -32,7 +32,8 @@ What is set up to match sparksim's `pbr` shading model (docs/shading.md, "In the
   sparksim's own film (ACES(0.6 L), sRGB codes) to Cycles' linear image, so that the two
   images differ by their light alone.
 
-Cycles: CPU, `--samples` per pixel (16; adaptive sampling and the denoiser off), total light
+Cycles: CPU, `--samples` per pixel (16; adaptive sampling off unless --adaptive-threshold, the
+denoiser off), total light
 bounces `--bounces` (1: the path ends at the second surface, so a pixel gets the sun and the
 sky as direct light with shadows and no light between surfaces, as sparksim shades it; more
 bounces add global illumination), `--threads` (0: all cores). The world's importance map is
@@ -462,6 +463,12 @@ def main(argv):
     parser.add_argument("--resolution-scale", type=float, default=1.0,
                         help="scale the camera's image size (0.5: 960x540)")
     parser.add_argument("--threads", type=int, default=0, help="render threads (0: all cores)")
+    parser.add_argument("--adaptive-threshold", type=float, default=0.0,
+                        help="Cycles' adaptive sampling: stop a pixel's samples at this noise "
+                             "level (0: off, every pixel gets --samples)")
+    parser.add_argument("--adaptive-min-samples", type=int, default=0,
+                        help="with --adaptive-threshold: samples before a pixel may stop "
+                             "(0: Cycles' own choice)")
     parser.add_argument("--json", help="write the timings and settings here")
     parser.add_argument("--scene-yaml",
                         help="the frame's scene file, for the sky colours, haze and the sun's "
@@ -519,7 +526,10 @@ def main(argv):
     cycles = scene.cycles
     cycles.device = "CPU"
     cycles.samples = args.samples
-    cycles.use_adaptive_sampling = False
+    cycles.use_adaptive_sampling = args.adaptive_threshold > 0.0
+    if cycles.use_adaptive_sampling:
+        cycles.adaptive_threshold = args.adaptive_threshold
+        cycles.adaptive_min_samples = args.adaptive_min_samples
     cycles.use_denoising = False
     cycles.max_bounces = args.bounces
     for kind in ("diffuse", "glossy", "transmission"):  # none below the total
@@ -575,6 +585,8 @@ def main(argv):
         # cost the cores, less sensitive than render_s to other work sharing them
         "render_cpu_s": round(render_cpu_s, 3),
         "samples": args.samples,
+        "adaptive_threshold": args.adaptive_threshold,
+        "adaptive_min_samples": args.adaptive_min_samples,
         "bounces": args.bounces,
         "resolution": [camera["width"], camera["height"]],
         "threads": scene.render.threads,  # the number Cycles renders with
