@@ -77,6 +77,10 @@ for n in day dusk night; do
 done
 oiiotool "$TMP/day/third.png" "$TMP/dusk/third.png" "$TMP/night/third.png" --mosaic 3x1 \
   --quality 85 -o "$OUT/day_dusk_night.jpg"
+cp "$TMP/day.yaml" "$TMP/textured.yaml"
+printf 'surfaces: {textures: true, seed: 3}\n' >>"$TMP/textured.yaml"
+render textured --scene "$TMP/textured.yaml" "${CARS[@]}"
+cp "$TMP/textured/rgb.jpg" "$OUT/textures_road.jpg"
 render car_day --scene "$TMP/day.yaml" --ego s=100 --car s=107.8,yaw_deg=145
 render car_night --scene "$TMP/day.yaml" --ego s=100 --car s=107.8,yaw_deg=145 --night
 for n in car_day car_night; do cp "$TMP/$n/rgb.jpg" "$OUT/$n.jpg"; done

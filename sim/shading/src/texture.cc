@@ -33,7 +33,9 @@ std::uint64_t DetailSeed(std::uint64_t seed, std::uint64_t detail) {
 // the caller), so that their means over the plane can be estimated once.
 double Stones(double n) { return Smoothstep(0.3, 0.55, n); }
 double Patches(double fbm) { return Smoothstep(0.12, 0.3, fbm); }
-double Cracks(double n) { return std::pow(1.0 - std::abs(n), 14.0); }
+double Cracks(double n) { return std::pow(1.0 - std::abs(n), 40.0); }
+// Where the asphalt is cracked at all: patches tens of metres across over part of the road.
+double CrackedArea(double n) { return Smoothstep(0.25, 0.4, n); }
 double GravelStones(double n) { return Smoothstep(-0.2, 0.4, n); }
 double Stains(double n) { return Smoothstep(0.05, 0.45, n); }
 double Worn(double fbm) { return Smoothstep(0.15, 0.4, fbm); }
@@ -167,7 +169,8 @@ Eigen::Vector3f TextureModulation(SurfaceTexture kind, const Eigen::Vector2d& uv
       return Eigen::Vector3f::Ones();
     case SurfaceTexture::kAsphalt: {
       // Aggregate (2.5 cm and finer), bright stones (7 mm), patches of newer, darker asphalt
-      // (tens of metres), thin cracks (a 0.7 m cell, lines a few cm wide).
+      // (tens of metres), thin cracks (a 0.7 m cell, lines about a centimetre wide) in old
+      // stretches.
       m += s * 0.2 * FilteredFbm(uv_m, w, DetailSeed(seed, 1), 40.0, 4);
       m += Term(Stones, mean.stones, s * 0.8, uv_m, 150.0, w, DetailSeed(seed, 2));
       const double patch_frequency = 0.06;
@@ -175,10 +178,15 @@ Eigen::Vector3f TextureModulation(SurfaceTexture kind, const Eigen::Vector2d& uv
       m -=
           s * 0.25 * patch_weight *
           (Patches(Fbm(uv_m * patch_frequency, DetailSeed(seed, 3), kPatchOctaves)) - mean.patches);
-      // A crack line is about 1/20 of its cell wide: its frequency for the filter.
+      // A crack line is about 1/60 of its cell wide (a centimetre): its frequency for the
+      // filter. Cracks only where the mask, a noise independent of theirs, says the surface is
+      // old: the product keeps the mean (E[mask (g - E[g])] = E[mask] 0).
       const double crack_frequency = 1.4;
-      m -= s * 0.6 * OctaveWeight(crack_frequency * 20.0, w) *
-           (Cracks(GradientNoise(uv_m * crack_frequency, DetailSeed(seed, 4))) - mean.cracks);
+      const double cracked = CrackedArea(GradientNoise(uv_m * 0.03, DetailSeed(seed, 20)));
+      if (cracked > 0.0) {
+        m -= s * 0.35 * cracked * OctaveWeight(crack_frequency * 60.0, w) *
+             (Cracks(GradientNoise(uv_m * crack_frequency, DetailSeed(seed, 4))) - mean.cracks);
+      }
       break;
     }
     case SurfaceTexture::kGrass:
