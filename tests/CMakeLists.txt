@@ -135,6 +135,14 @@ test -s \"$0/images/test/000000.jpg\" -o -s \"$0/images/train/000000.jpg\" -o -s
           --random ${SPARKSIM_SOURCE_DIR}/scenarios/random_imx728.yaml
           --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb --frames 2 --seed 1
           --resolution-scale 0.25 --format yolo --force --out ${CLI_OUT}/dataset_imx728)
+# The shipped randomised appearance: its keys reach dataset.json, and a night frame renders.
+add_test(NAME cli_dataset_random_appearance
+  COMMAND sh -c "\"$@\" && grep -q '\"appearance\"' \"$0/dataset.json\" && \
+grep -q '\"night\"' \"$0/dataset.json\" && ls \"$0\"/images/*/000003.jpg >/dev/null"
+          ${CLI_OUT}/dataset_appearance ${SPARKSIM_EXE} dataset
+          --random ${SPARKSIM_SOURCE_DIR}/scenarios/random_appearance.yaml
+          --asset ${SPARKSIM_SOURCE_DIR}/assets/eav24/eav24.glb --frames 4 --seed 5
+          --resolution-scale 0.25 --format yolo --force --out ${CLI_OUT}/dataset_appearance)
 # --frames A:B writes every frame into OUT/NNNNNN/ as the help says, a range of one frame too.
 add_test(NAME cli_render_frames_range_of_one
   COMMAND sh -c "rm -rf \"$0\" && \"$@\" && test -s \"$0/000003/labels.json\" && test ! -e \"$0/labels.json\""

@@ -81,6 +81,12 @@ cp "$TMP/day.yaml" "$TMP/textured.yaml"
 printf 'surfaces: {textures: true, seed: 3}\n' >>"$TMP/textured.yaml"
 render textured --scene "$TMP/textured.yaml" "${CARS[@]}"
 cp "$TMP/textured/rgb.jpg" "$OUT/textures_road.jpg"
+# Eight frames of the randomised appearance (scenarios/random_appearance.yaml, seed 5).
+"$S" dataset --random scenarios/random_appearance.yaml --frames 8 --seed 5 --format yolo \
+  --resolution-scale 0.5 --jpeg-quality 85 --out "$TMP/appearance" 2>/dev/null
+# shellcheck disable=SC2046  # one word per image, in frame order (by file name, over splits)
+oiiotool $(ls "$TMP"/appearance/images/*/*.jpg | awk -F/ '{print $NF, $0}' | sort | cut -d' ' -f2) \
+  --mosaic 4x2 --resize 1920x540 --quality 85 -o "$OUT/random_appearance.jpg"
 render car_day --scene "$TMP/day.yaml" --ego s=100 --car s=107.8,yaw_deg=145
 render car_night --scene "$TMP/day.yaml" --ego s=100 --car s=107.8,yaw_deg=145 --night
 for n in car_day car_night; do cp "$TMP/$n/rgb.jpg" "$OUT/$n.jpg"; done

@@ -263,19 +263,39 @@ std::string Source(const std::string& relative) {
   return std::string(SPARKSIM_SOURCE_DIR) + "/" + relative;
 }
 
+// Frame 30 of car_train (a train of cars, mutual occlusion) at a quarter of the resolution.
+struct CarTrainFrame {
+  CarTrainFrame()
+      : car(LoadCarAsset(Source("assets/eav24/eav24.glb"))),
+        scenario(LoadScenario(Source("scenarios/car_train.yaml"),
+                              ScenarioLoadOptions::ForCar(car.dims))),
+        stage(scenario->scenes().front(), car),
+        pipeline(car, Rig(*scenario), Options()),
+        plan(scenario->Plan(30, 0)) {}
+  static CameraConfig Rig(const Scenario& s) {
+    CameraConfig rig = s.camera();
+    rig.intrinsics = ScaleIntrinsics(rig.intrinsics, 0.25);
+    return rig;
+  }
+  static FrameOptions Options() {
+    FrameOptions options;
+    options.render.edge_spp = 4;
+    return options;
+  }
+  CarAsset car;
+  std::unique_ptr<Scenario> scenario;
+  Stage stage;
+  FramePipeline pipeline;
+  FramePlan plan;
+};
+
 // Appearance never changes labels: a frame shot flat and pbr (with Preetham's sky) has the same
 // labels.json, ids and depth, and another image.
 TEST(PbrShadingTest, LabelsAreTheSameForEveryShadingModel) {
-  const CarAsset car = LoadCarAsset(Source("assets/eav24/eav24.glb"));
-  const std::unique_ptr<Scenario> scenario =
-      LoadScenario(Source("scenarios/car_train.yaml"), ScenarioLoadOptions::ForCar(car.dims));
-  CameraConfig rig = scenario->camera();
-  rig.intrinsics = ScaleIntrinsics(rig.intrinsics, 0.25);
-  Stage stage(scenario->scenes().front(), car);
-  FrameOptions options;
-  options.render.edge_spp = 4;
-  const FramePipeline pipeline(car, rig, options);
-  const FramePlan plan = scenario->Plan(30, 0);
+  CarTrainFrame f;
+  Stage& stage = f.stage;
+  const FramePipeline& pipeline = f.pipeline;
+  const FramePlan& plan = f.plan;
   const PlacedFrame placed = pipeline.Place(stage, plan);
   PlacedFrame pbr = placed;
   pbr.lighting.shading = ShadingModel::kPbr;
@@ -288,6 +308,35 @@ TEST(PbrShadingTest, LabelsAreTheSameForEveryShadingModel) {
   EXPECT_EQ(a.image.ids.data, b.image.ids.data);
   EXPECT_EQ(a.image.depth.data, b.image.depth.data);
   EXPECT_NE(a.image.rgb.data, b.image.rgb.data);
+}
+
+// A frame's own appearance (FramePlan::appearance: physically based under Preetham's sky,
+// with textures) changes its image only: the same labels.json, ids and depth.
+TEST(PbrShadingTest, AFramesAppearanceLeavesItsLabels) {
+  CarTrainFrame f;
+  Stage& stage = f.stage;
+  const FramePipeline& pipeline = f.pipeline;
+  const FramePlan& plan = f.plan;
+  FramePlan looked = plan;
+  looked.appearance = Appearance{true, 4.5f, true, 77};
+  Frame a, b;
+  pipeline.Shoot(stage, plan, pipeline.Place(stage, plan), 7, 0, a);
+  const PlacedFrame placed = pipeline.Place(stage, looked);
+  ASSERT_TRUE(placed.shading);
+  EXPECT_EQ(placed.shading->static_texture, stage.texture_roles());
+  EXPECT_EQ(placed.shading->texture_seed, 77u);
+  EXPECT_EQ(placed.lighting.shading, ShadingModel::kPbr);
+  EXPECT_EQ(placed.lighting.sky_model, SkyModel::kPreetham);
+  EXPECT_EQ(placed.lighting.turbidity, 4.5f);
+  pipeline.Shoot(stage, looked, placed, 7, 0, b);
+  EXPECT_EQ(FrameLabelsToJson(a.labels), FrameLabelsToJson(b.labels));
+  EXPECT_EQ(a.image.ids.data, b.image.ids.data);
+  EXPECT_EQ(a.image.depth.data, b.image.depth.data);
+  EXPECT_NE(a.image.rgb.data, b.image.rgb.data);
+  // The stage's own tables are untouched: the next plain frame is the first one's bytes.
+  Frame c;
+  pipeline.Shoot(stage, plan, pipeline.Place(stage, plan), 7, 0, c);
+  EXPECT_EQ(a.image.rgb.data, c.image.rgb.data);
 }
 
 }  // namespace

@@ -371,6 +371,45 @@ TEST(RandomFrames, NightDrawsAShareOfFramesAndLeavesTheRest) {
       kInline, 4, "night.probability");
 }
 
+// `appearance` draws each frame's shading model, turbidity and textures (with a seed of its
+// own) at about their probabilities, and leaves every other draw.
+TEST(RandomFrames, AppearanceIsDrawnPerFrameAndLeavesTheRest) {
+  const std::unique_ptr<RandomFrames> plain = LoadRandomFramesFromString(kHeader, kInline);
+  const std::unique_ptr<RandomFrames> varied = LoadRandomFramesFromString(
+      kHeader + "appearance: {pbr: 0.5, turbidity: {min: 2.5, max: 5}, textures: 0.25}\n", kInline);
+  EXPECT_EQ(plain->ConfigJson().find("appearance"), std::string::npos);
+  EXPECT_NE(varied->ConfigJson().find("\"appearance\""), std::string::npos);
+  int pbr = 0, textures = 0;
+  std::set<std::uint64_t> seeds;
+  const int n = 400;
+  for (int k = 0; k < n; ++k) {
+    const FramePlan a = plain->Plan(k, 4), b = varied->Plan(k, 4);
+    EXPECT_FALSE(a.appearance.has_value());
+    ASSERT_TRUE(b.appearance.has_value());
+    pbr += b.appearance->pbr;
+    textures += b.appearance->textures;
+    seeds.insert(b.appearance->texture_seed);
+    EXPECT_GE(b.appearance->turbidity, 2.5f);
+    EXPECT_LE(b.appearance->turbidity, 5.0f);
+    EXPECT_EQ(a.ego.s, b.ego.s);
+    EXPECT_EQ(a.sun->azimuth, b.sun->azimuth);
+    EXPECT_EQ(a.exposure, b.exposure);
+    ASSERT_EQ(a.cars.size(), b.cars.size());
+    for (std::size_t i = 0; i < a.cars.size(); ++i) EXPECT_EQ(a.cars[i].livery, b.cars[i].livery);
+  }
+  EXPECT_NEAR(pbr, 0.5 * n, 50.0);        // 5 sigma of Binomial(400, 0.5)
+  EXPECT_NEAR(textures, 0.25 * n, 44.0);  // 5 sigma of Binomial(400, 0.25)
+  EXPECT_GT(seeds.size(), static_cast<std::size_t>(n - 2));
+  ExpectInputError([&] { LoadRandomFramesFromString(kHeader + "appearance: {pbr: 2}\n", kInline); },
+                   kInline, 4, "appearance.pbr");
+  ExpectInputError(
+      [&] {
+        LoadRandomFramesFromString(kHeader + "appearance: {turbidity: {min: 1, max: 3}}\n",
+                                   kInline);
+      },
+      kInline, 4, "appearance.turbidity.min");
+}
+
 // `sensor` draws each frame's read noise, auto-exposure target and white-balance scales within
 // their ranges (keys left out stay unset), leaves every other draw, and needs a camera with a
 // sensor.

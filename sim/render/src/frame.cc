@@ -93,9 +93,9 @@ void FramePipeline::Shoot(const Stage& stage, const FramePlan& plan, const Place
   const World& world = stage.world();
   const Shutter& shutter = rig_.shutter;
   // 2. Labels first: the boxes of distant cars are supersampled whole.
-  frame.labels = shutter.still()
-                     ? labeler_.Label(world, camera.camera(), placed.world_from_cam)
-                     : labeler_.Label(world, camera.camera(), placed.world_from_cam_motion, shutter);
+  frame.labels = shutter.still() ? labeler_.Label(world, camera.camera(), placed.world_from_cam)
+                                 : labeler_.Label(world, camera.camera(),
+                                                  placed.world_from_cam_motion, shutter);
   if (camera.rays()) {
     // 3-5. A still camera at the timestamp's pose; a moving one along its poses.
     RenderOptions render = options_.render;
@@ -103,13 +103,14 @@ void FramePipeline::Shoot(const Stage& stage, const FramePlan& plan, const Place
     render.exposure = static_cast<float>(options_.exposure ? *options_.exposure : plan.exposure);
     render.supersample_boxes = SupersampleBoxes(frame.labels);
     render.photosites = camera.photosites();
+    const ShadingTables& shading = placed.shading ? *placed.shading : stage.shading();
     if (shutter.still()) {
-      RenderInto(world, *camera.rays(), placed.world_from_cam, stage.shading(), placed.lighting,
-                 render, frame.image);
-      labeler_.AddImageMeasurements(world, *camera.rays(), placed.world_from_cam,
-                                    frame.image.ids, frame.labels);
+      RenderInto(world, *camera.rays(), placed.world_from_cam, shading, placed.lighting, render,
+                 frame.image);
+      labeler_.AddImageMeasurements(world, *camera.rays(), placed.world_from_cam, frame.image.ids,
+                                    frame.labels);
     } else {
-      RenderInto(world, *camera.rays(), placed.world_from_cam_motion, shutter, stage.shading(),
+      RenderInto(world, *camera.rays(), placed.world_from_cam_motion, shutter, shading,
                  placed.lighting, render, frame.image);
       labeler_.AddImageMeasurements(world, *camera.rays(), placed.world_from_cam_motion, shutter,
                                     frame.image.ids, frame.labels);
@@ -151,9 +152,9 @@ std::uint64_t ImageMemoryEstimate(const std::vector<CameraIntrinsics>& cameras,
     const std::uint64_t pixels = static_cast<std::uint64_t>(c.width) * c.height;
     const std::uint64_t sensor_bytes = SensorModel::BytesPerPixel(sensor);
     const std::uint64_t nodes = static_cast<std::uint64_t>(c.width + 1) * (c.height + 1);
-    bytes += nodes * kRayTableNode +
-             static_cast<std::uint64_t>(std::max(1, frames_in_flight)) * pixels *
-                 (RenderBytesPerPixel() + sensor_bytes + kFilesPerPixel);
+    bytes += nodes * kRayTableNode + static_cast<std::uint64_t>(std::max(1, frames_in_flight)) *
+                                         pixels *
+                                         (RenderBytesPerPixel() + sensor_bytes + kFilesPerPixel);
   }
   return bytes;
 }
@@ -165,8 +166,8 @@ void CheckImageMemory(const std::vector<CameraIntrinsics>& cameras, int frames_i
   if (need <= available_bytes) return;
   std::string sizes;
   for (const CameraIntrinsics& c : cameras) {
-    sizes += (sizes.empty() ? "" : " and ") + std::to_string(c.width) + " x " +
-             std::to_string(c.height);
+    sizes +=
+        (sizes.empty() ? "" : " and ") + std::to_string(c.width) + " x " + std::to_string(c.height);
   }
   throw OptionError(key, "images of " + sizes + " px, " + std::to_string(frames_in_flight) +
                              " frame(s) at once (one per thread), need about " +

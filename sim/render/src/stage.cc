@@ -71,15 +71,19 @@ Lighting LightingFromScene(const Scene& scene, const Sun& sun) {
 }
 
 Lighting LightingFromScene(const Scene& scene, const Sun& sun, bool night) {
+  return LightingFromScene(scene, sun, night, scene.sky);
+}
+
+Lighting LightingFromScene(const Scene& scene, const Sun& sun, bool night, const Sky& sky) {
   Lighting l;
   l.sun_direction = sun.DirectionToSun().cast<float>();
   l.sun_radiance = sun.color * sun.intensity;
   l.sun_angular_radius = static_cast<float>(0.5 * sun.angular_diameter);
-  l.sky_zenith = scene.sky.zenith_color * scene.sky.intensity;
-  l.sky_horizon = scene.sky.horizon_color * scene.sky.intensity;
+  l.sky_zenith = sky.zenith_color * sky.intensity;
+  l.sky_horizon = sky.horizon_color * sky.intensity;
   l.ground_below_horizon = scene.ground.color * 0.5f;
-  l.haze_per_m = scene.sky.haze_density;
-  l.shading = scene.sky.pbr ? ShadingModel::kPbr : ShadingModel::kFlat;
+  l.haze_per_m = sky.haze_density;
+  l.shading = sky.pbr ? ShadingModel::kPbr : ShadingModel::kFlat;
   if (night) {
     // No sun; the night's sky (Preetham's is a daylight sky), the ground below the horizon in
     // its light; the lamps lit.
@@ -89,11 +93,11 @@ Lighting LightingFromScene(const Scene& scene, const Sun& sun, bool night) {
     l.ground_below_horizon = scene.ground.color.cwiseProduct(scene.night.horizon_color);
     l.night = true;
     l.floodlights = FloodlightSampler(scene);
-  } else if (scene.sky.preetham) {
+  } else if (sky.preetham) {
     // Preetham's sky and its sun's colour at the scene's sun intensity (luminance); the flat
     // model sees it as its zenith and its horizon, averaged over the azimuth.
     l.sky_model = SkyModel::kPreetham;
-    l.turbidity = scene.sky.turbidity;
+    l.turbidity = sky.turbidity;
     SkyOptions o;
     o.turbidity = l.turbidity;
     o.sun_direction = l.sun_direction;
@@ -138,14 +142,15 @@ Stage::Stage(Scene scene, CarAsset car, const StageOptions& options)
     shading_.static_materials[i].night_only = true;
   }
   shading_.static_triangle_material = geometry_->triangle_material;
+  // A material's role is its name before the colour ("asphalt_505052": asphalt).
+  for (const SceneMaterial& m : geometry_->materials) {
+    const std::string_view name = m.name;
+    const std::size_t cut = name.rfind('_');
+    texture_roles_.push_back(static_cast<std::uint8_t>(
+        TextureOfRole(cut == std::string_view::npos ? name : name.substr(0, cut))));
+  }
   if (scene_.surfaces.textures) {
-    // A material's role is its name before the colour ("asphalt_505052": asphalt).
-    for (const SceneMaterial& m : geometry_->materials) {
-      const std::string_view name = m.name;
-      const std::size_t cut = name.rfind('_');
-      shading_.static_texture.push_back(static_cast<std::uint8_t>(
-          TextureOfRole(cut == std::string_view::npos ? name : name.substr(0, cut))));
-    }
+    shading_.static_texture = texture_roles_;
     shading_.texture.strength = scene_.surfaces.strength;
     shading_.texture.wear = scene_.surfaces.wear;
     shading_.texture.stain = scene_.surfaces.stain;
@@ -175,6 +180,7 @@ Stage::Stage(const Stage& other, ShareGeometry)
       shading_(other.shading_),
       car_materials_(other.car_materials_),
       livery_material_(other.livery_material_),
+      texture_roles_(other.texture_roles_),
       lighting_(other.lighting_) {
   shading_.car_materials = {car_materials_};
 }
@@ -297,10 +303,25 @@ PlacedFrame PlaceFrame(Stage& stage, const FramePlan& plan, const CameraConfig& 
   }
   stage.SetCars(placed.cars);
   const Scene& scene = stage.scene();
-  placed.lighting =
-      plan.sun || plan.night
-          ? LightingFromScene(scene, plan.sun ? *plan.sun : scene.sun, plan.night || scene.night.on)
-          : stage.lighting();
+  if (plan.appearance) {
+    // The frame's look: its shading model and sky, and its textures in a copy of the stage's
+    // tables.
+    const Appearance& a = *plan.appearance;
+    Sky sky = scene.sky;
+    sky.pbr = sky.preetham = a.pbr;
+    sky.turbidity = a.turbidity;
+    placed.lighting = LightingFromScene(scene, plan.sun ? *plan.sun : scene.sun,
+                                        plan.night || scene.night.on, sky);
+    auto shading = std::make_shared<ShadingTables>(stage.shading());
+    shading->static_texture = a.textures ? stage.texture_roles() : std::vector<std::uint8_t>{};
+    shading->texture_seed = a.texture_seed;
+    placed.shading = std::move(shading);
+  } else {
+    placed.lighting = plan.sun || plan.night
+                          ? LightingFromScene(scene, plan.sun ? *plan.sun : scene.sun,
+                                              plan.night || scene.night.on)
+                          : stage.lighting();
+  }
   return placed;
 }
 

@@ -1024,6 +1024,19 @@ std::optional<RangeField> ParseDistributions(const YamlMap& root, const CameraIn
     night->Check(c.night_probability >= 0.0 && c.night_probability <= 1.0, "probability",
                  "must be within [0, 1]");
   }
+  if (const std::optional<YamlMap> look = root.OptionalMap("appearance")) {
+    c.appearance = true;
+    c.pbr_probability = look->Get<double>("pbr", 0.0);
+    look->Check(c.pbr_probability >= 0.0 && c.pbr_probability <= 1.0, "pbr",
+                "must be within [0, 1]");
+    const RangeField turbidity = ParseRange(*look, "turbidity", c.turbidity);
+    turbidity.Check(turbidity.value.min >= 2.0, "min", "must be >= 2");
+    turbidity.Check(turbidity.value.max <= 10.0, "max", "must be <= 10");
+    c.turbidity = turbidity.value;
+    c.textures_probability = look->Get<double>("textures", 0.0);
+    look->Check(c.textures_probability >= 0.0 && c.textures_probability <= 1.0, "textures",
+                "must be within [0, 1]");
+  }
   c.livery_names = root.Get<std::vector<std::string>>("livery", {});
   for (const std::string& name : c.livery_names) {
     try {
@@ -1260,6 +1273,15 @@ RandomFrame RandomFrames::Sample(std::int64_t frame, std::uint64_t seed) const {
     CounterRng night_rng(seed, k, "night");
     plan.night = night_rng.Uniform() < c.night_probability;
   }
+  if (c.appearance) {
+    CounterRng look_rng(seed, k, "appearance");
+    Appearance a;
+    a.pbr = look_rng.Uniform() < c.pbr_probability;
+    a.turbidity = static_cast<float>(look_rng.Uniform(c.turbidity.min, c.turbidity.max));
+    a.textures = look_rng.Uniform() < c.textures_probability;
+    a.texture_seed = look_rng.Bits() >> 33;  // what a scene's surfaces.seed can hold
+    plan.appearance = a;
+  }
   CounterRng exposure_rng(seed, k, "exposure");
   plan.exposure = exposure_rng.Uniform(c.exposure.min, c.exposure.max);
   CounterRng split_rng(seed, k, "split");
@@ -1319,6 +1341,11 @@ std::string RandomFrames::ConfigJson() const {
   out["ego"] = {{"d_m", RangeJson(c.ego_d_m)}, {"max_attempts", c.ego_max_attempts}};
   out["sun"] = {{"elevation", RangeJson(c.sun_elevation)}, {"azimuth", RangeJson(c.sun_azimuth)}};
   if (c.night_probability > 0.0) out["night"] = {{"probability", c.night_probability}};
+  if (c.appearance) {
+    out["appearance"] = {{"pbr", c.pbr_probability},
+                         {"turbidity", RangeJson(c.turbidity)},
+                         {"textures", c.textures_probability}};
+  }
   Json liveries = Json::array();
   for (std::size_t i = 0; i < c.liveries.size(); ++i) {
     const Eigen::Vector3f& rgb = c.liveries[i];

@@ -52,6 +52,9 @@ class Stage {
   const StaticGeometry& geometry() const { return *geometry_; }
   const World& world() const { return world_; }
   const ShadingTables& shading() const { return shading_; }
+  // Each static material's texture by its role (ShadingTables::static_texture when the scene
+  // has textures on; a frame's appearance may turn them on).
+  const std::vector<std::uint8_t>& texture_roles() const { return texture_roles_; }
   const Lighting& lighting() const { return lighting_; }
 
   void SetCars(const std::vector<CarPlacement>& cars);
@@ -68,6 +71,7 @@ class Stage {
   ShadingTables shading_;
   std::vector<ShadingMaterial> car_materials_;  // the asset's own
   int livery_material_ = -1;                    // index of `livery_primary`, if any
+  std::vector<std::uint8_t> texture_roles_;     // per static material
   Lighting lighting_;
 };
 
@@ -98,6 +102,8 @@ class StagePool {
 Lighting LightingFromScene(const Scene& scene);
 Lighting LightingFromScene(const Scene& scene, const Sun& sun);
 Lighting LightingFromScene(const Scene& scene, const Sun& sun, bool night);
+// The same under another sky (its model, turbidity and shading model in place of the scene's).
+Lighting LightingFromScene(const Scene& scene, const Sun& sun, bool night, const Sky& sky);
 
 // A FramePlan realised on a stage: the cars are set, the poses and the light are known.
 struct PlacedFrame {
@@ -106,6 +112,9 @@ struct PlacedFrame {
   PoseTrajectory world_from_cam_motion;  // over the window (one pose when the ego is at rest)
   std::vector<CarPlacement> cars;
   Lighting lighting;
+  // The shading tables of a frame with its own appearance (FramePlan::appearance: its
+  // textures); null: the stage's.
+  std::shared_ptr<const ShadingTables> shading;
 };
 
 // Poses sampled over a window that is not a still: kMotionSamples equally spaced times from

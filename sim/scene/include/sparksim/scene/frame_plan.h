@@ -63,19 +63,30 @@ struct PlannedCar {
   CarOnTrackRate rate;                    // its motion over the window
 };
 
+// The look a random frame draws (random_frames.h, `appearance`) in place of its scene's.
+struct Appearance {
+  bool pbr = false;                // physically based, under Preetham's sky (Sky::pbr, preetham)
+  float turbidity = 3.0f;          // Sky::turbidity
+  bool textures = false;           // Surfaces::textures
+  std::uint64_t texture_seed = 0;  // Surfaces::seed
+
+  bool operator==(const Appearance&) const = default;
+};
+
 struct FramePlan {
-  std::int64_t frame = 0;        // index in the source (scenario frame or dataset frame)
-  double time_s = 0.0;           // scenario time; random datasets: 0
-  int scene = 0;                 // index into FrameSource::scenes()
-  CarOnTrack ego;                // the camera car, at the timestamp
-  CarOnTrackRate ego_rate;       // its motion over the window
-  std::vector<PlannedCar> cars;  // the opponents, ids 1..N in this order
-  TimeWindow window;             // exposure and readout around the timestamp; zero: a still
-  std::optional<Sun> sun;        // replaces the scene's sun when set
-  bool night = false;            // at night under the scene's floodlights (Scene::night)
-  double exposure = 0.6;         // RenderOptions::exposure
-  std::string split = "test";    // train | val | test
-  SensorVariation sensor;        // this frame's changes to the camera's sensor (if not ideal)
+  std::int64_t frame = 0;                // index in the source (scenario frame or dataset frame)
+  double time_s = 0.0;                   // scenario time; random datasets: 0
+  int scene = 0;                         // index into FrameSource::scenes()
+  CarOnTrack ego;                        // the camera car, at the timestamp
+  CarOnTrackRate ego_rate;               // its motion over the window
+  std::vector<PlannedCar> cars;          // the opponents, ids 1..N in this order
+  TimeWindow window;                     // exposure and readout around the timestamp; zero: a still
+  std::optional<Sun> sun;                // replaces the scene's sun when set
+  bool night = false;                    // at night under the scene's floodlights (Scene::night)
+  std::optional<Appearance> appearance;  // replaces the scene's shading, sky and textures
+  double exposure = 0.6;                 // RenderOptions::exposure
+  std::string split = "test";            // train | val | test
+  SensorVariation sensor;  // this frame's changes to the camera's sensor (if not ideal)
 };
 
 // A source of frames: a scripted scenario or a random dataset configuration.

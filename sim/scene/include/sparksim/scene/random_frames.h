@@ -54,6 +54,14 @@
 //   night:           mapping          some frames at night under the scenes' floodlights (each
 //                                     scene's night: block, or its defaults; docs/shading.md)
 //     probability:   -                a frame's chance, 0 to 1           default 0
+//   appearance:      mapping          each frame's look in place of its scene's (docs/shading.md);
+//                                     labels are unchanged by it
+//     pbr:           -                a frame's chance of the physically based model under
+//                                     Preetham's sky (else the flat model and the scene's
+//                                     gradient), 0 to 1                  default 0
+//     turbidity:     {min, max}       Preetham's haze, 2 to 10           default 2, 6
+//     textures:      -                a frame's chance of surface textures, with a seed of its
+//                                     own, 0 to 1                        default 0
 //   livery:          list of colours  one drawn uniformly per car (ParseColor, track.h: a name
 //                                     or a quoted "#rrggbb"); [] keeps the asset's colour
 //                                                                        default []
@@ -93,6 +101,7 @@
 //   lateral i, a (purpose HashCombine(HashCombine(PurposeId("lateral"), i), a)): the d of each
 //                of car i's placement attempts under ego attempt a;
 //   "sun"        elevation, then azimuth;  "exposure";  "split";  "night" with `night`;
+//   "appearance" with `appearance`: pbr, turbidity, textures, then the texture seed;
 //   "sensor"     with `sensor`: read noise, auto-exposure target, red then blue white-balance
 //                scale (each drawn only when its key is given);
 //   "motion"     with `motion`: the ego's speed, then its yaw rate; motion i (purpose
@@ -195,6 +204,10 @@ struct RandomFramesConfig {
   UniformRange sun_elevation{0.2617993877991494, 1.3089969389957472};  // rad (15 to 75 deg)
   UniformRange sun_azimuth{0.0, 6.283185307179586};                    // rad
   double night_probability = 0.0;
+  bool appearance = false;  // the `appearance` key is given
+  double pbr_probability = 0.0;
+  UniformRange turbidity{2.0, 6.0};
+  double textures_probability = 0.0;
   std::vector<std::string> livery_names;  // as written
   std::vector<Eigen::Vector3f> liveries;  // linear RGB
   UniformRange exposure{0.45, 0.8};
