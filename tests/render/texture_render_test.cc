@@ -2,6 +2,7 @@
 // only, keep a surface's mean colour, and do not shimmer at 120 m when the camera moves by a
 // frame's distance at racing speed.
 #include <cmath>
+#include <memory>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -9,10 +10,14 @@
 
 #include <gtest/gtest.h>
 
+#include "sparksim/asset/asset.h"
 #include "sparksim/geometry/camera.h"
 #include "sparksim/io/camera_io.h"
+#include "sparksim/render/frame.h"
 #include "sparksim/render/renderer.h"
+#include "sparksim/render/stage.h"
 #include "sparksim/render/world.h"
+#include "sparksim/scene/scenario.h"
 #include "test_meshes.h"
 
 namespace sparksim {
@@ -137,6 +142,80 @@ TEST(TextureRenderTest, TheRoadAt120mDoesNotShimmerBetweenFrames) {
   EXPECT_LT(filtered, unfiltered / 4.0);
   RecordProperty("filtered_change", std::to_string(filtered));
   RecordProperty("unfiltered_change", std::to_string(unfiltered));
+}
+
+std::string Source(const std::string& relative) {
+  return std::string(SPARKSIM_SOURCE_DIR) + "/" + relative;
+}
+
+// The same on approach_120m itself: between consecutive frames (the ego 3.5 m further at 70
+// m/s and 20 Hz) the change that the textures add to the road 100-140 m ahead (the change of
+// the textured frames less that of the untextured ones, pixel by pixel) stays within 1 % of
+// the road's brightness, the filter taking the detail below a pixel's footprint away; the
+// same texture unfiltered adds several times more. (At 960x540 the road there is ~700 pixels;
+// the filtered texture adds nothing at all: at a grazing 0.3 deg every detail's period is
+// below the footprint, so the road is its mean colour.)
+TEST(TextureRenderTest, ApproachAt120mDoesNotShimmerBetweenFrames) {
+  const CarAsset car = LoadCarAsset(Source("assets/eav24/eav24.glb"));
+  const std::unique_ptr<Scenario> scenario =
+      LoadScenario(Source("scenarios/approach_120m.yaml"), ScenarioLoadOptions::ForCar(car.dims));
+  CameraConfig rig = scenario->camera();
+  rig.intrinsics = ScaleIntrinsics(rig.intrinsics, 0.5);
+  Stage stage(scenario->scenes().front(), car);
+  const FramePipeline pipeline(car, rig, FrameOptions{});
+  const auto tables = [&](bool textured, bool filtered) {
+    auto t = std::make_shared<ShadingTables>(stage.shading());
+    if (textured) t->static_texture = stage.texture_roles();
+    t->texture_seed = 3;
+    t->texture.filtered = filtered;
+    return t;
+  };
+  // Frames k and k + 1 under `shading`.
+  const auto shoot = [&](const std::shared_ptr<const ShadingTables>& shading, Frame(&out)[2]) {
+    for (int i = 0; i < 2; ++i) {
+      const FramePlan plan = scenario->Plan(40 + i, 0);
+      PlacedFrame placed = pipeline.Place(stage, plan);
+      placed.shading = shading;
+      pipeline.Shoot(stage, plan, placed, 1, 0, out[i]);
+    }
+  };
+  Frame plain[2], filtered[2], unfiltered[2];
+  shoot(tables(false, true), plain);
+  shoot(tables(true, true), filtered);
+  shoot(tables(true, false), unfiltered);
+  const auto luma = [](const Frame& f, int x, int y) {
+    return 0.2126 * f.image.rgb.at(x, y, 0) + 0.7152 * f.image.rgb.at(x, y, 1) +
+           0.0722 * f.image.rgb.at(x, y, 2);
+  };
+  const auto added = [&](const Frame(&t)[2]) {
+    double sum2 = 0.0, mean = 0.0;
+    int n = 0;
+    const Image<float>& d0 = plain[0].image.depth;
+    for (int y = 0; y < d0.height; ++y) {
+      for (int x = 0; x < d0.width; ++x) {
+        const bool road = [&] {
+          for (int i = 0; i < 2; ++i) {
+            const float d = plain[i].image.depth.at(x, y);
+            if (plain[i].image.ids.at(x, y) != 0 || !(d > 100.0f && d < 140.0f)) return false;
+          }
+          return true;
+        }();
+        if (!road) continue;
+        const double change =
+            (luma(t[1], x, y) - luma(t[0], x, y)) - (luma(plain[1], x, y) - luma(plain[0], x, y));
+        sum2 += change * change;
+        mean += luma(plain[0], x, y);
+        ++n;
+      }
+    }
+    EXPECT_GT(n, 500);
+    return std::sqrt(sum2 / n) / (mean / n);
+  };
+  const double with_filter = added(filtered), without = added(unfiltered);
+  EXPECT_LT(with_filter, 0.01);
+  EXPECT_LT(with_filter, without / 3.0);
+  RecordProperty("filtered_added_change", std::to_string(with_filter));
+  RecordProperty("unfiltered_added_change", std::to_string(without));
 }
 
 }  // namespace
