@@ -62,14 +62,15 @@ done
 # Preetham's sky with the sun 38 deg up (the scene's) and 5 deg up (a fifth of its light: the
 # exposure a camera would choose), then the scene at night
 # under its 58 floodlights; and the car close up (paint under its clear coat, carbon, rubber)
-# by day and at night. The frames are 960x540; the strip is three 640x360 thirds.
+# by day and at night. The frames are 960x540; the strip is three 640x360 thirds. By day with
+# ambient occlusion (4 rays a hit) and 4 samples a pixel, so the occlusion is not grainy.
 sed -e 's/^  haze_density: 0.0006$/  haze_density: 0.0006\n  shading: pbr\n  model: preetham/' \
   scenes/yas_marina_straight.yaml >"$TMP/day.yaml"
 sed -e 's/elevation_deg: 38/elevation_deg: 5\n  intensity: 0.6/' "$TMP/day.yaml" >"$TMP/dusk.yaml"
 CARS=(--ego s=100 --car s=115.6,d=1.5 --car s=145.6,d=-2,yaw_deg=25,livery=blue
   --car s=210.6,d=-3.5,yaw_deg=-10,livery=yellow)
-render day --scene "$TMP/day.yaml" "${CARS[@]}"
-render dusk --scene "$TMP/dusk.yaml" "${CARS[@]}"
+render day --scene "$TMP/day.yaml" "${CARS[@]}" --ao 4 --spp 4
+render dusk --scene "$TMP/dusk.yaml" "${CARS[@]}" --ao 4 --spp 4
 render night --scene "$TMP/day.yaml" "${CARS[@]}" --night
 for n in day dusk night; do
   cp "$TMP/$n/rgb.jpg" "$OUT/time_$n.jpg"
@@ -79,7 +80,7 @@ oiiotool "$TMP/day/third.png" "$TMP/dusk/third.png" "$TMP/night/third.png" --mos
   --quality 85 -o "$OUT/day_dusk_night.jpg"
 cp "$TMP/day.yaml" "$TMP/textured.yaml"
 printf 'surfaces: {textures: true, seed: 3}\n' >>"$TMP/textured.yaml"
-render textured --scene "$TMP/textured.yaml" "${CARS[@]}"
+render textured --scene "$TMP/textured.yaml" "${CARS[@]}" --ao 4 --spp 4
 cp "$TMP/textured/rgb.jpg" "$OUT/textures_road.jpg"
 # Eight frames of the randomised appearance (scenarios/random_appearance.yaml, seed 5).
 "$S" dataset --random scenarios/random_appearance.yaml --frames 8 --seed 5 --format yolo \
@@ -87,7 +88,7 @@ cp "$TMP/textured/rgb.jpg" "$OUT/textures_road.jpg"
 # shellcheck disable=SC2046  # one word per image, in frame order (by file name, over splits)
 oiiotool $(ls "$TMP"/appearance/images/*/*.jpg | awk -F/ '{print $NF, $0}' | sort | cut -d' ' -f2) \
   --mosaic 4x2 --resize 1920x540 --quality 85 -o "$OUT/random_appearance.jpg"
-render car_day --scene "$TMP/day.yaml" --ego s=100 --car s=107.8,yaw_deg=145
+render car_day --scene "$TMP/day.yaml" --ego s=100 --car s=107.8,yaw_deg=145 --ao 4 --spp 4
 render car_night --scene "$TMP/day.yaml" --ego s=100 --car s=107.8,yaw_deg=145 --night
 for n in car_day car_night; do cp "$TMP/$n/rgb.jpg" "$OUT/$n.jpg"; done
 echo "wrote $OUT/"

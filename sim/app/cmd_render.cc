@@ -40,6 +40,7 @@ struct RenderArgs {
   std::string shading;             // flat or pbr; default: the scene's (sky.shading)
   bool night = false;              // the scene at night under its floodlights
   int light_samples = 2;           // floodlights picked per shading point
+  int ao_rays = 0;                 // ambient occlusion rays per hit
   int threads = 0;
   bool quiet = false;
 };
@@ -57,6 +58,7 @@ void RunRender(const RenderArgs& a) {
   options.render.adaptive = !a.no_adaptive;
   options.render.shadows = !a.no_shadows;
   options.render.light_samples = a.light_samples;
+  options.render.ao_rays = a.ao_rays;
   options.exposure = a.exposure;
   FrameSelection selection(a.frame);
   CameraConfig rig;
@@ -148,6 +150,10 @@ void RegisterRenderCommand(CLI::App& app, int& exit_code) {
                 "block's settings or their defaults; docs/shading.md)");
   cmd->add_option("--light-samples", a->light_samples,
                   "Floodlights picked per shading point at night, 1-4")
+      ->capture_default_str();
+  cmd->add_option("--ao", a->ao_rays,
+                  "Ambient occlusion rays per hit within 2 m (0, 1, 4, 9, 16): the sky's light "
+                  "scaled by the share that escapes")
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
   AddQuietFlag(*cmd, a->quiet);

@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "sparksim/asset/asset.h"
+#include "sparksim/geometry/option_error.h"
 #include "sparksim/io/labels_json.h"
 #include "sparksim/render/frame.h"
 #include "sparksim/render/renderer.h"
@@ -306,6 +307,39 @@ TEST(FloodlightRenderTest, TheImageIsTheSameForAnyThreadCount) {
     }
   }
   EXPECT_EQ(images[0], images[1]);
+}
+
+// Ambient occlusion: under an endless ceiling at height H, a cosine-distributed ray from the
+// floor escapes within distance D when cos(theta) < H / D, so the floor keeps (H / D)^2 of its
+// sky; with nothing around, all of it (the same bytes as without the rays).
+TEST(FloodlightRenderTest, AmbientOcclusionUnderACeilingIsHOverDSquared) {
+  TriangleMesh ceiling;
+  testing::AddGroundSquare(ceiling, 100.0f, 1.0f);  // at z = 1 m
+  const DownView open_sky, covered(ceiling);
+  Lighting l;  // the sky's ambient only, the flat model: albedo x ambient x the open share
+  l.sun_radiance.setZero();
+  l.haze_per_m = 0.0f;
+  RenderOptions options = Linear(open_sky.in);
+  Eigen::Isometry3d pose = LookingDown();
+  pose.translation().z() = 0.9;  // under the ceiling
+  const auto mean = [&](const DownView& view, int ao) {
+    options.ao_rays = ao;
+    const RenderResult r =
+        Render(view.world, view.rays, pose, OneMaterial(Grey(), view.triangles), l, options);
+    double sum = 0.0;
+    for (const float v : r.mosaic.data) sum += v;
+    return std::make_pair(sum / static_cast<double>(r.mosaic.data.size()), r.mosaic.data);
+  };
+  const auto [none, none_bytes] = mean(open_sky, 0);
+  const auto [all_open, all_open_bytes] = mean(open_sky, 16);
+  EXPECT_EQ(none_bytes, all_open_bytes);
+  const auto [under, under_bytes] = mean(covered, 16);
+  EXPECT_NEAR(under / none, 0.25, 0.01);  // H = 1 m, D = 2 m
+  options.ao_distance_m = 4.0f;
+  const auto [under_far, far_bytes] = mean(covered, 16);
+  EXPECT_NEAR(under_far / none, 1.0 / 16.0, 0.005);  // (1 / 4)^2
+  options.ao_rays = 3;
+  EXPECT_THROW(options.Check(), OptionError);
 }
 
 std::string Source(const std::string& relative) {

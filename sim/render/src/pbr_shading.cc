@@ -186,7 +186,8 @@ void ShadePbrLanes(const SkyLight& sky, const PbrConstants& k, const PbrLanes& p
       const Eigen::Vector3f r = (2.0f * mu_o) * n - v;
       const Eigen::Vector3f coat =
           s.clearcoat > 0.0f ? sky.Prefiltered(r, s.coat_roughness) : Eigen::Vector3f::Zero();
-      c += PbrAmbient(s, view, sky.IrradianceOverPi(n), sky.Prefiltered(r, s.roughness), coat);
+      c += PbrAmbient(s, view, sky.IrradianceOverPi(n), sky.Prefiltered(r, s.roughness), coat) *
+           p.open[i];
       const float t = p.transmittance[i];
       c = c * t + haze * (1.0f - t);
     } else {

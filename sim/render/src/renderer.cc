@@ -77,6 +77,7 @@ struct PacketLanes {
   alignas(64) float lit[16];                 // 1 lit by the sun, 0 in shadow
   alignas(64) float transmittance[16];       // of the haze between the camera and the hit
   alignas(64) float er[16], eg[16], eb[16];  // added before the haze: emission, floodlights
+  alignas(64) float open[16];                // the sky's share the surroundings leave (AO)
 };
 
 struct ShadingConstants {
@@ -131,6 +132,7 @@ __attribute__((target_clones("avx2", "default"))) void ShadeLanes(const ShadingC
   const float* const er = p.er;
   const float* const eg = p.eg;
   const float* const eb = p.eb;
+  const float* const open = p.open;
 #pragma GCC ivdep
   for (int i = 0; i < 16; ++i) {
     // The ray's unit direction.
@@ -153,9 +155,9 @@ __attribute__((target_clones("avx2", "default"))) void ShadeLanes(const ShadingC
         below * gnd_b + (1.0f - below) * (hor_b * (1.0f - w) + zen_b * w + sun_b * sun_sky);
     // Surface: ambient from the sky dome above and the ground below the normal.
     const float up = 0.5f + 0.5f * nz[i];
-    float cr = ar[i] * (as_r * up + ag_r * (1.0f - up));
-    float cg = ag[i] * (as_g * up + ag_g * (1.0f - up));
-    float cb = ab[i] * (as_b * up + ag_b * (1.0f - up));
+    float cr = ar[i] * (as_r * up + ag_r * (1.0f - up)) * open[i];
+    float cg = ag[i] * (as_g * up + ag_g * (1.0f - up)) * open[i];
+    float cb = ab[i] * (as_b * up + ag_b * (1.0f - up)) * open[i];
     const float n_dot_l = nx[i] * lx + ny[i] * ly + nz[i] * lz;
     const float sun = lit[i] * std::max(n_dot_l, 0.0f);  // 0 in shadow or facing away
     // Half vector l - d, normalised; the lobe, normalised so a sharper one is brighter.
@@ -461,6 +463,7 @@ class Tracer {
       SampleFloodlights(packet, hits, lanes, material_of, u, v, n,
                         picks > 0 ? picks : options_.light_samples, spots, count);
     }
+    Occlude(packet, hits, lanes, u, v, n, count);
     alignas(64) float tint[3][16];
     const bool textured = !shading_.static_texture.empty();
     if (textured) Texture(packet, hits, material_of, lanes, tint);
@@ -559,9 +562,73 @@ class Tracer {
       p.emission[0][i] = lanes.er[i];
       p.emission[1][i] = lanes.eg[i];
       p.emission[2][i] = lanes.eb[i];
+      p.open[i] = lanes.open[i];
       p.material[i] = PbrMaterialOf(hits, material_of, i);
     }
     ShadePbrLanes(*sky_, pbr_constants_, p, red, green, blue);
+  }
+
+  // Ambient occlusion: the share of options_.ao_rays cosine-distributed rays from each hit that
+  // leave it unblocked within options_.ao_distance_m (1 everywhere without them), which scales
+  // the sky's (and the flat model's ambient) light there. Directions are stratified over the
+  // hemisphere, from a hash of the seed and the sample's image position.
+  void Occlude(const RayPacket16& packet, const HitPacket16& hits, PacketLanes& lanes,
+               const float* u, const float* v, int n, RayCount& count) const {
+    for (int i = 0; i < 16; ++i) lanes.open[i] = 1.0f;
+    const int rays = options_.ao_rays;
+    if (rays == 0) return;
+    const int side = static_cast<int>(std::lround(std::sqrt(static_cast<double>(rays))));
+    int blocked_count[16] = {};
+    static constexpr std::uint64_t kPurpose = PurposeId("render.ao");
+    std::uint64_t keys[16] = {};
+    for (int i = 0; i < n; ++i) {
+      keys[i] = (std::uint64_t{std::bit_cast<std::uint32_t>(u[i])} << 32) |
+                std::bit_cast<std::uint32_t>(v[i]);
+    }
+    for (int k = 0; k < rays; ++k) {
+      RayPacket16 ray;
+      int cast = 0;
+      for (int i = 0; i < 16; ++i) {
+        const bool hit = i < n && hits.car[i] != kNoHit;
+        ray.valid[i] = hit ? -1 : 0;
+        ray.tnear[i] = 0.0f;
+        ray.tfar[i] = hit ? options_.ao_distance_m : 0.0f;
+        ray.time[i] = packet.time[i];
+        ray.ox[i] = ray.oy[i] = ray.oz[i] = ray.dx[i] = ray.dy[i] = 0.0f;
+        ray.dz[i] = 1.0f;
+        if (!hit) continue;
+        const Eigen::Vector3f normal(lanes.nx[i], lanes.ny[i], lanes.nz[i]);
+        const float t = hits.t[i];
+        const Eigen::Vector3f origin =
+            Eigen::Vector3f(packet.ox[i], packet.oy[i], packet.oz[i]) +
+            t * Eigen::Vector3f(packet.dx[i], packet.dy[i], packet.dz[i]) +
+            normal * (2e-3f + 2e-5f * lanes.dist[i]);
+        // Cosine-distributed: a stratified point on the unit disc lifted onto the hemisphere.
+        CounterRng rng(options_.seed, keys[i],
+                       HashCombine(kPurpose, static_cast<std::uint64_t>(k)));
+        const float a = static_cast<float>(((k % side) + rng.Uniform()) / side);
+        const float b = static_cast<float>(((k / side) + rng.Uniform()) / side);
+        const float r = std::sqrt(a), phi = 2.0f * std::numbers::pi_v<float> * b;
+        const Eigen::Vector3f helper =
+            std::abs(normal.z()) < 0.9f ? Eigen::Vector3f::UnitZ() : Eigen::Vector3f::UnitX();
+        const Eigen::Vector3f tx = helper.cross(normal).normalized(), ty = normal.cross(tx);
+        const Eigen::Vector3f d = r * std::cos(phi) * tx + r * std::sin(phi) * ty +
+                                  std::sqrt(std::max(0.0f, 1.0f - a)) * normal;
+        ray.ox[i] = origin.x();
+        ray.oy[i] = origin.y();
+        ray.oz[i] = origin.z();
+        ray.dx[i] = d.x();
+        ray.dy[i] = d.y();
+        ray.dz[i] = d.z();
+        ++cast;
+      }
+      if (cast == 0) break;
+      bool blocked[16] = {};
+      world_.Occluded16(ray, blocked);
+      count.shadow += cast;
+      for (int i = 0; i < 16; ++i) blocked_count[i] += blocked[i];
+    }
+    for (int i = 0; i < n; ++i) lanes.open[i] = 1.0f - static_cast<float>(blocked_count[i]) / rays;
   }
 
   // Lane i's physically based material, or null where nothing is hit.
@@ -954,6 +1021,12 @@ void RenderOptions::Check() const {
   if (!(edge_luminance >= 0.0f)) throw OptionError("edge_luminance", "must be non-negative");
   if (!(edge_depth >= 0.0f)) throw OptionError("edge_depth", "must be non-negative");
   if (!std::isfinite(time_s)) throw OptionError("time_s", "must be finite");
+  if (ao_rays < 0 || ao_rays > 16 || (ao_rays > 0 && SquareRoot(ao_rays) < 0)) {
+    throw OptionError("ao_rays", "must be 0, 1, 4, 9 or 16");
+  }
+  if (!(ao_distance_m > 0.0f && ao_distance_m <= 100.0f)) {
+    throw OptionError("ao_distance_m", "must be within (0, 100]");
+  }
   if (light_samples < 1 || light_samples > kMaxLightSamples) {
     throw OptionError("light_samples",
                       "must be within [1, " + std::to_string(kMaxLightSamples) + "]");

@@ -96,6 +96,7 @@ struct PbrLanes {
   alignas(64) float tint[3][16];
   alignas(64) float emission[3][16];   // the surface's own radiance
   const LaneLights* lights = nullptr;  // the floodlights, or none
+  alignas(64) float open[16];          // the sky's share the surroundings leave (AO)
 };
 
 struct PbrConstants {
@@ -105,7 +106,8 @@ struct PbrConstants {
 };
 
 // The 16 lanes' colours, after exposure and the tone curve (none when linear): the sun, the
-// sky, the floodlights (PbrDirect under each pick's irradiance) and the emission, then haze.
+// sky (times `open`), the floodlights (PbrDirect under each pick's irradiance) and the emission,
+// then haze.
 void ShadePbrLanes(const SkyLight& sky, const PbrConstants& k, const PbrLanes& p, float* red,
                    float* green, float* blue);
 

@@ -139,6 +139,11 @@ struct RenderOptions {
   // Floodlights (Lighting::floodlights) picked per shading point, stratified, each with a shadow
   // ray: 1 to 4. The image's noise under many lights falls as its square root.
   int light_samples = 2;
+  // Ambient occlusion: rays per hit (a square: 0, 1, 4, 9, 16) cast over the hemisphere within
+  // ao_distance_m; the share that escapes scales the sky's light (and the flat model's
+  // ambient). 0: none (every surface sees the whole sky, as before).
+  int ao_rays = 0;
+  float ao_distance_m = 2.0f;
   float exposure = 0.6f;   // multiplies radiance before tone mapping (mid-grey asphalt in sun)
   std::uint64_t seed = 0;  // jitter seed
   // The time every ray is traced at, seconds from the frame's timestamp: moving cars are
