@@ -70,9 +70,9 @@ RenderFixture& Fixture3() {
 }
 
 // The benchmark frame under `lighting`, counting its rays.
-void RenderFrameUnder(benchmark::State& state, const Lighting& lighting) {
+void RenderFrameUnder(benchmark::State& state, const Lighting& lighting,
+                      const RenderOptions& options = {}) {
   RenderFixture& f = Fixture3();
-  RenderOptions options;
   RenderStats stats;
   RenderResult r;
   for (auto _ : state) {
@@ -98,6 +98,17 @@ void BM_RenderFramePbr(benchmark::State& state) {
   lighting.shading = ShadingModel::kPbr;
   lighting.sky_light = BuildSkyLight(lighting);
   RenderFrameUnder(state, lighting);
+}
+
+// The same frame physically based with ambient occlusion, 4 rays a hit within 2 m (render
+// --ao 4).
+void BM_RenderFramePbrAo(benchmark::State& state) {
+  Lighting lighting = Fixture3().stage.lighting();
+  lighting.shading = ShadingModel::kPbr;
+  lighting.sky_light = BuildSkyLight(lighting);
+  RenderOptions options;
+  options.ao_rays = 4;
+  RenderFrameUnder(state, lighting, options);
 }
 
 // The same frame at night, physically based: no sun; the scene's 58 floodlights (two on each of
@@ -553,6 +564,10 @@ void RegisterBenchCommand(CLI::App& app, int& exit_code) {
   add("render", "Render 1920x1080 yas_marina_straight with 3 cars; raw Embree rate; 20-car memory",
       [] {
         benchmark::RegisterBenchmark("render/frame_3_cars", BM_RenderFrame)
+            ->Unit(benchmark::kMillisecond)
+            ->MinTime(3.0)
+            ->UseRealTime();
+        benchmark::RegisterBenchmark("render/frame_3_cars_pbr_ao", BM_RenderFramePbrAo)
             ->Unit(benchmark::kMillisecond)
             ->MinTime(3.0)
             ->UseRealTime();
