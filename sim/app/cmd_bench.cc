@@ -91,24 +91,25 @@ void BM_RenderFrame(benchmark::State& state) {
   RenderFrameUnder(state, Fixture3().stage.lighting());
 }
 
-// The same frame with the physically based shading model (docs/shading.md): its sky light is
-// built once, as a stage does, outside the loop.
-void BM_RenderFramePbr(benchmark::State& state) {
-  Lighting lighting = Fixture3().stage.lighting();
+// `lighting` under the physically based shading model (docs/shading.md): its sky light built
+// once, as a stage does, outside the loop.
+Lighting Pbr(Lighting lighting) {
   lighting.shading = ShadingModel::kPbr;
   lighting.sky_light = BuildSkyLight(lighting);
-  RenderFrameUnder(state, lighting);
+  return lighting;
+}
+
+// The same frame with the physically based shading model.
+void BM_RenderFramePbr(benchmark::State& state) {
+  RenderFrameUnder(state, Pbr(Fixture3().stage.lighting()));
 }
 
 // The same frame physically based with ambient occlusion, 4 rays a hit within 2 m (render
 // --ao 4).
 void BM_RenderFramePbrAo(benchmark::State& state) {
-  Lighting lighting = Fixture3().stage.lighting();
-  lighting.shading = ShadingModel::kPbr;
-  lighting.sky_light = BuildSkyLight(lighting);
   RenderOptions options;
   options.ao_rays = 4;
-  RenderFrameUnder(state, lighting, options);
+  RenderFrameUnder(state, Pbr(Fixture3().stage.lighting()), options);
 }
 
 // The same frame at night, physically based: no sun; the scene's 58 floodlights (two on each of
@@ -116,9 +117,7 @@ void BM_RenderFramePbrAo(benchmark::State& state) {
 // a shading point, each with a shadow ray; the lamp heads lit.
 void BM_RenderFrameNight(benchmark::State& state) {
   const Scene& scene = Fixture3().stage.scene();
-  Lighting lighting = LightingFromScene(scene, scene.sun, /*night=*/true);
-  lighting.shading = ShadingModel::kPbr;
-  lighting.sky_light = BuildSkyLight(lighting);
+  const Lighting lighting = Pbr(LightingFromScene(scene, scene.sun, /*night=*/true));
   RenderFrameUnder(state, lighting);
   state.counters["floodlights"] =
       lighting.floodlights ? static_cast<double>(lighting.floodlights->lights().size()) : 0.0;

@@ -94,8 +94,9 @@ struct DownView {
       : in(DownCamera()),
         camera(in),
         rays(camera),
-        triangles(Mesh(extra).triangles.size()),
-        world(Mesh(extra), TriangleMesh{}) {}
+        mesh(Mesh(extra)),
+        triangles(mesh.triangles.size()),
+        world(mesh, TriangleMesh{}) {}
   static TriangleMesh Mesh(const TriangleMesh& extra) {
     TriangleMesh mesh;
     testing::AddGroundSquare(mesh, 100.0f);
@@ -112,6 +113,7 @@ struct DownView {
   CameraIntrinsics in;
   Camera camera;
   RayTable rays;
+  TriangleMesh mesh;
   std::size_t triangles;
   World world;
 };

@@ -36,7 +36,31 @@ int SquareRoot(int n) {
 }
 
 float Luma(const Eigen::Vector3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); }
-float Luminance(const Eigen::Vector3f& c) { return Luma(c); }
+
+// How far a secondary ray's origin is lifted off a hit `dist` metres from the camera, along
+// its normal (a float's error grows with the distance).
+float Lift(float dist) { return 2e-3f + 2e-5f * dist; }
+
+// The flat model's Blinn-Phong highlight at x = n.h: Schlick's rational x^n ~ x / (n - n x +
+// x), so no pow, normalised so that a sharper lobe is brighter.
+inline float FlatHighlight(float spec, float shininess, float x) {
+  return spec * (x / (shininess - shininess * x + x)) * (shininess + 8.0f) / 25.0f;
+}
+
+// A sample's key for its random numbers: the bits of its image position (unique per sample).
+std::uint64_t SampleKey(float u, float v) {
+  return (std::uint64_t{std::bit_cast<std::uint32_t>(u)} << 32) | std::bit_cast<std::uint32_t>(v);
+}
+
+// Lane i of `ray` left out of a packet (no ray), at `time`.
+void LeaveOut(RayPacket16& ray, int i, float time) {
+  ray.valid[i] = 0;
+  ray.ox[i] = ray.oy[i] = ray.oz[i] = ray.dx[i] = ray.dy[i] = 0.0f;
+  ray.dz[i] = 1.0f;
+  ray.tnear[i] = 0.0f;
+  ray.tfar[i] = 0.0f;
+  ray.time[i] = time;
+}
 
 // One traced sample, in display-linear units after tone mapping (exposure units, linear, for a
 // sensor's photosites).
@@ -164,8 +188,7 @@ __attribute__((target_clones("avx2", "default"))) void ShadeLanes(const ShadingC
     const float hx = lx - dx, hy = ly - dy, hz = lz - dz;
     const float inv_h = 1.0f / std::sqrt(std::max(hx * hx + hy * hy + hz * hz, 1e-30f));
     const float x = std::max((nx[i] * hx + ny[i] * hy + nz[i] * hz) * inv_h, 0.0f);
-    const float lobe = x / (shin[i] - shin[i] * x + x);
-    const float highlight = spec[i] * lobe * (shin[i] + 8.0f) / 25.0f;
+    const float highlight = FlatHighlight(spec[i], shin[i], x);
     cr += (ar[i] + highlight) * sun_r * sun;
     cg += (ag[i] + highlight) * sun_g * sun;
     cb += (ab[i] + highlight) * sun_b * sun;
@@ -208,7 +231,7 @@ struct ReachingLights {
       az[j] = l.axis.z();
       cos_outer[j] = l.cos_outer;
       inv_width[j] = 1.0f / (l.cos_inner - l.cos_outer);
-      luminance[j] = Luminance(l.intensity);
+      luminance[j] = Luma(l.intensity);
     }
   }
 };
@@ -265,7 +288,7 @@ __attribute__((target_clones("avx2", "default"))) void PickWeights(const Reachin
       const float pbr =
           ((f0 + (1.0f - f0) * w) * ggx + k.coat[i] * (0.04f + 0.96f * w) * ggx_coat) * over;
       const float shin = k.shininess[i];
-      const float flat = k.spec[i] * (nh / (shin - shin * nh + nh)) * (shin + 8.0f) / 25.0f;
+      const float flat = FlatHighlight(k.spec[i], shin, nh);
       const float lobe = k.pbr[i] * pbr + (1.0f - k.pbr[i]) * flat;
       out[i] = irradiance * (k.albedo[i] + lobe);
     }
@@ -443,7 +466,7 @@ class Tracer {
       lanes.dist[i] = dist;
       lanes.surface[i] = hit ? 1.0f : 0.0f;
       const bool cast = shadows && hit && nx * lx + ny * ly + nz * lz > 0.0f;
-      const float lift = 2e-3f + 2e-5f * dist;
+      const float lift = Lift(dist);
       shadow.valid[i] = cast ? -1 : 0;
       shadow.ox[i] = cast ? packet.ox[i] + t * dx + nx * lift : 0.0f;
       shadow.oy[i] = cast ? packet.oy[i] + t * dy + ny * lift : 0.0f;
@@ -581,28 +604,21 @@ class Tracer {
     int blocked_count[16] = {};
     static constexpr std::uint64_t kPurpose = PurposeId("render.ao");
     std::uint64_t keys[16] = {};
-    for (int i = 0; i < n; ++i) {
-      keys[i] = (std::uint64_t{std::bit_cast<std::uint32_t>(u[i])} << 32) |
-                std::bit_cast<std::uint32_t>(v[i]);
-    }
+    for (int i = 0; i < n; ++i) keys[i] = SampleKey(u[i], v[i]);
     for (int k = 0; k < rays; ++k) {
       RayPacket16 ray;
       int cast = 0;
       for (int i = 0; i < 16; ++i) {
-        const bool hit = i < n && hits.car[i] != kNoHit;
-        ray.valid[i] = hit ? -1 : 0;
-        ray.tnear[i] = 0.0f;
-        ray.tfar[i] = hit ? options_.ao_distance_m : 0.0f;
-        ray.time[i] = packet.time[i];
-        ray.ox[i] = ray.oy[i] = ray.oz[i] = ray.dx[i] = ray.dy[i] = 0.0f;
-        ray.dz[i] = 1.0f;
-        if (!hit) continue;
+        LeaveOut(ray, i, packet.time[i]);
+        if (i >= n || hits.car[i] == kNoHit) continue;
+        ray.valid[i] = -1;
+        ray.tfar[i] = options_.ao_distance_m;
         const Eigen::Vector3f normal(lanes.nx[i], lanes.ny[i], lanes.nz[i]);
         const float t = hits.t[i];
         const Eigen::Vector3f origin =
             Eigen::Vector3f(packet.ox[i], packet.oy[i], packet.oz[i]) +
             t * Eigen::Vector3f(packet.dx[i], packet.dy[i], packet.dz[i]) +
-            normal * (2e-3f + 2e-5f * lanes.dist[i]);
+            normal * Lift(lanes.dist[i]);
         // Cosine-distributed: a stratified point on the unit disc lifted onto the hemisphere.
         CounterRng rng(options_.seed, keys[i],
                        HashCombine(kPurpose, static_cast<std::uint64_t>(k)));
@@ -742,13 +758,7 @@ class Tracer {
       for (int i = 0; i < 16; ++i) {
         out.dx[k][i] = out.dy[k][i] = out.dz[k][i] = 0.0f;
         out.r[k][i] = out.g[k][i] = out.b[k][i] = 0.0f;
-        RayPacket16& ray = rays[k];
-        ray.valid[i] = 0;
-        ray.ox[i] = ray.oy[i] = ray.oz[i] = ray.dx[i] = ray.dy[i] = 0.0f;
-        ray.dz[i] = 1.0f;
-        ray.tnear[i] = 0.0f;
-        ray.tfar[i] = 0.0f;
-        ray.time[i] = packet.time[i];
+        LeaveOut(rays[k], i, packet.time[i]);
       }
     }
     Eigen::Vector3f points[16];
@@ -773,7 +783,7 @@ class Tracer {
     for (int i = 0; i < 16; ++i) {
       const bool hit = i < n && hits.car[i] != kNoHit;
       const Eigen::Vector3f normal(lanes.nx[i], lanes.ny[i], lanes.nz[i]);
-      lift[i] = 2e-3f + 2e-5f * lanes.dist[i];
+      lift[i] = Lift(lanes.dist[i]);
       origins[i] = hit ? Eigen::Vector3f(points[i] + normal * lift[i]) : Eigen::Vector3f::Zero();
       const Eigen::Vector3f view =
           hit ? Eigen::Vector3f(
@@ -786,13 +796,12 @@ class Tracer {
       lobes.mu_o[i] = std::max(normal.dot(view), 1e-4f);
       const PbrSurface* pbr = hit && sky_ ? PbrMaterialOf(hits, material_of, i) : nullptr;
       lobes.pbr[i] = pbr ? 1.0f : 0.0f;
-      lobes.albedo[i] = !hit ? 0.0f
-                        : pbr
-                            ? Luminance(pbr->diffuse) * std::numbers::inv_pi_v<float>
-                            : 0.2126f * lanes.ar[i] + 0.7152f * lanes.ag[i] + 0.0722f * lanes.ab[i];
+      lobes.albedo[i] = !hit  ? 0.0f
+                        : pbr ? Luma(pbr->diffuse) * std::numbers::inv_pi_v<float>
+                              : Luma(Eigen::Vector3f(lanes.ar[i], lanes.ag[i], lanes.ab[i]));
       lobes.spec[i] = pbr ? 0.0f : lanes.spec[i];
       lobes.shininess[i] = pbr ? 1.0f : lanes.shin[i];
-      lobes.f0[i] = pbr ? Luminance(pbr->f0) : 0.0f;
+      lobes.f0[i] = pbr ? Luma(pbr->f0) : 0.0f;
       lobes.a2[i] = pbr ? pbr->alpha * pbr->alpha : 1.0f;
       lobes.coat[i] = pbr ? pbr->clearcoat : 0.0f;
       lobes.c2[i] = pbr ? pbr->coat_alpha * pbr->coat_alpha : 1.0f;
@@ -811,8 +820,7 @@ class Tracer {
         cdf[j] = total;
       }
       if (!(total > 0.0f)) continue;
-      const std::uint64_t key = (std::uint64_t{std::bit_cast<std::uint32_t>(u[i])} << 32) |
-                                std::bit_cast<std::uint32_t>(v[i]);
+      const std::uint64_t key = SampleKey(u[i], v[i]);
       static constexpr std::uint64_t kPurpose = PurposeId("render.floodlight");
       CounterRng rng(options_.seed, key, kPurpose);
       std::size_t previous = num;  // the last pick's light, and the pick it went into
@@ -888,8 +896,7 @@ class Tracer {
         const float n_dot_l = std::max(n.dot(l), 0.0f);
         const Eigen::Vector3f h = (l - d).normalized();
         const float x = std::max(n.dot(h), 0.0f);
-        const float shin = lanes.shin[i];
-        const float highlight = lanes.spec[i] * (x / (shin - shin * x + x)) * (shin + 8.0f) / 25.0f;
+        const float highlight = FlatHighlight(lanes.spec[i], lanes.shin[i], x);
         const Eigen::Vector3f c =
             (albedo + Eigen::Vector3f::Constant(highlight)).cwiseProduct(e) * (n_dot_l * kInvPi);
         lanes.er[i] += c.x();

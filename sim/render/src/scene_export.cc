@@ -291,6 +291,28 @@ int AddCamera(tinygltf::Model& model, const CameraConfig& config,
   return AddNode(model, std::move(node));
 }
 
+// A node for the last light of `model` at world point `position`, shining along the world
+// direction `travel` (unit) down its local -z, under `parent` (-1: a root node).
+int AddLightNode(tinygltf::Model& model, const std::string& name, const Eigen::Vector3d& travel,
+                 const Eigen::Vector3d& position, int parent = -1) {
+  const Eigen::Vector3d z = GltfFromVehicle(-travel);
+  const Eigen::Vector3d helper =
+      std::abs(z.y()) < 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d x = helper.cross(z).normalized();
+  Eigen::Matrix4d matrix = Eigen::Matrix4d::Identity();
+  matrix.block<3, 1>(0, 0) = x;
+  matrix.block<3, 1>(0, 1) = z.cross(x);
+  matrix.block<3, 1>(0, 2) = z;
+  matrix.block<3, 1>(0, 3) = GltfFromVehicle(position);
+  tinygltf::Node node;
+  node.name = name;
+  node.matrix = ColumnMajor(matrix);
+  tinygltf::Value::Object light_ref;
+  light_ref["light"] = tinygltf::Value(static_cast<int>(model.lights.size()) - 1);
+  node.extensions["KHR_lights_punctual"] = tinygltf::Value(std::move(light_ref));
+  return AddNode(model, std::move(node), parent);
+}
+
 // The node "sun" with a directional light shining from the sun onto the scene (intensity 0 at
 // night).
 int AddSun(tinygltf::Model& model, const Scene& scene, const StaticGeometry& geometry, bool night) {
@@ -302,28 +324,10 @@ int AddSun(tinygltf::Model& model, const Scene& scene, const StaticGeometry& geo
   model.lights.push_back(light);
   UseExtension(model, "KHR_lights_punctual");
 
-  // The light shines down its local -z: local +z points towards the sun.
   const Eigen::Vector3d to_sun = scene.sun.DirectionToSun().normalized();
-  const Eigen::Vector3d z = GltfFromVehicle(to_sun);
-  const Eigen::Vector3d helper =
-      std::abs(z.y()) < 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitX();
-  const Eigen::Vector3d x = helper.cross(z).normalized();
-  const Eigen::Vector3d y = z.cross(x);
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   if (!geometry.mesh.vertices.empty()) centre = MeshBounds(geometry.mesh).center();
-  Eigen::Matrix4d matrix = Eigen::Matrix4d::Identity();
-  matrix.block<3, 1>(0, 0) = x;
-  matrix.block<3, 1>(0, 1) = y;
-  matrix.block<3, 1>(0, 2) = z;
-  matrix.block<3, 1>(0, 3) = GltfFromVehicle(centre + kSunNodeDistance * to_sun);
-
-  tinygltf::Node node;
-  node.name = "sun";
-  node.matrix = ColumnMajor(matrix);
-  tinygltf::Value::Object light_ref;
-  light_ref["light"] = tinygltf::Value(static_cast<int>(model.lights.size()) - 1);
-  node.extensions["KHR_lights_punctual"] = tinygltf::Value(std::move(light_ref));
-  return AddNode(model, std::move(node));
+  return AddLightNode(model, "sun", -to_sun, centre + kSunNodeDistance * to_sun);
 }
 
 // The node "floodlights": one child "floodlight_<k>" per spot light of `sampler`, a
@@ -347,23 +351,8 @@ int AddFloodlights(tinygltf::Model& model, const LightSampler& sampler) {
     light.spot.innerConeAngle = std::acos(std::clamp(spot.cos_inner, -1.0f, 1.0f));
     light.spot.outerConeAngle = std::acos(std::clamp(spot.cos_outer, -1.0f, 1.0f));
     model.lights.push_back(light);
-    // Local -z along the axis.
-    const Eigen::Vector3d z = GltfFromVehicle(-spot.axis.cast<double>());
-    const Eigen::Vector3d helper =
-        std::abs(z.y()) < 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitX();
-    const Eigen::Vector3d x = helper.cross(z).normalized();
-    Eigen::Matrix4d matrix = Eigen::Matrix4d::Identity();
-    matrix.block<3, 1>(0, 0) = x;
-    matrix.block<3, 1>(0, 1) = z.cross(x);
-    matrix.block<3, 1>(0, 2) = z;
-    matrix.block<3, 1>(0, 3) = GltfFromVehicle(spot.position.cast<double>());
-    tinygltf::Node node;
-    node.name = light.name;
-    node.matrix = ColumnMajor(matrix);
-    tinygltf::Value::Object light_ref;
-    light_ref["light"] = tinygltf::Value(static_cast<int>(model.lights.size()) - 1);
-    node.extensions["KHR_lights_punctual"] = tinygltf::Value(std::move(light_ref));
-    AddNode(model, std::move(node), group_node);
+    AddLightNode(model, light.name, spot.axis.cast<double>(), spot.position.cast<double>(),
+                 group_node);
   }
   UseExtension(model, "KHR_lights_punctual");
   return group_node;

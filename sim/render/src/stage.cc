@@ -302,26 +302,23 @@ PlacedFrame PlaceFrame(Stage& stage, const FramePlan& plan, const CameraConfig& 
                            car.livery, MotionOnTrack(stage, car.pose, car.rate, plan.window)});
   }
   stage.SetCars(placed.cars);
+  // The frame's light: the stage's, unless the plan sets its own sun, night or look (its
+  // shading model and sky, and its textures in a copy of the stage's tables).
   const Scene& scene = stage.scene();
+  Sky sky = scene.sky;
   if (plan.appearance) {
-    // The frame's look: its shading model and sky, and its textures in a copy of the stage's
-    // tables.
-    const Appearance& a = *plan.appearance;
-    Sky sky = scene.sky;
-    sky.pbr = sky.preetham = a.pbr;
-    sky.turbidity = a.turbidity;
-    placed.lighting = LightingFromScene(scene, plan.sun ? *plan.sun : scene.sun,
-                                        plan.night || scene.night.on, sky);
+    sky.pbr = sky.preetham = plan.appearance->pbr;
+    sky.turbidity = plan.appearance->turbidity;
     auto shading = std::make_shared<ShadingTables>(stage.shading());
-    shading->static_texture = a.textures ? stage.texture_roles() : std::vector<std::uint8_t>{};
-    shading->texture_seed = a.texture_seed;
+    shading->static_texture =
+        plan.appearance->textures ? stage.texture_roles() : std::vector<std::uint8_t>{};
+    shading->texture_seed = plan.appearance->texture_seed;
     placed.shading = std::move(shading);
-  } else {
-    placed.lighting = plan.sun || plan.night
-                          ? LightingFromScene(scene, plan.sun ? *plan.sun : scene.sun,
-                                              plan.night || scene.night.on)
-                          : stage.lighting();
   }
+  placed.lighting = plan.sun || plan.night || plan.appearance
+                        ? LightingFromScene(scene, plan.sun ? *plan.sun : scene.sun,
+                                            plan.night || scene.night.on, sky)
+                        : stage.lighting();
   return placed;
 }
 
